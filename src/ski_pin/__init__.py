@@ -1,0 +1,33 @@
+"""ski_pin: kinematics, dynamics and compliance of closed-chain hybrid parallel mechanisms."""
+
+from ski_pin.exceptions import (
+    ConvergenceError,
+    ParameterError,
+    SingularConfigurationError,
+    SkiPinError,
+    StrokeLimitError,
+    TrajectoryFormatError,
+    UnreachablePoseError,
+)
+from ski_pin.leg import Leg
+from ski_pin.machine import SkiSimulator
+from ski_pin.mechanism import Mechanism
+from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ACTUATOR_NAMES",
+    "ConvergenceError",
+    "Leg",
+    "Mechanism",
+    "MechanismParameters",
+    "ParameterError",
+    "SingularConfigurationError",
+    "SkiPinError",
+    "SkiSimulator",
+    "StrokeLimitError",
+    "TrajectoryFormatError",
+    "UnreachablePoseError",
+    "__version__",
+]

@@ -1,0 +1,161 @@
+"""Errors raised by ski_pin.
+
+Every error names what was wrong, where it happened and the limit it broke.
+All derive from :class:`SkiPinError`, so ``except SkiPinError`` catches them.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class SkiPinError(Exception):
+    """Base class of every ski_pin error."""
+
+
+class ParameterError(SkiPinError, ValueError):
+    """A mechanism parameter breaks a rule.
+
+    Parameters
+    ----------
+    field
+        Dotted name of the parameter, e.g. ``"geometry.rod_length"``.
+    value
+        The offending value.
+    rule
+        The rule it breaks, in words.
+    """
+
+    def __init__(self, field: str, value: Any, rule: str) -> None:
+        self.field = field
+        self.value = value
+        self.rule = rule
+        super().__init__(f"parameter {field} = {value!r}: {rule}")
+
+
+class StrokeLimitError(SkiPinError, ValueError):
+    """An actuator coordinate leaves its stroke.
+
+    Parameters
+    ----------
+    actuator
+        Actuator name (``L1`` ... ``steer``), prefixed with the leg if known.
+    index
+        Sample index in the trajectory (0 for a single pose).
+    time
+        Sample time [s], or ``None`` for a bare pose.
+    value
+        The actuator coordinate [m or rad].
+    lower, upper
+        The stroke [m or rad].
+    """
+
+    def __init__(
+        self,
+        actuator: str,
+        index: int,
+        time: float | None,
+        value: float,
+        lower: float,
+        upper: float,
+        leg: str | None = None,
+    ) -> None:
+        self.actuator = actuator
+        self.leg = leg
+        self.index = index
+        self.time = time
+        self.value = value
+        self.lower = lower
+        self.upper = upper
+        when = f"sample {index}" + ("" if time is None else f" (t = {time:.6g} s)")
+        who = f"actuator {actuator}" if leg is None else f"{leg} leg actuator {actuator}"
+        super().__init__(
+            f"{who} leaves its stroke at {when}: "
+            f"{value:.6g} is outside [{lower:.6g}, {upper:.6g}]"
+        )
+
+
+class UnreachablePoseError(SkiPinError, ValueError):
+    """A pose lies outside the workspace of a chain.
+
+    Parameters
+    ----------
+    chain
+        The chain that cannot close, e.g. ``"front PRU rod"``.
+    index
+        Sample index.
+    time
+        Sample time [s] or ``None``.
+    detail
+        What cannot be reached, with the numbers.
+    """
+
+    def __init__(self, chain: str, index: int, time: float | None, detail: str) -> None:
+        self.chain = chain
+        self.index = index
+        self.time = time
+        self.detail = detail
+        when = f"sample {index}" + ("" if time is None else f" (t = {time:.6g} s)")
+        super().__init__(f"{chain} cannot reach at {when}: {detail}")
+
+
+class SingularConfigurationError(SkiPinError, ValueError):
+    """The mechanism is at (or too near) a singular configuration."""
+
+
+class ConvergenceError(SkiPinError, RuntimeError):
+    """An iterative solver did not converge.
+
+    Parameters
+    ----------
+    what
+        Which solve, e.g. ``"loop closure"``.
+    iterations
+        Iterations performed.
+    residual
+        Final residual norm.
+    tolerance
+        Requested tolerance.
+    """
+
+    def __init__(self, what: str, iterations: int, residual: float, tolerance: float):
+        self.what = what
+        self.iterations = iterations
+        self.residual = residual
+        self.tolerance = tolerance
+        super().__init__(
+            f"{what} did not converge in {iterations} iterations: "
+            f"residual {residual:.3e} > tolerance {tolerance:.1e}"
+        )
+
+
+class TrajectoryFormatError(SkiPinError, ValueError):
+    """A trajectory file is malformed.
+
+    Parameters
+    ----------
+    path
+        The file.
+    line
+        1-based line number (``None`` if the whole file is at fault).
+    column
+        Column name or ``None``.
+    problem
+        What is wrong.
+    """
+
+    def __init__(self, path: str, line: int | None, column: str | None, problem: str):
+        self.path = path
+        self.line = line
+        self.column = column
+        self.problem = problem
+        where = str(path)
+        if line is not None:
+            where += f", line {line}"
+        if column is not None:
+            where += f", column {column!r}"
+        super().__init__(f"{where}: {problem}")
+
+
+class ClosureFileError(SkiPinError, ValueError):
+    """A loop-closure sidecar file is malformed or names unknown frames."""

@@ -1,0 +1,229 @@
+"""One leg of the ski simulator: closed-form inverse kinematics and mirroring.
+
+The closed form is MECHANISM.md section 4, vectorised over samples. The
+right leg reuses it through the mirroring rule of section 2: a right-leg pose
+``(x, y, z, alpha, beta, gamma)`` has the left-leg coordinates of the pose
+``(x, -y, z, -alpha, beta, -gamma)``.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ski_pin.exceptions import StrokeLimitError, UnreachablePoseError
+from ski_pin.mechanism import Mechanism, placement_from_pose, pose_from_placement
+from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
+from ski_pin.urdf import PLATE_FRAME, PLATFORM_FRAME, SIDES, side_spec, sidecar_text, urdf_text
+
+#: Sign flips that map a right-leg pose to the left-leg pose (and back).
+MIRROR = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+
+
+def as_poses(poses: ArrayLike, name: str = "pose") -> tuple[NDArray[np.float64], bool]:
+    """Return ``(N, 6)`` finite poses and whether the input was a single pose."""
+    arr = np.asarray(poses, dtype=float)
+    single = arr.ndim == 1
+    arr = np.atleast_2d(arr)
+    if arr.ndim != 2 or arr.shape[1] != 6:
+        raise ValueError(f"{name} must have shape (6,) or (N, 6), got {np.shape(poses)}")
+    bad = ~np.all(np.isfinite(arr), axis=1)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise ValueError(f"{name} sample {i} is not finite: {arr[i]}")
+    return arr, single
+
+
+class Leg(Mechanism):
+    """One leg, ``side = "left"`` or ``"right"``, as a closed-chain mechanism.
+
+    Attributes
+    ----------
+    model : pin.Model
+        The spanning tree (15 joints), built from the generated URDF.
+    constraint_models : list of pin.RigidConstraintModel
+        The two 6D welds (rear U joint, cylinder top).
+    actuated_joints : tuple of str
+        ``("L1", "L2", "L3", "pulley", "pitch", "steer")``.
+    passive_joints : tuple of str
+        The nine passive joints.
+    params : MechanismParameters
+    side : str
+    """
+
+    def __init__(self, side: str = "left", params: MechanismParameters | None = None):
+        if side not in SIDES:
+            raise ValueError(f"unknown side {side!r}; expected one of {SIDES}")
+        self.side = side
+        self.params = MechanismParameters.default() if params is None else params
+        spec = side_spec(self.params, side)
+        super().__init__(urdf_text(spec), json.loads(sidecar_text(spec, spec.name)),
+                         gravity=self.params.gravity, source=f"{side} leg")
+        self.plate_frame = PLATE_FRAME
+        self.platform_frame = PLATFORM_FRAME
+        g = self.params.geometry
+        self._q_names = ("pulley", "L1", "pru_front_hinge", "pru_front_u_y",
+                         "pru_front_u_x", "pitch", "steer", "L3", "pru_rear_hinge",
+                         "pru_rear_u_y", "pru_rear_u_x", "prpr_slider",
+                         "prpr_base_hinge", "L2", "prpr_top_hinge")
+        self._q_cols = np.array([self.q_index(n) for n in self._q_names])
+        self._geometry = g
+
+    # ---------------------------------------------------------------- mirror
+    def to_left_pose(self, poses: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The left-leg pose whose coordinates this leg has at ``poses``."""
+        return poses * MIRROR if self.side == "right" else poses
+
+    # ------------------------------------------------------------ closed form
+    def _closed_form(self, poses: ArrayLike, times: Sequence[float] | None,
+                     check_limits: bool) -> tuple[NDArray[np.float64], ...]:
+        P, _ = as_poses(poses)
+        L = self.to_left_pose(P)
+        g = self._geometry
+        c, b, d2, zr, h = (g.rod_length, g.platform_half_size, g.cylinder_top_offset,
+                           g.rail_height, g.plate_height)
+        x, y, z, al, be, ga = L.T
+        sa, ca, sb, cb = np.sin(al), np.cos(al), np.sin(be), np.cos(be)
+        x_p = x - h * sb
+        y_p = y + h * sa * cb
+        z_p = z - h * ca * cb
+        dz = z_p - zr
+        self._check_reach(dz, c, times)
+        w = np.sqrt(c * c - dz * dz)
+        dy2 = d2 * ca - g.cylinder_base_y
+        dz2 = z_p + d2 * sa - g.cylinder_base_z
+        act = np.column_stack([x_p + b + w, np.hypot(dy2, dz2), x_p - b - w, y_p,
+                               be, ga])
+        if check_limits:
+            self.check_strokes(act, times)
+        return act, x_p, dz, w, al, dy2, dz2
+
+    def _check_reach(self, dz: NDArray[np.float64], c: float,
+                     times: Sequence[float] | None) -> None:
+        over = dz >= c
+        under = dz <= 0.0
+        for mask, why in ((over, "stretch"), (under, "point down")):
+            if np.any(mask):
+                i = int(np.argmax(mask))
+                t = None if times is None else float(times[i])
+                if why == "stretch":
+                    detail = (f"rail-to-platform height {dz[i]:.4g} m >= rod "
+                              f"{c:.4g} m (the rear rod likewise)")
+                else:
+                    detail = (f"rail-to-platform height {dz[i]:.4g} m <= 0: the "
+                              "platform would sit at or below the PRU rails")
+                raise UnreachablePoseError("front PRU rod", i, t, detail)
+
+    def check_strokes(self, actuators: NDArray[np.float64],
+                      times: Sequence[float] | None = None) -> None:
+        """Raise :class:`StrokeLimitError` at the first sample leaving a stroke.
+
+        Parameters
+        ----------
+        actuators
+            ``(N, 6)`` actuator coordinates in order L1, L2, L3, L4, pitch, steer.
+        times
+            Sample times [s] for the message, or ``None``.
+        """
+        lo, hi = self.params.strokes.lower, self.params.strokes.upper
+        bad = (actuators < lo) | (actuators > hi)
+        if np.any(bad):
+            i, k = np.argwhere(bad)[0]
+            t = None if times is None else float(times[i])
+            raise StrokeLimitError(ACTUATOR_NAMES[k], int(i), t, float(actuators[i, k]),
+                                   float(lo[k]), float(hi[k]), leg=self.side)
+
+    def inverse_kinematics(self, poses: ArrayLike, times: Sequence[float] | None = None,
+                           check_limits: bool = True) -> NDArray[np.float64]:
+        """Closed-form inverse kinematics (MECHANISM.md section 4).
+
+        Parameters
+        ----------
+        poses
+            Ski-plate pose ``(6,)`` or ``(N, 6)``: x, y, z [m], alpha, beta,
+            gamma [rad], R = Rx(alpha) Ry(beta) Rz(gamma), world frame.
+        times
+            Optional sample times [s], used only in error messages.
+        check_limits
+            Raise :class:`StrokeLimitError` when an actuator leaves its stroke.
+
+        Returns
+        -------
+        Actuator coordinates ``(6,)`` or ``(N, 6)``: L1, L2, L3, L4 [m], pitch,
+        steer [rad].
+        """
+        act = self._closed_form(poses, times, check_limits)[0]
+        return act[0] if np.ndim(poses) == 1 else act
+
+    def closed_configuration(self, poses: ArrayLike, times: Sequence[float] | None = None,
+                             check_limits: bool = True) -> NDArray[np.float64]:
+        """Full tree configuration ``q`` of a pose, every passive joint included.
+
+        Returns ``(nq,)`` for a single pose or ``(N, nq)`` for a batch.
+        """
+        act, x_p, dz, w, al, dy2, dz2 = self._closed_form(poses, times, check_limits)
+        L1, L2, L3, L4, be, ga = act.T
+        theta_f = np.arctan2(x_p + self._geometry.platform_half_size - L1, dz)
+        theta_r = np.arctan2(x_p - self._geometry.platform_half_size - L3, dz)
+        phi = np.arctan2(-dy2, dz2)
+        cols = (L4, L1, theta_f, -theta_f, al, be, ga, L3, theta_r, -theta_r, al,
+                x_p, phi, L2, al - phi)
+        q = np.zeros((act.shape[0], self.model.nq))
+        q[:, self._q_cols] = np.column_stack(cols)
+        return q[0] if np.ndim(poses) == 1 else q
+
+    # --------------------------------------------------------------- numeric
+    def plate_pose(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Ski-plate pose ``(6,)`` of the tree configuration ``q``."""
+        return pose_from_placement(self.frame_placement(q, self.plate_frame))
+
+    def forward_kinematics(self, actuators: ArrayLike,
+                           pose_guess: ArrayLike | None = None,
+                           tol: float = 1e-12) -> NDArray[np.float64]:
+        """Ski-plate pose for actuator coordinates, by Newton on the closures.
+
+        Parameters
+        ----------
+        actuators
+            ``(6,)`` in order L1, L2, L3, L4, pitch, steer [m, rad].
+        pose_guess
+            Starting pose; by default one is built from the two PRU sliders
+            (exact x_P, z_P) with a level platform.
+        tol
+            Closure tolerance [m, rad].
+
+        Raises
+        ------
+        ConvergenceError, SingularConfigurationError, StrokeLimitError
+        """
+        act = np.asarray(actuators, dtype=float)
+        if act.shape != (6,) or not np.all(np.isfinite(act)):
+            raise ValueError(f"actuators must be 6 finite numbers, got {actuators!r}")
+        self.check_strokes(act[None, :])
+        if pose_guess is None:
+            pose_guess = self._pose_guess(act)
+        q0 = self.closed_configuration(pose_guess, check_limits=False)
+        q = self.close_loops(q0, act, tol=tol)
+        return self.plate_pose(q)
+
+    def _pose_guess(self, act: NDArray[np.float64]) -> NDArray[np.float64]:
+        g = self._geometry
+        L1, L2, L3, L4, be, ga = act
+        x_p = 0.5 * (L1 + L3)
+        w = 0.5 * (L1 - L3) - g.platform_half_size
+        if not 0.0 < w < g.rod_length:
+            raise UnreachablePoseError(
+                "PRU rods", 0, None,
+                f"slider spread L1 - L3 = {L1 - L3:.4g} m needs a rod reach "
+                f"{w:.4g} m outside (0, {g.rod_length:.4g}) m")
+        z_p = g.rail_height + np.sqrt(g.rod_length**2 - w**2)
+        left = np.array([x_p + g.plate_height * np.sin(be), L4, z_p + g.plate_height
+                         * np.cos(be), 0.0, be, ga])
+        return self.to_left_pose(left)  # MIRROR is its own inverse
+
+    def plate_placement(self, pose: ArrayLike):
+        """World placement (``pin.SE3``) of frame E for a pose."""
+        return placement_from_pose(np.asarray(pose, dtype=float))

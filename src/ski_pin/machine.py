@@ -1,0 +1,45 @@
+"""The two-leg ski simulator: ``left`` and ``right`` legs, and the one-model form."""
+
+from __future__ import annotations
+
+import json
+
+from ski_pin.leg import Leg
+from ski_pin.mechanism import Mechanism
+from ski_pin.parameters import MechanismParameters
+from ski_pin.urdf import machine_spec, sidecar_text, urdf_text
+
+
+class SkiSimulator:
+    """The 12-DOF machine: two mirror-image legs on one fixed base.
+
+    Parameters
+    ----------
+    params
+        Parameters of the left leg (the right leg is its mirror image).
+
+    Attributes
+    ----------
+    left, right : Leg
+    """
+
+    def __init__(self, params: MechanismParameters | None = None) -> None:
+        self.params = MechanismParameters.default() if params is None else params
+        self.left = Leg("left", self.params)
+        self.right = Leg("right", self.params)
+        self._combined: Mechanism | None = None
+
+    @property
+    def legs(self) -> tuple[Leg, Leg]:
+        """``(left, right)``."""
+        return (self.left, self.right)
+
+    def combined(self) -> Mechanism:
+        """Both legs as one model (``ski_simulator.urdf``): joints ``left_*``, ``right_*``."""
+        if self._combined is None:
+            spec = machine_spec(self.params)
+            self._combined = Mechanism(urdf_text(spec),
+                                       json.loads(sidecar_text(spec, spec.name)),
+                                       gravity=self.params.gravity,
+                                       source="ski simulator")
+        return self._combined

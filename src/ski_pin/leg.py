@@ -15,12 +15,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ski_pin.exceptions import StrokeLimitError, UnreachablePoseError
+from ski_pin.kinematics import (
+    BodyKinematics,
+    KinematicState,
+    body_kinematics,
+    plate_spatial_targets,
+    solve_state,
+)
 from ski_pin.mechanism import Mechanism, placement_from_pose, pose_from_placement
 from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
+from ski_pin.trajectory import MIRROR, Trajectory, as_trajectory
 from ski_pin.urdf import PLATE_FRAME, PLATFORM_FRAME, SIDES, side_spec, sidecar_text, urdf_text
 
-#: Sign flips that map a right-leg pose to the left-leg pose (and back).
-MIRROR = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 
 
 def as_poses(poses: ArrayLike, name: str = "pose") -> tuple[NDArray[np.float64], bool]:
@@ -223,6 +229,50 @@ class Leg(Mechanism):
         left = np.array([x_p + g.plate_height * np.sin(be), L4, z_p + g.plate_height
                          * np.cos(be), 0.0, be, ga])
         return self.to_left_pose(left)  # MIRROR is its own inverse
+
+    # ------------------------------------------------------------ kinematics
+    def kinematic_state(self, pose: ArrayLike | Trajectory,
+                        twist: ArrayLike | None = None,
+                        accel: ArrayLike | None = None) -> KinematicState:
+        """Joint positions, velocities and accelerations of the whole tree.
+
+        Parameters
+        ----------
+        pose
+            ``(6,)`` or ``(N, 6)`` ski-plate pose, or a :class:`Trajectory`
+            (then ``twist`` and ``accel`` come from it).
+        twist, accel
+            First and second time derivatives of the pose vector
+            [m/s, rad/s; m/s^2, rad/s^2]; zero if omitted.
+
+        Returns
+        -------
+        KinematicState with ``J v = 0`` and ``J a + Jdot v = 0``.
+        """
+        traj = self._as_trajectory(pose, twist, accel)
+        times = traj.time if isinstance(pose, Trajectory) else None
+        q = np.atleast_2d(self.closed_configuration(traj.pose, times))
+        vel, acc = plate_spatial_targets(traj.pose, traj.twist, traj.accel)
+        return solve_state(self, q, self.plate_frame, vel, acc, times)
+
+    def body_kinematics(self, pose: ArrayLike | Trajectory | KinematicState,
+                        twist: ArrayLike | None = None,
+                        accel: ArrayLike | None = None) -> dict[str, BodyKinematics]:
+        """World-frame CoM velocity and acceleration of every body, by name.
+
+        Accepts the same inputs as :meth:`kinematic_state`, or its result.
+        """
+        state = pose if isinstance(pose, KinematicState) else self.kinematic_state(
+            pose, twist, accel)
+        return body_kinematics(self, state)
+
+    @staticmethod
+    def _as_trajectory(pose, twist, accel) -> Trajectory:
+        if isinstance(pose, Trajectory):
+            if twist is not None or accel is not None:
+                raise ValueError("pass either a Trajectory or pose/twist/accel arrays")
+            return pose
+        return as_trajectory(pose, twist, accel)
 
     def plate_placement(self, pose: ArrayLike):
         """World placement (``pin.SE3``) of frame E for a pose."""

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
 from ski_pin.leg import Leg
 from ski_pin.mechanism import Mechanism
 from ski_pin.parameters import MechanismParameters
@@ -43,3 +45,16 @@ class SkiSimulator:
                                        gravity=self.params.gravity,
                                        source="ski simulator")
         return self._combined
+
+    def closed_configuration(self, pose_left, pose_right) -> "np.ndarray":
+        """Configuration ``(30,)`` of :meth:`combined` for one pose per leg.
+
+        Poses are world-frame ski-plate poses ``(6,)`` of each leg.
+        """
+        combined = self.combined()
+        q = np.zeros(combined.model.nq)
+        for leg, pose in ((self.left, pose_left), (self.right, pose_right)):
+            q_leg = leg.closed_configuration(pose)
+            for name in leg.joint_names:
+                q[combined.q_index(f"{leg.side}_{name}")] = q_leg[leg.q_index(name)]
+        return q

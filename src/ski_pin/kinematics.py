@@ -1,0 +1,208 @@
+"""Closed-loop kinematic state (q, v, a) and body centre-of-mass kinematics.
+
+Given the ski-plate pose and its first two time derivatives, the joint
+velocities ``v`` solve the stacked linear system::
+
+    [ J_closure ]       [ 0                 ]
+    [ J_plate   ] v  =  [ (xdot, E(angles) angles_dot) ]
+
+where ``J_plate`` is the LOCAL_WORLD_ALIGNED Jacobian of frame E (linear
+velocity of E and world angular velocity) and ``E`` maps XYZ Euler-angle
+rates to the angular velocity. The accelerations solve the same matrix with
+the drift terms moved to the right-hand side. The closure rows are
+redundant (rank 9 of 12 per leg) but consistent, so the least-squares
+solution is exact; the residuals are returned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ski_pin.mechanism import WORLD_ALIGNED, Mechanism
+
+
+def euler_rate_matrix(angles: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``E (N, 3, 3)`` with omega_world = E @ [alpha, beta, gamma]_dot (XYZ)."""
+    a, b = angles[:, 0], angles[:, 1]
+    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
+    E = np.zeros((angles.shape[0], 3, 3))
+    E[:, 0, 0] = 1.0
+    E[:, 1, 1], E[:, 2, 1] = ca, sa
+    E[:, 0, 2], E[:, 1, 2], E[:, 2, 2] = sb, -sa * cb, ca * cb
+    return E
+
+
+def euler_rate_matrix_dot(angles: NDArray[np.float64],
+                          rates: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Time derivative of :func:`euler_rate_matrix` ``(N, 3, 3)``."""
+    a, b = angles[:, 0], angles[:, 1]
+    ad, bd = rates[:, 0], rates[:, 1]
+    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
+    Ed = np.zeros((angles.shape[0], 3, 3))
+    Ed[:, 1, 1], Ed[:, 2, 1] = -sa * ad, ca * ad
+    Ed[:, 0, 2] = cb * bd
+    Ed[:, 1, 2] = -ca * cb * ad + sa * sb * bd
+    Ed[:, 2, 2] = -sa * cb * ad - ca * sb * bd
+    return Ed
+
+
+def plate_spatial_targets(pose, twist, accel) -> tuple[NDArray[np.float64], ...]:
+    """World linear/angular velocity and acceleration of E from pose derivatives.
+
+    Returns ``(vel (N, 6), acc (N, 6))`` as [linear; angular]; the linear
+    acceleration is the classical one (second derivative of the position).
+    """
+    ang, rate, racc = pose[:, 3:], twist[:, 3:], accel[:, 3:]
+    E = euler_rate_matrix(ang)
+    Ed = euler_rate_matrix_dot(ang, rate)
+    omega = np.einsum("nij,nj->ni", E, rate)
+    omega_dot = np.einsum("nij,nj->ni", E, racc) + np.einsum("nij,nj->ni", Ed, rate)
+    return (np.hstack([twist[:, :3], omega]), np.hstack([accel[:, :3], omega_dot]))
+
+
+@dataclass(frozen=True)
+class KinematicState:
+    """Joint-space state of a closed chain along samples.
+
+    Attributes
+    ----------
+    q, v, a
+        ``(N, nq)``, ``(N, nv)``, ``(N, nv)`` joint positions [m, rad],
+        velocities [m/s, rad/s], accelerations [m/s^2, rad/s^2].
+    actuators, actuator_velocities, actuator_accelerations
+        ``(N, 6)`` in order L1, L2, L3, L4, pitch, steer.
+    closure_position_error, closure_velocity_error, closure_acceleration_error
+        ``(N,)`` max-abs of ``log6``, ``J v`` and ``J a + Jdot v`` per sample.
+    time
+        ``(N,)`` [s] or ``None``.
+    """
+
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+    actuators: NDArray[np.float64]
+    actuator_velocities: NDArray[np.float64]
+    actuator_accelerations: NDArray[np.float64]
+    closure_position_error: NDArray[np.float64]
+    closure_velocity_error: NDArray[np.float64]
+    closure_acceleration_error: NDArray[np.float64]
+    time: NDArray[np.float64] | None = None
+
+    @property
+    def max_closure_error(self) -> float:
+        """Largest closure error of any kind over all samples."""
+        return float(max(self.closure_position_error.max(),
+                         self.closure_velocity_error.max(),
+                         self.closure_acceleration_error.max()))
+
+
+def solve_state(mech: Mechanism, q: NDArray[np.float64], plate_frame: str,
+                plate_vel: NDArray[np.float64], plate_acc: NDArray[np.float64],
+                time: NDArray[np.float64] | None = None) -> KinematicState:
+    """Velocities and accelerations of a closed chain from its plate motion.
+
+    Parameters
+    ----------
+    mech
+        The mechanism.
+    q
+        ``(N, nq)`` closed configurations.
+    plate_frame
+        The end-effector frame whose motion is prescribed.
+    plate_vel, plate_acc
+        ``(N, 6)`` world [linear; angular] velocity and classical acceleration.
+    """
+    model, data = mech.model, mech.data
+    fid = mech.frame_id(plate_frame)
+    n, nv = q.shape[0], model.nv
+    nc = mech.n_closure_rows
+    A = np.zeros((n, nc + 6, nv))
+    pos_err = np.zeros(n)
+    for i in range(n):
+        Jc, _ = mech._closure_jacobian(q[i])  # also computes joint Jacobians
+        pin.updateFramePlacement(model, data, fid)
+        A[i, :nc] = Jc
+        A[i, nc:] = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
+        pos_err[i] = np.max(np.abs(mech.closure_residual(q[i])))
+    rhs_v = np.zeros((n, nc + 6))
+    rhs_v[:, nc:] = plate_vel
+    v = _lstsq_batch(A, rhs_v)
+    rhs_a = np.zeros((n, nc + 6))
+    drift = np.zeros((n, nc))
+    for i in range(n):
+        drift[i] = mech.closure_drift(q[i], v[i])  # also runs FK with (q, v, 0)
+        bias = pin.getFrameClassicalAcceleration(model, data, fid, WORLD_ALIGNED)
+        rhs_a[i, :nc] = -drift[i]
+        rhs_a[i, nc:] = plate_acc[i] - bias.vector
+    a = _lstsq_batch(A, rhs_a)
+    Jc = A[:, :nc]
+    vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1)
+    acc_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1)
+    act_v = mech.actuated_v
+    return KinematicState(q, v, a, q[:, mech.actuated_q], v[:, act_v], a[:, act_v],
+                          pos_err, vel_err, acc_err, time)
+
+
+def _lstsq_batch(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Minimum-norm least squares per sample via the pseudo-inverse (batched)."""
+    return np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), b)
+
+
+@dataclass(frozen=True)
+class BodyKinematics:
+    """World-frame motion of one body's centre of mass along samples.
+
+    Attributes
+    ----------
+    position, velocity, acceleration
+        ``(N, 3)`` of the CoM [m, m/s, m/s^2] (acceleration is classical).
+    angular_velocity, angular_acceleration
+        ``(N, 3)`` [rad/s, rad/s^2].
+    """
+
+    position: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    acceleration: NDArray[np.float64]
+    angular_velocity: NDArray[np.float64]
+    angular_acceleration: NDArray[np.float64]
+
+
+def body_joints(mech: Mechanism) -> dict[str, int]:
+    """Body (link) name -> id of the joint that moves it, for every moving body."""
+    model = mech.model
+    out = {}
+    for f in model.frames:
+        if f.type != pin.FrameType.BODY or f.parentJoint == 0:
+            continue
+        parent = model.frames[f.parentFrame]
+        if parent.type == pin.FrameType.JOINT and model.inertias[f.parentJoint].mass > 0:
+            out[f.name] = int(f.parentJoint)
+    return out
+
+
+def body_kinematics(mech: Mechanism, state: KinematicState) -> dict[str, BodyKinematics]:
+    """CoM velocities and accelerations of every body (seed eqs. 12-19, general)."""
+    model, data = mech.model, mech.data
+    bodies = body_joints(mech)
+    n = state.q.shape[0]
+    buf = {name: np.zeros((5, n, 3)) for name in bodies}
+    for i in range(n):
+        pin.forwardKinematics(model, data, state.q[i], state.v[i], state.a[i])
+        for name, j in bodies.items():
+            com = model.inertias[j].lever
+            M = data.oMi[j]
+            vj, aj = data.v[j], data.a[j]
+            v_c = vj.linear + np.cross(vj.angular, com)
+            a_c = aj.linear + np.cross(aj.angular, com) + np.cross(vj.angular, v_c)
+            R = M.rotation
+            b = buf[name]
+            b[0, i] = M.act(com)
+            b[1, i] = R @ v_c
+            b[2, i] = R @ a_c
+            b[3, i] = R @ vj.angular
+            b[4, i] = R @ aj.angular
+    return {name: BodyKinematics(*b) for name, b in buf.items()}

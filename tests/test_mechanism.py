@@ -1,0 +1,88 @@
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ski_pin import ConvergenceError, Mechanism, SingularConfigurationError
+from ski_pin.urdf import default_urdf_dir
+
+import problems
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_closure_jacobian_matches_finite_differences(side):
+    leg = problems.leg(side)
+    rng = np.random.default_rng(11)
+    eps = 1e-6
+    for pose in problems.poses(side, 5):
+        q = leg.closed_configuration(pose)
+        J = leg.closure_jacobian(q)
+        # At a closed configuration log6 = 0, so d log6/dt equals the relative twist.
+        for _ in range(3):
+            dq = rng.standard_normal(leg.model.nv)
+            fd = (leg.closure_residual(pin.integrate(leg.model, q, eps * dq))
+                  - leg.closure_residual(pin.integrate(leg.model, q, -eps * dq))) / (2 * eps)
+            np.testing.assert_allclose(J @ dq, fd, atol=1e-8)
+
+
+def test_closure_jacobian_spans_pinocchio_constraint_jacobian():
+    # Independent route: pinocchio's own RigidConstraintModel Jacobian.
+    leg = problems.leg("left")
+    for pose in problems.poses("left", 5):
+        q = leg.closed_configuration(pose)
+        ours = leg.closure_jacobian(q)
+        data = leg.model.createData()
+        pin.computeJointJacobians(leg.model, data, q)
+        blocks = []
+        for cm in leg.constraint_models:
+            cd = cm.createData()
+            cm.calc(leg.model, data, cd)
+            blocks.append(pin.getConstraintJacobian(leg.model, data, cm, cd))
+        theirs = np.vstack(blocks)
+        # Same rows up to a sign convention: closed configuration, c1 == c2.
+        sign = np.sign(np.sum(ours * theirs))
+        np.testing.assert_allclose(ours, sign * theirs, atol=1e-12)
+
+
+def test_closure_drift_matches_derivative_of_jacobian():
+    leg = problems.leg("left")
+    rng = np.random.default_rng(5)
+    eps = 1e-6
+    for pose in problems.poses("left", 5):
+        q = leg.closed_configuration(pose)
+        v = rng.standard_normal(leg.model.nv)
+        fd = (leg.closure_jacobian(pin.integrate(leg.model, q, eps * v))
+              - leg.closure_jacobian(pin.integrate(leg.model, q, -eps * v))) @ v / (2 * eps)
+        np.testing.assert_allclose(leg.closure_drift(q, v), fd, atol=1e-7)
+
+
+def test_numeric_closure_recovers_the_closed_form():
+    leg = problems.leg("left")
+    rng = np.random.default_rng(2)
+    for pose in problems.poses("left", 20):
+        q_ref = leg.closed_configuration(pose)
+        guess = q_ref.copy()
+        guess[leg.passive_q] += rng.uniform(-0.05, 0.05, leg.passive_q.size)
+        q = leg.close_loops(guess, q_ref[leg.actuated_q])
+        assert np.max(np.abs(leg.closure_residual(q))) < 1e-12
+        np.testing.assert_allclose(q, q_ref, atol=1e-10)
+
+
+def test_close_loops_reports_failure_and_singularity():
+    leg = problems.leg("left")
+    q = leg.closed_configuration(problems.poses("left", 1)[0])
+    with pytest.raises(ConvergenceError, match="loop closure did not converge"):
+        leg.close_loops(q + 0.3, max_iter=2)
+    # Rods exactly vertical: slider spread L1 - L3 = 2b. Singular.
+    q_vert = leg.neutral()
+    b = leg.params.geometry.platform_half_size
+    q_vert[[leg.q_index(n) for n in ("L1", "L3", "L2", "pulley")]] = [b, -b, 1.0, 0.3]
+    with pytest.raises(SingularConfigurationError, match="singular configuration"):
+        leg.close_loops(q_vert)
+
+
+def test_generic_mechanism_loads_from_files():
+    mech = Mechanism.from_files(default_urdf_dir() / "left_leg.urdf")
+    leg = problems.leg("left")
+    assert mech.joint_names == leg.joint_names
+    q = leg.closed_configuration(problems.poses("left", 1)[0])
+    np.testing.assert_allclose(mech.closure_jacobian(q), leg.closure_jacobian(q), atol=0)

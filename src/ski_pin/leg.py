@@ -14,7 +14,11 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.exceptions import StrokeLimitError, UnreachablePoseError
+from ski_pin.exceptions import (
+    SingularConfigurationError,
+    StrokeLimitError,
+    UnreachablePoseError,
+)
 from ski_pin.kinematics import (
     BodyKinematics,
     KinematicState,
@@ -207,7 +211,8 @@ class Leg(Mechanism):
         """
         act = np.asarray(actuators, dtype=float)
         if act.shape != (6,) or not np.all(np.isfinite(act)):
-            raise ValueError(f"actuators must be 6 finite numbers, got {actuators!r}")
+            raise ValueError(f"actuators must be 6 finite numbers (not finite or wrong "
+                             f"shape): {actuators!r}")
         self.check_strokes(act[None, :])
         if pose_guess is None:
             pose_guess = self._pose_guess(act)
@@ -220,6 +225,10 @@ class Leg(Mechanism):
         L1, L2, L3, L4, be, ga = act
         x_p = 0.5 * (L1 + L3)
         w = 0.5 * (L1 - L3) - g.platform_half_size
+        if abs(w) < 1e-9:
+            raise SingularConfigurationError(
+                f"{self.side} leg: slider spread L1 - L3 = {L1 - L3:.6g} m = 2b puts "
+                "both PRU rods vertical (singular)")
         if not 0.0 < w < g.rod_length:
             raise UnreachablePoseError(
                 "PRU rods", 0, None,

@@ -288,6 +288,7 @@ class Mechanism:
                     f"actuators must be finite, shape ({len(self.actuated_joints)},)")
             q[self.actuated_q] = act
         residual = np.inf
+        worst_conditioning = np.inf
         for it in range(max_iter + 1):
             r = self.closure_residual(q)
             residual = float(np.max(np.abs(r)))
@@ -303,7 +304,8 @@ class Mechanism:
                 return q
             if it == max_iter:
                 break
-            dq_p, *_ = np.linalg.lstsq(Jr, -r, rcond=None)
+            dq_p, _, _, sv = np.linalg.lstsq(Jr, -r, rcond=None)
+            worst_conditioning = min(worst_conditioning, sv[-1] / sv[0])
             # Trust region: no passive step longer than 0.2 (m or rad).
             step = np.max(np.abs(dq_p))
             if step > 0.2:
@@ -311,6 +313,11 @@ class Mechanism:
             dv = np.zeros(model.nv)
             dv[self.passive_v] = dq_p
             q = pin.integrate(model, q, dv)
+        if worst_conditioning < singular_tol:
+            raise SingularConfigurationError(
+                f"{self.source}: loop closure did not converge (residual "
+                f"{residual:.2e}) and passed a singular configuration, "
+                f"sigma_min/sigma_max = {worst_conditioning:.2e} < {singular_tol:.1e}")
         raise ConvergenceError("loop closure", max_iter, residual, tol)
 
     def _check_singular(self, J_passive: NDArray[np.float64], tol: float,

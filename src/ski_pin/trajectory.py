@@ -197,8 +197,9 @@ class Trajectory:
         if period <= 0:
             raise ValueError("a delayed copy needs at least two samples")
         shifted = (self.time - self.time[0] - delay) % period + self.time[0]
-        idx = np.searchsorted(self.time, shifted)
-        idx = np.clip(idx, 0, len(self) - 1)
+        hi = np.clip(np.searchsorted(self.time, shifted), 1, len(self) - 1)
+        nearer_lo = (shifted - self.time[hi - 1]) < (self.time[hi] - shifted)
+        idx = np.where(nearer_lo, hi - 1, hi)
         if not np.allclose(self.time[idx], shifted, atol=1e-9 * max(1.0, period)):
             raise ValueError(f"delay {delay} s is not a whole number of samples")
         moved = Trajectory(self.time, self.pose[idx], self.twist[idx], self.accel[idx],

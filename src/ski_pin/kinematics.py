@@ -123,22 +123,24 @@ def solve_state(mech: Mechanism, q: NDArray[np.float64], plate_frame: str,
     A = np.zeros((n, nc + 6, nv))
     pos_err = np.zeros(n)
     for i in range(n):
-        Jc, _ = mech._closure_jacobian(q[i])  # also computes joint Jacobians
-        pin.updateFramePlacement(model, data, fid)
+        Jc, rel = mech._closure_pass(q[i])  # joint Jacobians are now in data
         A[i, :nc] = Jc
         A[i, nc:] = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
-        pos_err[i] = np.max(np.abs(mech.closure_residual(q[i])))
+        pos_err[i] = max(np.max(np.abs(pin.log6(M).vector)) for M in rel)
+    rows = _independent_rows(A, nc)
     rhs_v = np.zeros((n, nc + 6))
     rhs_v[:, nc:] = plate_vel
-    v = _lstsq_batch(A, rhs_v)
+    v = _solve_rows(A, rhs_v, rows)
     rhs_a = np.zeros((n, nc + 6))
     drift = np.zeros((n, nc))
+    zero = np.zeros(nv)
     for i in range(n):
-        drift[i] = mech.closure_drift(q[i], v[i])  # also runs FK with (q, v, 0)
+        pin.forwardKinematics(model, data, q[i], v[i], zero)
+        drift[i] = mech._drift_from_data()
         bias = pin.getFrameClassicalAcceleration(model, data, fid, WORLD_ALIGNED)
-        rhs_a[i, :nc] = -drift[i]
         rhs_a[i, nc:] = plate_acc[i] - bias.vector
-    a = _lstsq_batch(A, rhs_a)
+    rhs_a[:, :nc] = -drift
+    a = _solve_rows(A, rhs_a, rows)
     Jc = A[:, :nc]
     vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1)
     acc_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1)
@@ -147,9 +149,43 @@ def solve_state(mech: Mechanism, q: NDArray[np.float64], plate_frame: str,
                           pos_err, vel_err, acc_err, time)
 
 
-def _lstsq_batch(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Minimum-norm least squares per sample via the pseudo-inverse (batched)."""
-    return np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), b)
+def _independent_rows(A: NDArray[np.float64], nc: int) -> NDArray[np.intp]:
+    """Closure rows independent at the first sample, plus the plate rows.
+
+    The redundancy of the closures is structural, so the same rows serve the
+    whole trajectory; :func:`_solve_rows` checks every sample and falls back
+    to the pseudo-inverse where they do not.
+    """
+    from scipy.linalg import qr
+
+    _, R, piv = qr(A[0, :nc].T, pivoting=True, mode="economic")
+    d = np.abs(np.diag(R))
+    rank = int(np.sum(d > 1e-9 * d[0]))
+    return np.concatenate([np.sort(piv[:rank]), np.arange(nc, A.shape[1])])
+
+
+def _solve_rows(A: NDArray[np.float64], b: NDArray[np.float64],
+                rows: NDArray[np.intp]) -> NDArray[np.float64]:
+    """Solve the consistent, over-determined systems ``A x = b`` per sample.
+
+    Uses the square system of the independent ``rows``; any sample where it is
+    ill-conditioned or leaves a residual on the full system is solved again
+    by minimum-norm least squares.
+    """
+    n = A.shape[0]
+    As, bs = A[:, rows], b[:, rows]
+    x = np.zeros((n, A.shape[2]))
+    ok = np.zeros(n, dtype=bool)
+    if As.shape[1] == As.shape[2]:
+        ok = np.linalg.cond(As) < 1e10
+        if np.any(ok):
+            x[ok] = np.linalg.solve(As[ok], bs[ok][..., None])[..., 0]
+        res = np.max(np.abs(np.einsum("nij,nj->ni", A, x) - b), axis=1)
+        ok &= res <= 1e-9 * (1.0 + np.max(np.abs(b), axis=1))
+    redo = ~ok
+    if np.any(redo):
+        x[redo] = np.einsum("nij,nj->ni", np.linalg.pinv(A[redo], rcond=1e-10), b[redo])
+    return x
 
 
 @dataclass(frozen=True)

@@ -55,6 +55,8 @@ class Closure:
         Joint ids the frames are attached to.
     parent_placement, child_placement
         Frame placements in their joints' frames.
+    parent_frame_id, child_frame_id
+        Frame ids in the model.
     """
 
     name: str
@@ -64,6 +66,8 @@ class Closure:
     child_joint: int
     parent_placement: pin.SE3
     child_placement: pin.SE3
+    parent_frame_id: int
+    child_frame_id: int
 
 
 class Mechanism:
@@ -146,7 +150,8 @@ class Mechanism:
         f1, f2 = (self.frame(entry["parent_frame"]), self.frame(entry["child_frame"]))
         return Closure(entry["name"], entry["parent_frame"], entry["child_frame"],
                        f1.parentJoint, f2.parentJoint, f1.placement.copy(),
-                       f2.placement.copy())
+                       f2.placement.copy(), self.frame_id(entry["parent_frame"]),
+                       self.frame_id(entry["child_frame"]))
 
     # ------------------------------------------------------------------ naming
     def frame(self, name: str) -> pin.Frame:
@@ -186,19 +191,31 @@ class Mechanism:
         return 6 * len(self.closures)
 
     # ----------------------------------------------------------------- closure
-    def _placements(self, q: NDArray[np.float64]) -> list[tuple[pin.SE3, pin.SE3]]:
-        pin.forwardKinematics(self.model, self.data, q)
-        out = []
+    def _closure_pass(self, q: NDArray[np.float64], jacobian: bool = True):
+        """Closure placements (and Jacobian) in one forward-kinematics pass.
+
+        Returns ``(J or None, [c1Mc2 per closure])``.
+        """
+        model, data = self.model, self.data
+        if jacobian:
+            pin.computeJointJacobians(model, data, q)
+        else:
+            pin.forwardKinematics(model, data, q)
+        blocks, rel = [], []
         for c in self.closures:
-            o1 = self.data.oMi[c.parent_joint] * c.parent_placement
-            o2 = self.data.oMi[c.child_joint] * c.child_placement
-            out.append((o1, o2))
-        return out
+            o1 = pin.updateFramePlacement(model, data, c.parent_frame_id)
+            o2 = pin.updateFramePlacement(model, data, c.child_frame_id)
+            c1Mc2 = o1.actInv(o2)
+            rel.append(c1Mc2)
+            if jacobian:
+                J1 = pin.getFrameJacobian(model, data, c.parent_frame_id, LOCAL)
+                J2 = pin.getFrameJacobian(model, data, c.child_frame_id, LOCAL)
+                blocks.append(c1Mc2.toActionMatrix() @ J2 - J1)
+        return (np.vstack(blocks) if jacobian else None), rel
 
     def closure_residual(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Stacked ``log6(c1Mc2)`` of every weld ``(6 n_closures,)`` [m, rad]."""
-        return np.concatenate([pin.log6(o1.actInv(o2)).vector
-                               for o1, o2 in self._placements(q)])
+        return np.concatenate([pin.log6(M).vector for M in self._closure_pass(q, False)[1]])
 
     def closure_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Velocity Jacobian of the relative twists ``(6 n_closures, nv)``.
@@ -206,23 +223,7 @@ class Mechanism:
         Row block k is ``c1Xc2 J_c2 - J_c1`` (LOCAL frame Jacobians): the twist
         of c2 relative to c1 in c1 axes. Computes forward kinematics.
         """
-        return self._closure_jacobian(q)[0]
-
-    def _closure_jacobian(self, q):
-        model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, q)
-        blocks, rel = [], []
-        for c in self.closures:
-            o1 = data.oMi[c.parent_joint] * c.parent_placement
-            o2 = data.oMi[c.child_joint] * c.child_placement
-            J1 = c.parent_placement.toActionMatrixInverse() @ pin.getJointJacobian(
-                model, data, c.parent_joint, LOCAL)
-            J2 = c.child_placement.toActionMatrixInverse() @ pin.getJointJacobian(
-                model, data, c.child_joint, LOCAL)
-            c1Mc2 = o1.actInv(o2)
-            blocks.append(c1Mc2.toActionMatrix() @ J2 - J1)
-            rel.append(c1Mc2)
-        return np.vstack(blocks), rel
+        return self._closure_pass(q)[0]
 
     def closure_drift(self, q: NDArray[np.float64],
                       v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -232,22 +233,24 @@ class Mechanism:
         acceleration, so ``J a + closure_drift(q, v)`` is the time derivative
         of the relative twist ``J v`` (valid at any configuration).
         """
+        pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.model.nv))
+        return self._drift_from_data()
+
+    def _drift_from_data(self) -> NDArray[np.float64]:
+        # Needs forwardKinematics(q, v, 0) in self.data.
         model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
         out = []
         for c in self.closures:
-            X1, X2 = c.parent_placement, c.child_placement
-            v1 = X1.actInv(data.v[c.parent_joint])
-            v2 = X2.actInv(data.v[c.child_joint])
-            a1 = X1.actInv(data.a[c.parent_joint])
-            a2 = X2.actInv(data.a[c.child_joint])
-            o1 = data.oMi[c.parent_joint] * X1
-            o2 = data.oMi[c.child_joint] * X2
+            o1 = pin.updateFramePlacement(model, data, c.parent_frame_id)
+            o2 = pin.updateFramePlacement(model, data, c.child_frame_id)
+            v1 = pin.getFrameVelocity(model, data, c.parent_frame_id, LOCAL)
+            v2 = pin.getFrameVelocity(model, data, c.child_frame_id, LOCAL)
+            a1 = pin.getFrameAcceleration(model, data, c.parent_frame_id, LOCAL)
+            a2 = pin.getFrameAcceleration(model, data, c.child_frame_id, LOCAL)
             c1Mc2 = o1.actInv(o2)
             # d/dt (c1Xc2 v2 - v1) = c1Xc2 (a2 + v_rel_c2 x v2) - a1,
             # with v_rel_c2 = v2 - c2Xc1 v1; v_rel_c2 x v2 = -(c2Xc1 v1) x v2.
-            v1_in_2 = c1Mc2.actInv(v1)
-            term = a2 - v1_in_2.cross(v2)
+            term = a2 - c1Mc2.actInv(v1).cross(v2)
             out.append((c1Mc2.act(term) - a1).vector)
         return np.concatenate(out)
 
@@ -290,9 +293,9 @@ class Mechanism:
         residual = np.inf
         worst_conditioning = np.inf
         for it in range(max_iter + 1):
-            r = self.closure_residual(q)
+            Jv, rel = self._closure_pass(q)
+            r = np.concatenate([pin.log6(M).vector for M in rel])
             residual = float(np.max(np.abs(r)))
-            Jv, rel = self._closure_jacobian(q)
             # d log6(M) = Jlog6(M) * (twist of c2 relative to c1, in c2 axes)
             blocks = []
             for k, M in enumerate(rel):

@@ -11,6 +11,7 @@ from ski_pin.exceptions import (
 )
 from ski_pin.leg import Leg
 from ski_pin.machine import SkiSimulator
+from ski_pin.trajectory import Load, Trajectory
 from ski_pin.mechanism import Mechanism
 from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
 
@@ -20,6 +21,7 @@ __all__ = [
     "ACTUATOR_NAMES",
     "ConvergenceError",
     "Leg",
+    "Load",
     "Mechanism",
     "MechanismParameters",
     "ParameterError",
@@ -27,6 +29,7 @@ __all__ = [
     "SkiPinError",
     "SkiSimulator",
     "StrokeLimitError",
+    "Trajectory",
     "TrajectoryFormatError",
     "UnreachablePoseError",
     "__version__",

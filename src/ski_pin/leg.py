@@ -14,6 +14,15 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ski_pin.dynamics import (
+    FULL,
+    ActuatorInput,
+    InverseDynamicsResult,
+    SimulationResult,
+    Terms,
+    inverse_dynamics,
+    simulate,
+)
 from ski_pin.exceptions import (
     SingularConfigurationError,
     StrokeLimitError,
@@ -28,7 +37,7 @@ from ski_pin.kinematics import (
 )
 from ski_pin.mechanism import Mechanism, placement_from_pose, pose_from_placement
 from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
-from ski_pin.trajectory import MIRROR, Trajectory, as_trajectory
+from ski_pin.trajectory import MIRROR, Load, Trajectory, as_trajectory
 from ski_pin.urdf import PLATE_FRAME, PLATFORM_FRAME, SIDES, side_spec, sidecar_text, urdf_text
 
 
@@ -64,11 +73,14 @@ class Leg(Mechanism):
     side : str
     """
 
-    def __init__(self, side: str = "left", params: MechanismParameters | None = None):
+    def __init__(self, side: str = "left", params: MechanismParameters | None = None,
+                 gravity: float | None = None):
         if side not in SIDES:
             raise ValueError(f"unknown side {side!r}; expected one of {SIDES}")
         self.side = side
         self.params = MechanismParameters.default() if params is None else params
+        if gravity is not None:
+            self.params = self.params.replace(gravity=float(gravity))
         spec = side_spec(self.params, side)
         super().__init__(urdf_text(spec), json.loads(sidecar_text(spec, spec.name)),
                          gravity=self.params.gravity, source=f"{side} leg")
@@ -274,6 +286,72 @@ class Leg(Mechanism):
         state = pose if isinstance(pose, KinematicState) else self.kinematic_state(
             pose, twist, accel)
         return body_kinematics(self, state)
+
+    # -------------------------------------------------------------- dynamics
+    def inverse_dynamics(self, trajectory: Trajectory | ArrayLike,
+                         twist: ArrayLike | None = None, accel: ArrayLike | None = None,
+                         load: Load | None = None, terms: Terms = FULL
+                         ) -> InverseDynamicsResult:
+        """Actuator forces and every joint's reaction wrench (rigid model).
+
+        Parameters
+        ----------
+        trajectory
+            A :class:`Trajectory`, or a pose ``(6,)``/``(N, 6)`` with
+            ``twist`` and ``accel`` (zero if omitted).
+        load
+            External load on the ski plate (frame E), or ``None``.
+        terms
+            Terms of the model to keep (see :class:`ski_pin.dynamics.Terms`).
+
+        Returns
+        -------
+        InverseDynamicsResult with ``actuator_forces (N, 6)`` [N, N m],
+        ``reactions`` by joint name and the minimum-norm closure multipliers.
+        """
+        traj = self._as_trajectory(trajectory, twist, accel)
+        state = self.kinematic_state(trajectory if isinstance(trajectory, Trajectory)
+                                     else traj)
+        return inverse_dynamics(self, state, self.plate_frame, traj.pose, load, terms)
+
+    def simulate(self, trajectory: Trajectory,
+                 actuator_input: ActuatorInput | NDArray[np.float64] | None = None,
+                 load: Load | None = None, **options) -> SimulationResult:
+        """Forward-simulate the leg from the trajectory's first state.
+
+        Parameters
+        ----------
+        trajectory
+            Gives the initial state and the step: its samples must be evenly
+            spaced; the simulation runs over its whole duration.
+        actuator_input
+            ``(N, 6)`` force schedule, a callable ``u(t, q, v)``, or ``None``
+            for the trajectory's own inverse-dynamics forces (open loop).
+        load
+            Load on the plate, sampled at the trajectory's times (held within
+            a step).
+        **options
+            Passed to :func:`ski_pin.dynamics.simulate` (Baumgarte gains,
+            ``mu``, ``progress``).
+        """
+        dt = np.diff(trajectory.time)
+        if not np.allclose(dt, dt[0], rtol=1e-9, atol=0):
+            raise ValueError("simulate needs evenly spaced trajectory samples")
+        state0 = self.kinematic_state(trajectory.pose[0], trajectory.twist[0],
+                                      trajectory.accel[0])
+        if actuator_input is None:
+            actuator_input = self.inverse_dynamics(trajectory, load=load).actuator_forces
+        load_fn = None
+        if load is not None:
+            f, m = load.samples(len(trajectory))
+            t0, h = trajectory.time[0], dt[0]
+
+            def load_fn(t, q):
+                k = min(int(round((t - t0) / h)), len(trajectory) - 1)
+                return np.concatenate([f[k], m[k]])
+        return simulate(self, state0.q[0], state0.v[0], actuator_input, float(dt[0]),
+                        len(trajectory) - 1, plate_frame=self.plate_frame, load_fn=load_fn,
+                        t0=float(trajectory.time[0]), **options)
 
     @staticmethod
     def _as_trajectory(pose, twist, accel) -> Trajectory:

@@ -6,9 +6,11 @@ import json
 
 import numpy as np
 
+from ski_pin.dynamics import FULL, InverseDynamicsResult, Terms
 from ski_pin.leg import Leg
 from ski_pin.mechanism import Mechanism
 from ski_pin.parameters import MechanismParameters
+from ski_pin.trajectory import Load, Trajectory
 from ski_pin.urdf import machine_spec, sidecar_text, urdf_text
 
 
@@ -45,6 +47,23 @@ class SkiSimulator:
                                        gravity=self.params.gravity,
                                        source="ski simulator")
         return self._combined
+
+    def inverse_dynamics(self, left: Trajectory, right: Trajectory,
+                         loads: tuple[Load | None, Load | None] | None = None,
+                         terms: Terms = FULL) -> dict[str, InverseDynamicsResult]:
+        """Both legs' inverse dynamics: ``{"left": ..., "right": ...}``.
+
+        Parameters
+        ----------
+        left, right
+            Each leg's ski-plate trajectory (world frame), e.g.
+            ``Trajectory.paper(side="right")``.
+        loads
+            ``(left_load, right_load)``; ``None`` for no load.
+        """
+        loads = (None, None) if loads is None else loads
+        return {leg.side: leg.inverse_dynamics(traj, load=load, terms=terms)
+                for leg, traj, load in zip(self.legs, (left, right), loads)}
 
     def closed_configuration(self, pose_left, pose_right) -> "np.ndarray":
         """Configuration ``(30,)`` of :meth:`combined` for one pose per leg.

@@ -267,7 +267,9 @@ class MechanismParameters:
     members: tuple[MemberSection, ...]
 
     def __post_init__(self) -> None:
-        _positive("environment.gravity", self.gravity)
+        if not (math.isfinite(self.gravity) and self.gravity >= 0.0):
+            raise ParameterError("environment.gravity", self.gravity,
+                                 "must be a finite number >= 0 (it acts along -z)")
         names = tuple(b.name for b in self.bodies)
         if sorted(names) != sorted(BODY_NAMES):
             missing = sorted(set(BODY_NAMES) - set(names))

@@ -299,3 +299,90 @@ def as_trajectory(pose: ArrayLike, twist: ArrayLike | None = None,
     tw = z if twist is None else np.atleast_2d(np.asarray(twist, dtype=float))
     ac = z if accel is None else np.atleast_2d(np.asarray(accel, dtype=float))
     return Trajectory(np.arange(p.shape[0], dtype=float), p, tw, ac, name="poses")
+
+
+@dataclass(frozen=True)
+class Load:
+    """External force-moment pair on the ski plate, at frame E, per sample.
+
+    The seed's section 3 assumption (ii): external loads reduce to a force and
+    a moment through the plate's centre. Both are in world axes; the moment
+    is about E.
+
+    Attributes
+    ----------
+    force_world
+        ``(N, 3)`` or ``(3,)`` [N] (a ``(3,)`` value holds for every sample).
+    moment_world
+        ``(N, 3)`` or ``(3,)`` [N m] about E; zero if omitted.
+    """
+
+    force_world: NDArray[np.float64]
+    moment_world: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        f = np.atleast_2d(np.asarray(self.force_world, dtype=float))
+        m = (np.zeros_like(f) if self.moment_world is None
+             else np.atleast_2d(np.asarray(self.moment_world, dtype=float)))
+        for name, arr in (("force_world", f), ("moment_world", m)):
+            if arr.ndim != 2 or arr.shape[1] != 3:
+                raise ValueError(f"{name} must have shape (3,) or (N, 3), got {arr.shape}")
+            bad = ~np.isfinite(arr).all(axis=1)
+            if np.any(bad):
+                raise ValueError(f"{name} is not finite at sample {int(np.argmax(bad))}")
+        if f.shape[0] != m.shape[0] and 1 not in (f.shape[0], m.shape[0]):
+            raise ValueError(f"force_world has {f.shape[0]} samples but moment_world "
+                             f"has {m.shape[0]}")
+        object.__setattr__(self, "force_world", f)
+        object.__setattr__(self, "moment_world", m)
+
+    def samples(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Force and moment broadcast to ``(n, 3)`` each; checks the count."""
+        out = []
+        for name, arr in (("force_world", self.force_world),
+                          ("moment_world", self.moment_world)):
+            assert arr is not None
+            if arr.shape[0] not in (1, n):
+                raise ValueError(f"load {name} has {arr.shape[0]} samples, the "
+                                 f"trajectory has {n}")
+            out.append(np.broadcast_to(arr, (n, 3)))
+        return out[0], out[1]
+
+    @classmethod
+    def in_plate_frame(cls, force_plate: ArrayLike, moment_plate: ArrayLike,
+                       trajectory: Trajectory) -> Load:
+        """A load given in the ski-plate frame E, rotated to world by the poses."""
+        from scipy.spatial.transform import Rotation
+
+        R = Rotation.from_euler("XYZ", trajectory.pose[:, 3:]).as_matrix()
+        n = len(trajectory)
+        f = np.broadcast_to(np.asarray(force_plate, dtype=float), (n, 3))
+        m = np.broadcast_to(np.asarray(moment_plate, dtype=float), (n, 3))
+        return cls(np.einsum("nij,nj->ni", R, f), np.einsum("nij,nj->ni", R, m))
+
+    @classmethod
+    def carving_skier(cls, trajectory: Trajectory, gravity: float = 9.81,
+                      skier_mass: float = 80.0, lateral_peak: float = 4.0,
+                      period: float = CARVING_PERIOD) -> Load:
+        """The skier load of MECHANISM.md section 6, per ski.
+
+        Half of an 80 kg skier per ski: ``F = (0, -40 a_lat, -40 g)`` in world,
+        ``a_lat = 4 m/s^2 sin(2 pi t / T)``, and a moment
+        ``F_z 0.05 sin(4 pi t / T)`` about the ski's own y axis (the fore-aft
+        centre of pressure), for either leg's trajectory.
+        """
+        from scipy.spatial.transform import Rotation
+
+        t = trajectory.time
+        half = 0.5 * skier_mass
+        a_lat = lateral_peak * np.sin(2 * np.pi * t / period)
+        f = np.column_stack([np.zeros_like(t), -half * a_lat, -half * gravity * np.ones_like(t)])
+        my = f[:, 2] * 0.05 * np.sin(4 * np.pi * t / period)
+        y_axis = Rotation.from_euler("XYZ", trajectory.pose[:, 3:]).as_matrix()[:, :, 1]
+        return cls(f, my[:, None] * y_axis)
+
+    def power(self, plate_velocity_world: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Power ``F . v_E + M . omega`` [W] for plate velocities ``(N, 6)``."""
+        f, m = self.samples(plate_velocity_world.shape[0])
+        return np.sum(f * plate_velocity_world[:, :3], axis=1) + np.sum(
+            m * plate_velocity_world[:, 3:], axis=1)

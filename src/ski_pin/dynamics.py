@@ -1,0 +1,561 @@
+"""Rigid closed-chain dynamics: actuator forces, joint reactions, simulation.
+
+Inverse dynamics
+----------------
+Pinocchio's RNEA on the spanning tree gives ``tau = M a + h - J_E^T w`` (w
+the plate load). The closed chain satisfies ``tau = S u + J^T lambda`` with
+``J`` the closure Jacobian (see :mod:`ski_pin.mechanism`), so ``[S, J^T]
+[u; lambda] = tau``. The actuator forces ``u`` are unique; ``lambda`` is not
+(3 redundant closure rows per leg) and the minimum-norm one is returned,
+labelled ``reaction_split = "min_norm"``.
+
+Reactions
+---------
+A second RNEA with the closure wrenches applied as external forces gives,
+in ``data.f[i]``, the wrench that the parent body exerts on the child body
+through joint i, at the joint frame. For an actuated joint its component
+along the joint axis is the actuator force.
+
+Term ablation
+-------------
+:class:`Terms` switches terms off in the same computation: velocity products
+(Coriolis, gyroscopic), the rotational inertia of the end-effector subsystem
+(platform, pitch yoke, ski plate), or all inertia (quasi-static).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ski_pin.kinematics import KinematicState, plate_spatial_targets
+from ski_pin.mechanism import WORLD_ALIGNED, Mechanism
+from ski_pin.trajectory import Load, Trajectory
+
+#: Bodies of the seed's end-effector subsystem (ablation switch b).
+END_EFFECTOR_BODIES: tuple[str, ...] = ("platform", "pitch_yoke", "ski_plate")
+
+
+@dataclass(frozen=True)
+class Terms:
+    """Which terms of the exact model to keep (all True = the full model).
+
+    Attributes
+    ----------
+    velocity_products
+        Coriolis, centrifugal and gyroscopic terms (v-dependent part of h).
+    end_effector_rotational_inertia
+        ``I w_dot + w x I w`` of the end-effector bodies (their mass stays).
+    inertia
+        All inertial terms; False is the quasi-static model (gravity + load).
+    """
+
+    velocity_products: bool = True
+    end_effector_rotational_inertia: bool = True
+    inertia: bool = True
+
+    @property
+    def label(self) -> str:
+        """Short name of the variant."""
+        if not self.inertia:
+            return "quasi_static"
+        off = []
+        if not self.velocity_products:
+            off.append("no_velocity_products")
+        if not self.end_effector_rotational_inertia:
+            off.append("no_end_effector_rotation")
+        return "+".join(off) or "full"
+
+
+FULL = Terms()
+
+
+@dataclass(frozen=True)
+class JointReaction:
+    """Wrench that the parent side exerts on the child side of one joint.
+
+    Attributes
+    ----------
+    name
+        Joint (or closure) name.
+    joint
+        ``(N, 6)`` [force; moment] in the joint frame, moment about its origin
+        [N, N m].
+    world
+        ``(N, 6)`` the same wrench in world axes, moment still about the joint
+        frame origin.
+    """
+
+    name: str
+    joint: NDArray[np.float64]
+    world: NDArray[np.float64]
+
+    @property
+    def force_world(self) -> NDArray[np.float64]:
+        """``(N, 3)`` [N]."""
+        return self.world[:, :3]
+
+    @property
+    def moment_world(self) -> NDArray[np.float64]:
+        """``(N, 3)`` [N m] about the joint frame origin."""
+        return self.world[:, 3:]
+
+
+@dataclass(frozen=True)
+class InverseDynamicsResult:
+    """Actuator forces and reactions along a trajectory.
+
+    Attributes
+    ----------
+    actuator_forces
+        ``(N, 6)``: L1-L4 [N], pitch and steer [N m].
+    actuator_names
+        Column names of ``actuator_forces``.
+    reactions
+        Joint or closure name -> :class:`JointReaction`.
+    multipliers
+        ``(N, 6 n_closures)`` closure multipliers lambda (wrench on the child
+        side, c1 axes, [force; moment] per weld).
+    reaction_split
+        How the redundant reactions were split: ``"min_norm"`` (rigid model).
+    equation_residual
+        ``(N,)`` ``||[S, J^T] x - tau||`` [N, N m].
+    closure_velocity_error, closure_acceleration_error
+        ``(N,)`` from the kinematic state.
+    time
+        ``(N,)`` [s] or ``None``.
+    terms
+        The :class:`Terms` used.
+    state
+        The kinematic state the forces were computed at.
+    """
+
+    actuator_forces: NDArray[np.float64]
+    actuator_names: tuple[str, ...]
+    reactions: Mapping[str, JointReaction]
+    multipliers: NDArray[np.float64]
+    reaction_split: str
+    equation_residual: NDArray[np.float64]
+    closure_velocity_error: NDArray[np.float64]
+    closure_acceleration_error: NDArray[np.float64]
+    time: NDArray[np.float64] | None
+    terms: Terms
+    state: KinematicState = field(repr=False)
+
+    def reaction(self, name: str) -> JointReaction:
+        """The reaction of joint (or closure) ``name``."""
+        try:
+            return self.reactions[name]
+        except KeyError:
+            raise KeyError(f"no joint or closure {name!r}; known: "
+                           f"{sorted(self.reactions)}") from None
+
+    @property
+    def max_residual(self) -> float:
+        """Largest equation or closure residual over all samples."""
+        return float(max(self.equation_residual.max(), self.closure_velocity_error.max(),
+                         self.closure_acceleration_error.max()))
+
+
+class _Variant:
+    """A model (possibly with some rotational inertias zeroed) and its data."""
+
+    def __init__(self, mech: Mechanism, terms: Terms) -> None:
+        self.model = mech.model
+        if not terms.end_effector_rotational_inertia:
+            self.model = mech.model.copy()
+            for body in END_EFFECTOR_BODIES:
+                if mech.model.existFrame(body):
+                    j = mech.frame(body).parentJoint
+                    I = self.model.inertias[j]
+                    self.model.inertias[j] = pin.Inertia(I.mass, I.lever, np.zeros((3, 3)))
+        self.data = self.model.createData()
+
+
+def _variant(mech: Mechanism, terms: Terms) -> _Variant:
+    cache = mech.__dict__.setdefault("_dynamics_variants", {})
+    if terms not in cache:
+        cache[terms] = _Variant(mech, terms)
+    return cache[terms]
+
+
+def plate_load_local(mech: Mechanism, plate_frame: str, poses: NDArray[np.float64],
+                     load: Load | None) -> NDArray[np.float64] | None:
+    """The plate load as ``(N, 6)`` forces in the plate joint's local frame."""
+    if load is None:
+        return None
+    from scipy.spatial.transform import Rotation
+
+    n = poses.shape[0]
+    f, m = load.samples(n)
+    Rt = Rotation.from_euler("XYZ", poses[:, 3:]).as_matrix().transpose(0, 2, 1)
+    f_plate = np.hstack([np.einsum("nij,nj->ni", Rt, f), np.einsum("nij,nj->ni", Rt, m)])
+    X = mech.frame(plate_frame).placement.toDualActionMatrix()
+    return f_plate @ X.T
+
+
+def inverse_dynamics(mech: Mechanism, state: KinematicState, plate_frame: str,
+                     plate_poses: NDArray[np.float64], load: Load | None = None,
+                     terms: Terms = FULL) -> InverseDynamicsResult:
+    """Actuator forces and reactions of a closed chain along a kinematic state.
+
+    Parameters
+    ----------
+    mech
+        The mechanism.
+    state
+        Closed-loop q, v, a ``(N, ...)``.
+    plate_frame
+        Frame E where the load acts.
+    plate_poses
+        ``(N, 6)`` poses of E (used to rotate the load).
+    load
+        External load on E, or ``None``.
+    terms
+        Terms of the model to keep.
+    """
+    var = _variant(mech, terms)
+    model, data = var.model, var.data
+    n, nv = state.q.shape[0], model.nv
+    nc = mech.n_closure_rows
+    na = len(mech.actuated_joints)
+    plate_joint = mech.frame(plate_frame).parentJoint
+    f_load = plate_load_local(mech, plate_frame, plate_poses, load)
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    v_dyn = state.v if (terms.velocity_products and terms.inertia) else np.zeros_like(state.v)
+    a_dyn = state.a if terms.inertia else np.zeros_like(state.a)
+    tau = np.zeros((n, nv))
+    A = np.zeros((n, nv, na + nc))
+    A[:, :, :na] = mech.selection
+    for i in range(n):
+        if f_load is not None:
+            fext[plate_joint] = pin.Force(f_load[i])
+        tau[i] = pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
+        A[i, :, na:] = mech.closure_jacobian(state.q[i]).T
+    x = np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), tau)
+    residual = np.linalg.norm(np.einsum("nij,nj->ni", A, x) - tau, axis=1)
+    u, lam = x[:, :na], x[:, na:]
+    reactions = _reactions(mech, var, state, v_dyn, a_dyn, f_load, plate_joint, lam)
+    return InverseDynamicsResult(u, mech.actuator_names, reactions, lam, "min_norm",
+                                 residual, state.closure_velocity_error,
+                                 state.closure_acceleration_error, state.time, terms, state)
+
+
+def closure_forces(mech: Mechanism, data: pin.Data, lam: NDArray[np.float64]
+                   ) -> list[tuple[int, pin.Force, int, pin.Force]]:
+    """Closure multipliers as joint-local forces on the child and parent joints.
+
+    Needs forward kinematics in ``data``. Returns, per closure,
+    ``(child_joint, force, parent_joint, force)``.
+    """
+    out = []
+    for k, c in enumerate(mech.closures):
+        o1 = data.oMi[c.parent_joint] * c.parent_placement
+        o2 = data.oMi[c.child_joint] * c.child_placement
+        f_c1 = pin.Force(lam[6 * k:6 * k + 6])
+        # On the child: +lambda, moved from c1 to c2, then to the child joint.
+        f_child = c.child_placement.act(o1.actInv(o2).actInv(f_c1))
+        f_parent = -c.parent_placement.act(f_c1)
+        out.append((c.child_joint, f_child, c.parent_joint, f_parent))
+    return out
+
+
+def _reactions(mech: Mechanism, var: _Variant, state: KinematicState,
+               v_dyn: NDArray[np.float64], a_dyn: NDArray[np.float64],
+               f_load: NDArray[np.float64] | None, plate_joint: int,
+               lam: NDArray[np.float64]) -> dict[str, JointReaction]:
+    model, data = var.model, var.data
+    n = state.q.shape[0]
+    names = mech.joint_names
+    joint_w = np.zeros((len(names), n, 6))
+    world_w = np.zeros((len(names), n, 6))
+    clo_j = np.zeros((len(mech.closures), n, 6))
+    clo_w = np.zeros((len(mech.closures), n, 6))
+    for i in range(n):
+        pin.forwardKinematics(model, data, state.q[i])
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        if f_load is not None:
+            fext[plate_joint] = pin.Force(f_load[i])
+        for cj, fc, pj, fp in closure_forces(mech, data, lam[i]):
+            fext[cj] = fext[cj] + fc
+            fext[pj] = fext[pj] + fp
+        pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
+        for k in range(1, model.njoints):
+            f = data.f[k]
+            R = data.oMi[k].rotation
+            joint_w[k - 1, i, :3], joint_w[k - 1, i, 3:] = f.linear, f.angular
+            world_w[k - 1, i, :3], world_w[k - 1, i, 3:] = R @ f.linear, R @ f.angular
+        for k, c in enumerate(mech.closures):
+            R = (data.oMi[c.parent_joint] * c.parent_placement).rotation
+            lk = lam[i, 6 * k:6 * k + 6]
+            clo_j[k, i] = lk
+            clo_w[k, i, :3], clo_w[k, i, 3:] = R @ lk[:3], R @ lk[3:]
+    out = {name: JointReaction(name, joint_w[k], world_w[k]) for k, name in enumerate(names)}
+    for k, c in enumerate(mech.closures):
+        out[c.name] = JointReaction(c.name, clo_j[k], clo_w[k])
+    return out
+
+
+# ---------------------------------------------------------------- simulation
+@dataclass(frozen=True)
+class SimulationResult:
+    """Forward simulation output.
+
+    Attributes
+    ----------
+    time
+        ``(N,)`` [s].
+    q, v, a
+        ``(N, nq)``, ``(N, nv)``, ``(N, nv)``.
+    actuator_forces
+        ``(N, n_act)`` applied [N, N m].
+    closure_error
+        ``(N,)`` max-abs ``log6`` of the welds [m, rad].
+    """
+
+    time: NDArray[np.float64]
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+    actuator_forces: NDArray[np.float64]
+    closure_error: NDArray[np.float64]
+
+
+ActuatorInput = Callable[[float, NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
+
+
+def simulate(mech: Mechanism, q0: NDArray[np.float64], v0: NDArray[np.float64],
+             actuator_input: ActuatorInput | NDArray[np.float64], dt: float, steps: int,
+             *, plate_frame: str | None = None,
+             load_fn: Callable[[float, NDArray[np.float64]], NDArray[np.float64]] | None = None,
+             baumgarte_kp: float = 400.0, baumgarte_kd: float = 40.0,
+             mu: float = 1e-8, t0: float = 0.0, progress: bool = False
+             ) -> SimulationResult:
+    """Integrate the closed-chain forward dynamics with RK4 on the manifold.
+
+    Each stage calls ``pin.constraintDynamics`` (Baumgarte-stabilised welds,
+    proximal solver with ``mu > 0`` for the redundant rows); positions are
+    advanced with ``pin.integrate``.
+
+    Parameters
+    ----------
+    mech
+        The mechanism.
+    q0, v0
+        Initial closed configuration and consistent velocity.
+    actuator_input
+        ``(steps + 1, n_act)`` force schedule at the step times (linearly
+        interpolated at the RK4 stages), or a callable ``u(t, q, v)`` (a
+        controller, called at every stage).
+    dt
+        Step [s].
+    steps
+        Number of steps.
+    plate_frame, load_fn
+        Optional load: ``load_fn(t, q) -> (6,)`` [force; moment] in world axes
+        at ``plate_frame``.
+    baumgarte_kp, baumgarte_kd
+        Closure stabilisation gains [1/s^2, 1/s].
+    mu
+        Proximal regularisation of the constraint solver.
+    """
+    from tqdm import tqdm
+
+    model = mech.model
+    data = model.createData()
+    cms = pin.StdVec_RigidConstraintModel()
+    for cm in mech.constraint_models:
+        cm_copy = pin.RigidConstraintModel(cm)
+        cm_copy.m_baumgarte_parameters.Kp = baumgarte_kp
+        cm_copy.m_baumgarte_parameters.Kd = baumgarte_kd
+        cms.append(cm_copy)
+    cds = pin.StdVec_RigidConstraintData()
+    for cm in cms:
+        cds.append(cm.createData())
+    pin.initConstraintDynamics(model, data, cms, cds)
+    S = mech.selection
+    schedule = None if callable(actuator_input) else np.asarray(actuator_input, dtype=float)
+    if schedule is not None and schedule.shape != (steps + 1, S.shape[1]):
+        raise ValueError(f"actuator schedule must have shape ({steps + 1}, {S.shape[1]}), "
+                         f"got {schedule.shape}")
+    fid = None if plate_frame is None else mech.frame_id(plate_frame)
+
+    def accel(q, v, tau, t):
+        if load_fn is not None and fid is not None:
+            pin.computeJointJacobians(model, data, q)
+            J = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
+            tau = tau + J.T @ load_fn(t, q)
+        prox = pin.ProximalSettings(1e-12, mu, 20)
+        return pin.constraintDynamics(model, data, q, v, tau, cms, cds, prox).copy()
+
+    q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
+    Q = np.zeros((steps + 1, model.nq))
+    V = np.zeros((steps + 1, model.nv))
+    Acc = np.zeros((steps + 1, model.nv))
+    U = np.zeros((steps + 1, S.shape[1]))
+    err = np.zeros(steps + 1)
+    times = t0 + dt * np.arange(steps + 1)
+
+    def force(k, t, q, v):
+        # Actuator force at time t (a stage of step k): the controller, or the
+        # schedule interpolated linearly between its samples.
+        if schedule is None:
+            u = np.asarray(actuator_input(t, q, v), dtype=float)  # type: ignore[operator]
+        else:
+            s = min(max((t - t0) / dt - k, 0.0), 1.0)
+            u = schedule[k] if k == steps else (1 - s) * schedule[k] + s * schedule[k + 1]
+        if u.shape != (S.shape[1],) or not np.all(np.isfinite(u)):
+            raise ValueError(f"actuator input at step {k} (t = {t:.6g} s) must be "
+                             f"{S.shape[1]} finite numbers, got {u!r}")
+        return u
+
+    for k in tqdm(range(steps + 1), disable=not progress, desc="simulate", unit="step"):
+        t = times[k]
+        u = force(k, t, q, v)
+        a1 = accel(q, v, S @ u, t)
+        Q[k], V[k], Acc[k], U[k] = q, v, a1, u
+        err[k] = np.max(np.abs(mech.closure_residual(q)))
+        if k == steps:
+            break
+        th, t1 = t + 0.5 * dt, t + dt
+        v2 = v + 0.5 * dt * a1
+        q2 = pin.integrate(model, q, 0.5 * dt * v)
+        a2 = accel(q2, v2, S @ force(k, th, q2, v2), th)
+        v3 = v + 0.5 * dt * a2
+        q3 = pin.integrate(model, q, 0.5 * dt * v2)
+        a3 = accel(q3, v3, S @ force(k, th, q3, v3), th)
+        v4 = v + dt * a3
+        q4 = pin.integrate(model, q, dt * v3)
+        a4 = accel(q4, v4, S @ force(k, t1, q4, v4), t1)
+        q = pin.integrate(model, q, dt / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
+        v = v + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise FloatingPointError(f"simulation diverged at step {k + 1} "
+                                     f"(t = {times[k + 1]:.6g} s)")
+    return SimulationResult(times, Q, V, Acc, U, err)
+
+
+def tracking_controller(mech: Mechanism, reference: InverseDynamicsResult,
+                        kp: float = 2000.0, kd: float = 100.0) -> ActuatorInput:
+    """Feed-forward forces of ``reference`` plus a PD on the actuator errors.
+
+    ``u(t) = u_ref(t) + kp (q_ref(t) - q) + kd (qdot_ref(t) - qdot)`` on the
+    actuated joints, with the reference interpolated linearly in time. The
+    default gains (2000 N/m or N m/rad, 100 N s/m or N m s/rad) are light: they
+    only stop open-loop drift.
+    """
+    if reference.time is None:
+        raise ValueError("the reference needs sample times (use a Trajectory)")
+    t_ref = reference.time
+    u_ref = reference.actuator_forces
+    q_ref = reference.state.actuators
+    v_ref = reference.state.actuator_velocities
+    qa, va = mech.actuated_q, mech.actuated_v
+
+    def interp(t, table):
+        return np.array([np.interp(t, t_ref, col) for col in table.T])
+
+    def controller(t: float, q: NDArray[np.float64], v: NDArray[np.float64]):
+        return (interp(t, u_ref) + kp * (interp(t, q_ref) - q[qa])
+                + kd * (interp(t, v_ref) - v[va]))
+
+    return controller
+
+
+# ------------------------------------------------------------------ ablation
+#: Variants of the ablation study (MECHANISM.md section 7, issue 4 item 5).
+ABLATIONS: dict[str, Terms] = {
+    "no_velocity_products": Terms(velocity_products=False),
+    "no_end_effector_rotation": Terms(end_effector_rotational_inertia=False),
+    "quasi_static": Terms(inertia=False),
+}
+
+#: The seed's figures, for comparison in reports.
+SEED_FIGURES: dict[str, str] = {
+    "conventional_newton_euler_moment_deviation": "9.25% (abstract), 9.61% (Fig. 8d)",
+    "rigid_force_error_vs_adams": "<= 0.53%",
+}
+
+
+def peak_normalised_error(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per column ``max_t |a - b| / max_t |b|`` (MECHANISM.md section 7).
+
+    Columns where the reference is identically zero give ``max |a|`` itself
+    (an absolute error; the relative one is undefined).
+    """
+    num = np.max(np.abs(a - b), axis=0)
+    den = np.max(np.abs(b), axis=0)
+    return np.where(den > 0, num / np.where(den > 0, den, 1.0), num)
+
+
+@dataclass(frozen=True)
+class AblationCase:
+    """Peak-normalised errors of each variant against the full model.
+
+    Attributes
+    ----------
+    trajectory
+        Name of the motion.
+    errors
+        Variant label -> ``(6,)`` error per actuator (fraction, not %).
+    peak_forces
+        ``(6,)`` peak |u| of the full model [N, N m].
+    """
+
+    trajectory: str
+    errors: dict[str, NDArray[np.float64]]
+    peak_forces: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class AblationStudy:
+    """The term-ablation study over several motions, with the seed's figures."""
+
+    cases: tuple[AblationCase, ...]
+    actuator_names: tuple[str, ...]
+    seed_figures: dict[str, str]
+
+    def table(self) -> str:
+        """A plain-text table of the errors in percent."""
+        lines = [f"{'motion':<22}{'variant':<28}" + "".join(f"{n:>10}" for n in self.actuator_names)]
+        for c in self.cases:
+            for label, e in c.errors.items():
+                lines.append(f"{c.trajectory:<22}{label:<28}"
+                             + "".join(f"{100 * x:>9.3g}%" for x in e))
+        lines.append("seed: " + "; ".join(f"{k}: {v}" for k, v in self.seed_figures.items()))
+        return "\n".join(lines)
+
+
+def ablation_study(leg, trajectories: Mapping[str, tuple[Trajectory, Load | None]] | None = None
+                   ) -> AblationStudy:
+    """Peak-normalised error of each ablated variant against the full model.
+
+    By default: ``paper`` at time scales 1 and 0.01 (no load) and ``carving``
+    with the skier load.
+    """
+    if trajectories is None:
+        carving = Trajectory.carving(side=leg.side)
+        trajectories = {
+            "paper s=1": (Trajectory.paper(1.0, 100.0, side=leg.side), None),
+            "paper s=0.01": (Trajectory.paper(0.01, 1000.0, side=leg.side), None),
+            "carving + skier": (carving, Load.carving_skier(carving, leg.params.gravity)),
+        }
+    cases = []
+    for name, (traj, load) in trajectories.items():
+        state = leg.kinematic_state(traj)
+        full = inverse_dynamics(leg, state, leg.plate_frame, traj.pose, load, FULL)
+        errors = {label: peak_normalised_error(
+            inverse_dynamics(leg, state, leg.plate_frame, traj.pose, load, terms).actuator_forces,
+            full.actuator_forces) for label, terms in ABLATIONS.items()}
+        cases.append(AblationCase(name, errors, np.max(np.abs(full.actuator_forces), axis=0)))
+    return AblationStudy(tuple(cases), leg.actuator_names, dict(SEED_FIGURES))
+
+
+def plate_velocity(traj: Trajectory) -> NDArray[np.float64]:
+    """World [linear; angular] velocity ``(N, 6)`` of E along a trajectory."""
+    return plate_spatial_targets(traj.pose, traj.twist, traj.accel)[0]
+

@@ -259,3 +259,24 @@ def test_ablation_study_shapes_and_physics():
     # The fast motion needs inertia: dropping it costs far more than at s = 1.
     assert fast.errors["quasi_static"][loaded].min() > 100 * slow.errors["quasi_static"][loaded].max()
     assert "9.25%" in study.table()
+
+
+def test_cli_dynamics_writes_forces_and_reactions(tmp_path):
+    import subprocess
+    import sys
+    out = tmp_path / "forces.csv"
+    run = subprocess.run([sys.executable, "-m", "ski_pin.cli", "dynamics", "--trajectory",
+                          "carving", "--load", "skier", "--reactions", "--out", str(out)],
+                         capture_output=True, text=True, check=True)
+    assert "left leg: peak |u|" in run.stdout
+    header = out.read_text().splitlines()[0].split(",")
+    assert header[:3] == ["t[s]", "left_L1[N]", "left_L2[N]"]
+    assert "left_pru_front_hinge_Fz_world[N]" in header
+    assert "left_closure_rear_u_Mx_joint[N*m]" in header
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    traj = Trajectory.carving()
+    ref = problems.leg("left").inverse_dynamics(traj, load=Load.carving_skier(traj))
+    np.testing.assert_allclose(data[:, 1:7], ref.actuator_forces, rtol=1e-10, atol=1e-9)
+    col = header.index("left_pru_front_hinge_Fz_world[N]")
+    np.testing.assert_allclose(data[:, col], ref.reaction("pru_front_hinge").force_world[:, 2],
+                               rtol=1e-10, atol=1e-9)

@@ -44,8 +44,12 @@ def test_right_leg_schedules():
     np.testing.assert_allclose(right.pose[1500], left.pose[500] * mirror, atol=1e-14)
     np.testing.assert_allclose(left.for_right_leg(delay=1.0).pose[1500], right.pose[1500],
                                atol=1e-12)
-    carv_r = Trajectory.carving(side="right")
-    np.testing.assert_allclose(carv_r.pose, Trajectory.carving().pose * mirror)
+    # Carving: in phase, both skis moving, edged and steered the same way in
+    # the world; only the rest position is mirrored.
+    carv_l, carv_r = Trajectory.carving(), Trajectory.carving(side="right")
+    np.testing.assert_allclose(carv_r.pose[:, 1], carv_l.pose[:, 1] - 0.64, atol=1e-15)
+    np.testing.assert_array_equal(carv_r.pose[:, [0, 2, 3, 4, 5]], carv_l.pose[:, [0, 2, 3, 4, 5]])
+    np.testing.assert_array_equal(carv_r.twist, carv_l.twist)
 
 
 def test_csv_round_trip_and_spline_derivatives(tmp_path):

@@ -159,8 +159,10 @@ class Trajectory:
                 side: str = "left") -> Trajectory:
         """A parallel carving turn, period 2.5 s (MECHANISM.md section 6).
 
-        ``side = "right"`` mirrors it in phase (both skis edged the same way in
-        the world). ``periods`` sets the duration in periods.
+        ``side = "right"`` is the right ski of the same parallel turn, in
+        phase: its rest position is mirrored (y = -0.32 m) but it moves, edges
+        and steers the same way in the world as the left ski (x, y - y_rest, z,
+        alpha, beta, gamma equal to the left's). ``periods`` sets the duration.
         """
         if side not in ("left", "right"):
             raise ValueError(f"unknown side {side!r}; expected 'left' or 'right'")
@@ -171,14 +173,13 @@ class Trajectory:
         w, w2 = 2 * math.pi / T, 4 * math.pi / T
         terms = [
             [(0.0, 0.05, w, 0.0)],
-            [(0.32, 0.10, w, 0.0)],
+            [(0.32 if side == "left" else -0.32, 0.10, w, 0.0)],
             [(0.92, 0.05, w2, -math.pi / 2)],  # 0.92 - 0.05 cos(4 pi t / T)
             [(0.0, 25.0 * DEG, w, 0.0)],
             [(0.0, 3.0 * DEG, w2, 0.0)],
             [(0.0, 15.0 * DEG, w, 0.0)],
         ]
-        traj = cls(t, *_sinusoids(t, terms), name="carving")
-        return traj.mirrored() if side == "right" else traj
+        return cls(t, *_sinusoids(t, terms), name=f"carving ({side})")
 
     def mirrored(self) -> Trajectory:
         """The mirror-image motion (y, alpha, gamma change sign), same times."""

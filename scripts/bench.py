@@ -66,6 +66,57 @@ def main(argv=None):
         "baseline_seconds": t_rnea, "ratio_to_baseline": t_state / t_rnea,
         "meets_target": t_state <= 30e-6}
 
+    # Inverse dynamics of the 12-DOF machine (both legs, forces + all reactions).
+    from ski_pin import SkiSimulator
+    from ski_pin.dynamics import tracking_controller
+    sim = SkiSimulator()
+    fl, fr = Trajectory.paper(0.01, 1000.0), Trajectory.paper(0.01, 1000.0, side="right")
+    m = 200
+    bl = Trajectory(fl.time[:m], fl.pose[:m], fl.twist[:m], fl.accel[:m])
+    br = Trajectory(fr.time[:m], fr.pose[:m], fr.twist[:m], fr.accel[:m])
+    t_batch = best_of(lambda: sim.inverse_dynamics(bl, br), max(1, args.repeat // 2)) / m
+    one_l = fl.pose[0], fl.twist[0], fl.accel[0]
+    one_r = fr.pose[0], fr.twist[0], fr.accel[0]
+    t_single = best_of(lambda: [(sim.left.inverse_dynamics(*one_l), sim.right.inverse_dynamics(*one_r))
+                                for _ in range(20)], args.repeat) / 20
+    comb = sim.combined()
+    cdata = comb.model.createData()
+    qc = sim.closed_configuration(fl.pose[0], fr.pose[0])
+    vc = np.zeros(comb.model.nv)
+    cms = comb.constraint_models
+    cds = [cm.createData() for cm in cms]
+
+    def floor():
+        pin.rnea(comb.model, cdata, qc, vc, vc)
+        pin.computeJointJacobians(comb.model, cdata, qc)
+        for cm, cd in zip(cms, cds):
+            cm.calc(comb.model, cdata, cd)
+            pin.getConstraintJacobian(comb.model, cdata, cm, cd)
+
+    t_floor = best_of(lambda: [floor() for _ in range(reps)], args.repeat) / reps
+    for key, t, target in (("inverse_dynamics_machine_single_call", t_single, 60e-6),
+                           ("inverse_dynamics_machine_batch_per_sample", t_batch, 25e-6)):
+        results[key] = {"seconds": t, "target_seconds": target,
+                        "baseline": "pin rnea + computeJointJacobians + constraint Jacobians, 12-DOF",
+                        "baseline_seconds": t_floor, "ratio_to_baseline": t / t_floor,
+                        "target_ratio": 2.5, "meets_target": t <= target}
+
+    # Forward simulation, both legs, 1 kHz, 0.5 s of the dynamic paper motion.
+    k = 501
+    sl = Trajectory(fl.time[:k], fl.pose[:k], fl.twist[:k], fl.accel[:k])
+    sr = Trajectory(fr.time[:k], fr.pose[:k], fr.twist[:k], fr.accel[:k])
+    refs = sim.inverse_dynamics(sl, sr)
+
+    def run_sim():
+        for leg, tr in ((sim.left, sl), (sim.right, sr)):
+            leg.simulate(tr, tracking_controller(leg, refs[leg.side]))
+
+    t_sim = best_of(run_sim, 1)
+    results["forward_simulation_machine_1khz"] = {
+        "seconds": t_sim, "simulated_seconds": sl.duration,
+        "real_time_factor": sl.duration / t_sim, "target_real_time_factor": 10.0,
+        "meets_target": sl.duration / t_sim >= 10.0}
+
     doc = {"python": sys.version.split()[0], "pinocchio": pin.__version__,
            "numpy": np.__version__, "machine": platform.machine(), "results": results}
     text = json.dumps(doc, indent=2)

@@ -221,28 +221,73 @@ def inverse_dynamics(mech: Mechanism, state: KinematicState, plate_frame: str,
     var = _variant(mech, terms)
     model, data = var.model, var.data
     n, nv = state.q.shape[0], model.nv
-    nc = mech.n_closure_rows
     na = len(mech.actuated_joints)
     plate_joint = mech.frame(plate_frame).parentJoint
     f_load = plate_load_local(mech, plate_frame, plate_poses, load)
-    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext = pin.StdVec_Force()
+    for _ in range(model.njoints):
+        fext.append(pin.Force.Zero())
     v_dyn = state.v if (terms.velocity_products and terms.inertia) else np.zeros_like(state.v)
     a_dyn = state.a if terms.inertia else np.zeros_like(state.a)
     tau = np.zeros((n, nv))
-    A = np.zeros((n, nv, na + nc))
-    A[:, :, :na] = mech.selection
     for i in range(n):
         if f_load is not None:
             fext[plate_joint] = pin.Force(f_load[i])
         tau[i] = pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
-        A[i, :, na:] = mech.closure_jacobian(state.q[i]).T
-    x = np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), tau)
-    residual = np.linalg.norm(np.einsum("nij,nj->ni", A, x) - tau, axis=1)
-    u, lam = x[:, :na], x[:, na:]
+    J = state.closure_jacobians
+    if J is None:
+        J = np.array([mech.closure_jacobian(q) for q in state.q])
+    u, lam, residual = solve_actuation(mech.selection, J, tau, state.independent_rows)
     reactions = _reactions(mech, var, state, v_dyn, a_dyn, f_load, plate_joint, lam)
     return InverseDynamicsResult(u, mech.actuator_names, reactions, lam, "min_norm",
                                  residual, state.closure_velocity_error,
                                  state.closure_acceleration_error, state.time, terms, state)
+
+
+def solve_actuation(S: NDArray[np.float64], J: NDArray[np.float64],
+                    tau: NDArray[np.float64], rows: NDArray[np.intp] | None = None
+                    ) -> tuple[NDArray[np.float64], ...]:
+    """Solve ``[S, J^T] [u; lambda] = tau`` per sample, minimum-norm lambda.
+
+    Batched over samples. With ``J_s`` the independent closure rows (``rows``),
+    ``[S, J_s^T] [u; mu] = tau`` is square; then ``J = C J_s`` with
+    ``C = J J_s^T (J_s J_s^T)^-1`` and the minimum-norm multiplier is
+    ``lambda = C (C^T C)^-1 mu`` (it lies in range(J), orthogonal to the null
+    space of J^T). Samples where this leaves a residual are redone with the
+    pseudo-inverse.
+
+    Returns
+    -------
+    u : ``(N, n_act)``, lambda : ``(N, n_rows)``, residual : ``(N,)``.
+    """
+    n, nv, na = tau.shape[0], tau.shape[1], S.shape[1]
+    nc = J.shape[1]
+    A = np.concatenate([np.broadcast_to(S, (n, nv, na)), J.transpose(0, 2, 1)], axis=2)
+    x = np.zeros((n, na + nc))
+    ok = np.zeros(n, dtype=bool)
+    if rows is not None and na + len(rows) == nv:
+        Js = J[:, rows]
+        Asq = np.concatenate([np.broadcast_to(S, (n, nv, na)), Js.transpose(0, 2, 1)], axis=2)
+        try:  # a singular sample fails the whole batch: then all go to pinv
+            sol = np.linalg.solve(Asq, tau[..., None])[..., 0]
+            ok[:] = True
+        except np.linalg.LinAlgError:
+            pass
+        if np.any(ok):
+            Jo, Jso = J, Js
+            G = Jso @ Jso.transpose(0, 2, 1)
+            C = np.linalg.solve(G, Jso @ Jo.transpose(0, 2, 1)).transpose(0, 2, 1)
+            CtC = C.transpose(0, 2, 1) @ C
+            lam = np.einsum("nij,nj->ni", C, np.linalg.solve(CtC, sol[:, na:, None])[..., 0])
+            x[ok] = np.concatenate([sol[:, :na], lam], axis=1)
+    residual = np.linalg.norm(np.einsum("nij,nj->ni", A, x) - tau, axis=1)
+    ok &= residual <= 1e-9 * (1.0 + np.abs(tau).max(axis=1))
+    redo = ~ok
+    if np.any(redo):
+        x[redo] = np.einsum("nij,nj->ni", np.linalg.pinv(A[redo], rcond=1e-10), tau[redo])
+        residual[redo] = np.linalg.norm(
+            np.einsum("nij,nj->ni", A[redo], x[redo]) - tau[redo], axis=1)
+    return x[:, :na], x[:, na:], residual
 
 
 def closure_forces(mech: Mechanism, data: pin.Data, lam: NDArray[np.float64]
@@ -271,32 +316,39 @@ def _reactions(mech: Mechanism, var: _Variant, state: KinematicState,
     model, data = var.model, var.data
     n = state.q.shape[0]
     names = mech.joint_names
-    joint_w = np.zeros((len(names), n, 6))
-    world_w = np.zeros((len(names), n, 6))
-    clo_j = np.zeros((len(mech.closures), n, 6))
-    clo_w = np.zeros((len(mech.closures), n, 6))
+    nj = len(names)
+    joint_w = np.zeros((n, nj, 6))
+    R_joint = np.zeros((n, nj, 3, 3))
+    nclo = len(mech.closures)
+    R_clo = np.zeros((n, nclo, 3, 3))
+    fext = pin.StdVec_Force()
+    for _ in range(model.njoints):
+        fext.append(pin.Force.Zero())
+    touched = {plate_joint} | {c.parent_joint for c in mech.closures} | {
+        c.child_joint for c in mech.closures}
     for i in range(n):
         pin.forwardKinematics(model, data, state.q[i])
-        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        for k in touched:
+            fext[k] = pin.Force.Zero()
         if f_load is not None:
             fext[plate_joint] = pin.Force(f_load[i])
         for cj, fc, pj, fp in closure_forces(mech, data, lam[i]):
             fext[cj] = fext[cj] + fc
             fext[pj] = fext[pj] + fp
-        pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
-        for k in range(1, model.njoints):
-            f = data.f[k]
-            R = data.oMi[k].rotation
-            joint_w[k - 1, i, :3], joint_w[k - 1, i, 3:] = f.linear, f.angular
-            world_w[k - 1, i, :3], world_w[k - 1, i, 3:] = R @ f.linear, R @ f.angular
         for k, c in enumerate(mech.closures):
-            R = (data.oMi[c.parent_joint] * c.parent_placement).rotation
-            lk = lam[i, 6 * k:6 * k + 6]
-            clo_j[k, i] = lk
-            clo_w[k, i, :3], clo_w[k, i, 3:] = R @ lk[:3], R @ lk[3:]
-    out = {name: JointReaction(name, joint_w[k], world_w[k]) for k, name in enumerate(names)}
+            R_clo[i, k] = data.oMi[c.parent_joint].rotation @ c.parent_placement.rotation
+        pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
+        joint_w[i] = [f.vector for f in data.f[1:]]
+        R_joint[i] = [M.rotation for M in data.oMi[1:]]
+    world_w = np.concatenate([np.einsum("nkij,nkj->nki", R_joint, joint_w[..., :3]),
+                              np.einsum("nkij,nkj->nki", R_joint, joint_w[..., 3:])], axis=2)
+    out = {name: JointReaction(name, joint_w[:, k], world_w[:, k])
+           for k, name in enumerate(names)}
+    lam6 = lam.reshape(n, nclo, 6)
+    clo_w = np.concatenate([np.einsum("nkij,nkj->nki", R_clo, lam6[..., :3]),
+                            np.einsum("nkij,nkj->nki", R_clo, lam6[..., 3:])], axis=2)
     for k, c in enumerate(mech.closures):
-        out[c.name] = JointReaction(c.name, clo_j[k], clo_w[k])
+        out[c.name] = JointReaction(c.name, lam6[:, k].copy(), clo_w[:, k])
     return out
 
 

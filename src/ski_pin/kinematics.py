@@ -16,7 +16,7 @@ solution is exact; the residuals are returned.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -79,6 +79,11 @@ class KinematicState:
         ``(N,)`` max-abs of ``log6``, ``J v`` and ``J a + Jdot v`` per sample.
     time
         ``(N,)`` [s] or ``None``.
+    closure_jacobians
+        ``(N, 6 n_closures, nv)`` closure Jacobians at ``q`` (reused by the
+        dynamics).
+    independent_rows
+        Indices of a maximal set of independent closure rows.
     """
 
     q: NDArray[np.float64]
@@ -91,6 +96,8 @@ class KinematicState:
     closure_velocity_error: NDArray[np.float64]
     closure_acceleration_error: NDArray[np.float64]
     time: NDArray[np.float64] | None = None
+    closure_jacobians: NDArray[np.float64] | None = field(default=None, repr=False)
+    independent_rows: NDArray[np.intp] | None = field(default=None, repr=False)
 
     @property
     def max_closure_error(self) -> float:
@@ -146,7 +153,7 @@ def solve_state(mech: Mechanism, q: NDArray[np.float64], plate_frame: str,
     acc_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1)
     act_v = mech.actuated_v
     return KinematicState(q, v, a, q[:, mech.actuated_q], v[:, act_v], a[:, act_v],
-                          pos_err, vel_err, acc_err, time)
+                          pos_err, vel_err, acc_err, time, Jc, rows[:-6])
 
 
 def _independent_rows(A: NDArray[np.float64], nc: int) -> NDArray[np.intp]:
@@ -177,9 +184,11 @@ def _solve_rows(A: NDArray[np.float64], b: NDArray[np.float64],
     x = np.zeros((n, A.shape[2]))
     ok = np.zeros(n, dtype=bool)
     if As.shape[1] == As.shape[2]:
-        ok = np.linalg.cond(As) < 1e10
-        if np.any(ok):
-            x[ok] = np.linalg.solve(As[ok], bs[ok][..., None])[..., 0]
+        try:  # a singular sample fails the whole batch: then all go to pinv
+            x = np.linalg.solve(As, bs[..., None])[..., 0]
+            ok[:] = True
+        except np.linalg.LinAlgError:
+            pass
         res = np.max(np.abs(np.einsum("nij,nj->ni", A, x) - b), axis=1)
         ok &= res <= 1e-9 * (1.0 + np.max(np.abs(b), axis=1))
     redo = ~ok

@@ -1,0 +1,108 @@
+"""Matplotlib figures (Agg backend, files only). Plots read results; they compute nothing."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+UNITS = {"L1": "N", "L2": "N", "L3": "N", "L4": "N", "pitch": "N·m", "steer": "N·m"}
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def figure_labels(fig) -> list[dict[str, str]]:
+    """Title and axis labels of every axes of a figure (for reports and tests)."""
+    return [{"title": ax.get_title(), "xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel()}
+            for ax in fig.axes]
+
+
+def engine_comparison(path: Path, title: str, time: NDArray[np.float64],
+                      series: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
+                      actuator_names: Sequence[str]) -> list[dict[str, str]]:
+    """Actuator forces of two engines and their difference, per leg and actuator.
+
+    Parameters
+    ----------
+    path
+        PNG to write.
+    title
+        Figure title (the motion).
+    time
+        ``(N,)`` [s].
+    series
+        Leg name -> (Pinocchio ``(N, 6)``, MuJoCo ``(N, 6)``).
+    actuator_names
+        Column names.
+
+    Returns
+    -------
+    The labels of every axes (see :func:`figure_labels`).
+    """
+    plt = _pyplot()
+    legs = list(series)
+    fig, axes = plt.subplots(2 * len(legs), len(actuator_names), sharex=True,
+                             figsize=(3.2 * len(actuator_names), 2.6 * 2 * len(legs)),
+                             squeeze=False)
+    for r, leg in enumerate(legs):
+        ours, theirs = series[leg]
+        for c, name in enumerate(actuator_names):
+            unit = UNITS.get(name, "")
+            ax = axes[2 * r, c]
+            ax.plot(time, ours[:, c], lw=1.6, label="Pinocchio (ski_pin)")
+            ax.plot(time, theirs[:, c], "--", lw=1.2, label="MuJoCo")
+            ax.set_title(f"{leg} {name}")
+            ax.set_ylabel(f"force [{unit}]" if unit == "N" else f"torque [{unit}]")
+            ax.grid(alpha=0.3)
+            ex = axes[2 * r + 1, c]
+            ex.plot(time, ours[:, c] - theirs[:, c], color="tab:red", lw=1.0)
+            ex.set_title(f"{leg} {name}: Pinocchio − MuJoCo")
+            ex.set_ylabel(f"difference [{unit}]")
+            ex.grid(alpha=0.3)
+            ex.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    labels = figure_labels(fig)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return labels
+
+
+def tracking_plot(path: Path, title: str,
+                  runs: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64],
+                                           NDArray[np.float64]]]) -> list[dict[str, str]]:
+    """Ski-plate tracking error of forward simulations.
+
+    ``runs`` maps a label to (time [s], position error [m], angle error [rad]).
+    """
+    plt = _pyplot()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4))
+    for label, (t, pos, ang) in runs.items():
+        a1.semilogy(t, np.maximum(pos, 1e-16) * 1e3, label=label)
+        a2.semilogy(t, np.maximum(np.degrees(ang), 1e-16), label=label)
+    a1.set_title("ski-plate position error")
+    a1.set_ylabel("|E - E_ref| [mm]")
+    a2.set_title("ski-plate orientation error")
+    a2.set_ylabel("angle [deg]")
+    for a in (a1, a2):
+        a.set_xlabel("time [s]")
+        a.grid(alpha=0.3, which="both")
+        a.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    labels = figure_labels(fig)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return labels

@@ -1,0 +1,377 @@
+"""The validation study: Pinocchio against MuJoCo, ablation, co-simulation.
+
+:func:`run_validation` is the main job (``ski-pin validate``). For each
+motion and leg it compares the actuator forces of our rigid model with
+MuJoCo's (built independently from the same parameters), runs the term
+ablation, forward-simulates both engines with our forces plus a PD, and
+writes ``summary.json``, ``report.md``, PNG figures and CSV series.
+"""
+
+from __future__ import annotations
+
+import json
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ski_pin.crosscheck import (
+    TIGHT_SOLIMP,
+    TIGHT_SOLREF,
+    build_mujoco_model,
+    mujoco_inverse_dynamics,
+    mujoco_tracking,
+    rms,
+)
+from ski_pin.dynamics import (
+    ABLATIONS,
+    SEED_FIGURES,
+    inverse_dynamics,
+    peak_normalised_error,
+    tracking_controller,
+)
+from ski_pin.leg import Leg
+from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
+from ski_pin.plots import engine_comparison, tracking_plot
+from ski_pin.trajectory import Load, Trajectory
+
+#: The seed's claims (MECHANISM.md section 7), quoted beside our figures.
+SEED_CLAIMS = {
+    **SEED_FIGURES,
+    "after_compensation_moment_error": "<= 0.98%",
+    "after_compensation_force_error": "<= 0.12%",
+    "matlab_adams_rms_error": "< 0.15%",
+    "compute_speed": "10 kHz control for 12-DOF",
+}
+
+#: A softer MuJoCo weld (impedance 0.999 instead of 0.9999), run to separate
+#: MuJoCo's constraint softness from the model in the tracking error.
+SOFT_SOLIMP = (0.999, 0.999, 0.001, 0.5, 2.0)
+
+
+@dataclass(frozen=True)
+class Motion:
+    """One motion of the study.
+
+    Attributes
+    ----------
+    name
+        File-safe name, e.g. ``paper_s0.01``.
+    trajectory
+        ``side -> Trajectory``.
+    load
+        ``Trajectory -> Load | None``.
+    simulate
+        Whether to forward-simulate it (both engines).
+    kp, kd
+        PD gains of the co-simulation [N/m or N m/rad, N s/m or N m s/rad].
+    """
+
+    name: str
+    trajectory: Callable[[str], Trajectory]
+    load: Callable[[Trajectory], Load | None] = lambda traj: None
+    simulate: bool = False
+    kp: float = 2000.0
+    kd: float = 100.0
+    note: str = ""
+
+
+def _truncate(traj: Trajectory, duration: float) -> Trajectory:
+    k = int(np.searchsorted(traj.time, traj.time[0] + duration, side="right"))
+    return Trajectory(traj.time[:k], traj.pose[:k], traj.twist[:k], traj.accel[:k],
+                      name=traj.name)
+
+
+def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
+    """``paper`` at s = 1 and 0.01, and ``carving`` with the skier load.
+
+    ``quick`` shortens every motion to its first 0.3 s (for tests).
+    """
+    def shorten(fn):
+        if not quick:
+            return fn
+        return lambda side: _truncate(fn(side), 0.3)
+
+    rate = 1000.0  # the co-simulation step: the 2e4 PD needs <= 1 ms
+    return [
+        Motion("paper_s1", shorten(lambda side: Trajectory.paper(1.0, 100.0, side=side)),
+               note="quasi-static (200 s at 100 Hz); no co-simulation"),
+        Motion("paper_s0.01",
+               shorten(lambda side: Trajectory.paper(0.01, rate, side=side)),
+               simulate=True, kp=2000.0, kd=100.0,
+               note="dynamic (periods 2 s and 1.2 s); light PD 2000 / 100"),
+        Motion("carving_skier", shorten(lambda side: Trajectory.carving(rate, side=side)),
+               load=lambda traj: Load.carving_skier(traj, gravity), simulate=True,
+               kp=2.0e4, kd=300.0,
+               note="skier load; PD 2e4 / 300 (the light 2000 / 100 PD is unstable "
+                    "under the 392 N load in both engines)"),
+    ]
+
+
+def csv_motion(path: str | Path) -> Motion:
+    """A motion from a trajectory CSV (left leg; the right leg mirrors it)."""
+    left = Trajectory.from_csv(path)
+
+    def traj(side: str) -> Trajectory:
+        return left if side == "left" else left.for_right_leg()
+
+    dt = np.diff(left.time)
+    even = bool(np.allclose(dt, dt[0], rtol=1e-9)) and left.duration <= 10.0
+    return Motion(Path(path).stem, traj, simulate=even, note=f"from {path}")
+
+
+@dataclass
+class _Collected:
+    summary: dict = field(default_factory=dict)
+    figures: dict = field(default_factory=dict)
+
+
+def _write_csv(path: Path, columns: Sequence[str], table: NDArray[np.float64]) -> None:
+    np.savetxt(path, table, delimiter=",", header=",".join(columns), comments="",
+               fmt="%.12g")
+
+
+def _units(name: str) -> str:
+    return "N*m" if name in ("pitch", "steer") else "N"
+
+
+def run_validation(out_dir: str | Path = "out/validation",
+                   params: MechanismParameters | None = None,
+                   motions: Sequence[Motion] | None = None,
+                   sides: Sequence[str] = ("left", "right"),
+                   progress: bool = True) -> dict:
+    """Run the whole validation study and write its files into ``out_dir``.
+
+    Returns the summary (also written as ``summary.json``).
+    """
+    from tqdm import tqdm
+
+    t_start = _time.perf_counter()
+    params = MechanismParameters.default() if params is None else params
+    motions = default_motions(gravity=params.gravity) if motions is None else list(motions)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    legs = {side: Leg(side, params) for side in sides}
+    mj_tight = {side: build_mujoco_model(params, side) for side in sides}
+    mj_soft = {side: build_mujoco_model(params, side, solimp=SOFT_SOLIMP) for side in sides}
+    col = _Collected()
+    col.summary = {
+        "machine": "2(P-(2PRU-PRPR)-2R) ski simulator (MECHANISM.md)",
+        "error_measure": "peak-normalised: max_t |a - b| / max_t |b| per actuator "
+                         "(MECHANISM.md section 7); rms: sqrt(mean((a - b)^2)) in N or N*m",
+        "mujoco_weld": {"solref": list(TIGHT_SOLREF), "solimp": list(TIGHT_SOLIMP),
+                        "timestep_s": 5e-4, "integrator": "RK4",
+                        "soft_variant_solimp": list(SOFT_SOLIMP)},
+        "seed_claims": SEED_CLAIMS,
+        "motions": {},
+    }
+    tasks = [(m, side) for m in motions for side in sides]
+    bar = tqdm(total=sum(2 + int(m.simulate) for m, _ in tasks),
+               disable=not progress, desc="validate", unit="step")
+    series: dict[str, dict[str, tuple]] = {}
+    tracks: dict[str, dict[str, tuple]] = {}
+    for motion, side in tasks:
+        leg = legs[side]
+        traj = motion.trajectory(side)
+        load = motion.load(traj)
+        state = leg.kinematic_state(traj)
+        bar.set_postfix_str(f"{motion.name} {side}: dynamics")
+        ours = inverse_dynamics(leg, state, leg.plate_frame, traj.pose, load)
+        theirs = mujoco_inverse_dynamics(mj_tight[side], leg, traj, load, state=state)
+        u, v = ours.actuator_forces, theirs.actuator_forces
+        diff = u - v
+        entry = col.summary["motions"].setdefault(motion.name, {"note": motion.note,
+                                                                "samples": len(traj),
+                                                                "duration_s": traj.duration,
+                                                                "legs": {}})
+        leg_entry = {
+            "pinocchio_vs_mujoco": {
+                "peak_normalised_error": dict(zip(ACTUATOR_NAMES,
+                                                  peak_normalised_error(u, v).tolist())),
+                "rms_error": dict(zip(ACTUATOR_NAMES, rms(diff).tolist())),
+                "rms_error_units": {n: _units(n) for n in ACTUATOR_NAMES},
+                "peak_force": dict(zip(ACTUATOR_NAMES, np.abs(v).max(axis=0).tolist())),
+            },
+            "residuals": {"pinocchio_equation": float(ours.equation_residual.max()),
+                          "mujoco_equation": float(theirs.residual.max()),
+                          "closure_velocity": float(ours.closure_velocity_error.max()),
+                          "closure_acceleration": float(ours.closure_acceleration_error.max())},
+        }
+        bar.update()
+        bar.set_postfix_str(f"{motion.name} {side}: ablation")
+        leg_entry["ablation"] = {
+            label: dict(zip(ACTUATOR_NAMES, peak_normalised_error(
+                inverse_dynamics(leg, state, leg.plate_frame, traj.pose, load, terms)
+                .actuator_forces, u).tolist()))
+            for label, terms in ABLATIONS.items()}
+        bar.update()
+        cols = (["t[s]"] + [f"pinocchio_{n}[{_units(n)}]" for n in ACTUATOR_NAMES]
+                + [f"mujoco_{n}[{_units(n)}]" for n in ACTUATOR_NAMES]
+                + [f"difference_{n}[{_units(n)}]" for n in ACTUATOR_NAMES])
+        _write_csv(out / f"{motion.name}_{side}_forces.csv", cols,
+                   np.column_stack([traj.time, u, v, diff]))
+        series.setdefault(motion.name, {})[side] = (traj.time, u, v)
+        if motion.simulate:
+            bar.set_postfix_str(f"{motion.name} {side}: co-simulation")
+            leg_entry["forward_simulation"] = _cosimulate(
+                leg, traj, load, ours, motion, mj_tight[side], mj_soft[side], out, side,
+                tracks.setdefault(motion.name, {}))
+            bar.update()
+        entry["legs"][side] = leg_entry
+    bar.close()
+    for name, by_leg in series.items():
+        t = next(iter(by_leg.values()))[0]
+        png = out / f"{name}_forces.png"
+        col.figures[png.name] = engine_comparison(
+            png, f"{name}: actuator forces, Pinocchio vs MuJoCo", t,
+            {side: (u, v) for side, (_, u, v) in by_leg.items()}, ACTUATOR_NAMES)
+    for name, runs in tracks.items():
+        png = out / f"{name}_tracking.png"
+        col.figures[png.name] = tracking_plot(
+            png, f"{name}: forward co-simulation with inverse-dynamics forces + PD",
+            {f"{side} {label}": r for side, by in runs.items() for label, r in by.items()})
+    col.summary["headline"] = _headline(col.summary)
+    col.summary["figures"] = col.figures
+    col.summary["replay"] = None  # the HTML replay arrives with the replay issue
+    col.summary["elapsed_s"] = _time.perf_counter() - t_start
+    (out / "summary.json").write_text(json.dumps(col.summary, indent=2) + "\n")
+    (out / "report.md").write_text(_report_md(col.summary))
+    return col.summary
+
+
+def _cosimulate(leg, traj, load, ours, motion, mj_tight, mj_soft, out, side, runs):
+    from ski_pin.exceptions import SkiPinError
+
+    result: dict = {"pd_gains": {"kp": motion.kp, "kd": motion.kd}}
+    try:
+        sim = leg.simulate(traj, tracking_controller(leg, ours, motion.kp, motion.kd),
+                           load=load)
+        from scipy.spatial.transform import Rotation
+        import pinocchio as pin
+
+        poses = np.array([leg.plate_pose(q) for q in sim.q])
+        pos = np.linalg.norm(poses[:, :3] - traj.pose[:, :3], axis=1)
+        R_sim = Rotation.from_euler("XYZ", poses[:, 3:]).as_matrix()
+        R_ref = Rotation.from_euler("XYZ", traj.pose[:, 3:]).as_matrix()
+        ang = np.array([np.linalg.norm(pin.log3(a.T @ b)) for a, b in zip(R_ref, R_sim)])
+        result["pinocchio_rk4"] = {"max_position_error_m": float(pos.max()),
+                                   "max_angle_error_deg": float(np.degrees(ang.max())),
+                                   "max_closure_drift_m": float(sim.closure_error.max())}
+        runs.setdefault(side, {})["Pinocchio RK4"] = (traj.time, pos, ang)
+    except (FloatingPointError, ValueError, SkiPinError) as exc:
+        result["pinocchio_rk4"] = {"failed": str(exc)}
+    for label, model in (("mujoco_tight", mj_tight), ("mujoco_soft", mj_soft)):
+        tk = mujoco_tracking(model, leg, traj, ours, load, motion.kp, motion.kd)
+        ok = bool(np.all(np.isfinite(tk.plate_position_error)))
+        result[label] = {"max_position_error_m": float(np.nanmax(tk.plate_position_error)),
+                         "max_angle_error_deg": float(np.degrees(np.nanmax(tk.plate_angle_error))),
+                         "max_weld_gap_m": float(np.nanmax(tk.closure_gap)), "finite": ok}
+        if label == "mujoco_tight":
+            runs.setdefault(side, {})["MuJoCo (tight welds)"] = (
+                tk.time, tk.plate_position_error, tk.plate_angle_error)
+            _write_csv(out / f"{motion.name}_{side}_tracking.csv",
+                       ["t[s]", "mujoco_position_error[m]", "mujoco_angle_error[rad]",
+                        "mujoco_weld_gap[m]"],
+                       np.column_stack([tk.time, tk.plate_position_error,
+                                        tk.plate_angle_error, tk.closure_gap]))
+    # Where MuJoCo's error comes from: the same forces and PD on the exact
+    # (hard-constraint) model give the model/controller part; MuJoCo's excess
+    # over it is constraint softness, which scales with 1 - impedance.
+    e_t = result["mujoco_tight"]["max_position_error_m"]
+    e_s = result["mujoco_soft"]["max_position_error_m"]
+    p = result["pinocchio_rk4"]
+    e_model = p.get("max_position_error_m", float("nan"))
+    result["mujoco_error_split"] = {
+        "model_and_controller_part_m": e_model,
+        "softness_part_m": e_t - e_model,
+        "soft_to_tight_error_ratio": e_s / e_t if e_t > 0 else float("nan"),
+        "soft_to_tight_leak_ratio": (1 - SOFT_SOLIMP[0]) / (1 - TIGHT_SOLIMP[0]),
+    }
+    return result
+
+
+def _headline(summary: dict) -> dict:
+    worst_force = worst_moment = 0.0
+    for m in summary["motions"].values():
+        for leg in m["legs"].values():
+            e = leg["pinocchio_vs_mujoco"]["peak_normalised_error"]
+            worst_force = max(worst_force, *(e[n] for n in ("L1", "L2", "L3", "L4")))
+            worst_moment = max(worst_moment, e["pitch"], e["steer"])
+    return {"max_peak_normalised_force_error_vs_mujoco": worst_force,
+            "max_peak_normalised_moment_error_vs_mujoco": worst_moment,
+            "seed_force_error_vs_adams": "0.12% (after compensation), 0.53% (rigid)",
+            "seed_moment_error_vs_adams": "0.98% (after compensation)"}
+
+
+def _fmt(x: float) -> str:
+    return f"{100 * x:.2e}%" if x < 1e-3 else f"{100 * x:.3g}%"
+
+
+def _report_md(s: dict) -> str:
+    h = s["headline"]
+    lines = [
+        "# ski_pin validation report", "",
+        f"Machine: {s['machine']}. Error measure: {s['error_measure']}.", "",
+        "## Headline", "",
+        "| figure | ski_pin (Pinocchio vs MuJoCo) | seed (MATLAB vs Adams) |",
+        "|---|---|---|",
+        f"| force error, peak-normalised | {_fmt(h['max_peak_normalised_force_error_vs_mujoco'])} "
+        f"| {h['seed_force_error_vs_adams']} |",
+        f"| moment error, peak-normalised | {_fmt(h['max_peak_normalised_moment_error_vs_mujoco'])} "
+        f"| {h['seed_moment_error_vs_adams']} |", "",
+        "## Pinocchio against MuJoCo, per motion and actuator", "",
+        "| motion | leg | " + " | ".join(ACTUATOR_NAMES) + " |",
+        "|---|---|" + "---|" * len(ACTUATOR_NAMES),
+    ]
+    for name, m in s["motions"].items():
+        for side, leg in m["legs"].items():
+            e = leg["pinocchio_vs_mujoco"]["peak_normalised_error"]
+            lines.append(f"| {name} | {side} | " + " | ".join(_fmt(e[n]) for n in ACTUATOR_NAMES) + " |")
+    lines += ["", "## Term ablation (error of each reduced model against the full one)", "",
+              "The seed blames its 9.25-9.61% deviation on the missing angular-momentum "
+              "balance of the end-effector subsystem (`no_end_effector_rotation`).", "",
+              "| motion | leg | variant | " + " | ".join(ACTUATOR_NAMES) + " |",
+              "|---|---|---|" + "---|" * len(ACTUATOR_NAMES)]
+    for name, m in s["motions"].items():
+        for side, leg in m["legs"].items():
+            for label, e in leg["ablation"].items():
+                lines.append(f"| {name} | {side} | {label} | "
+                             + " | ".join(_fmt(e[n]) for n in ACTUATOR_NAMES) + " |")
+    lines += ["", "## Forward co-simulation (our forces + PD)", "",
+              "Both engines are driven by ski_pin's inverse-dynamics forces plus a PD on "
+              "the actuator errors. Pinocchio RK4 uses exact (Baumgarte-stabilised) "
+              "closures, so its error is the model + controller part; MuJoCo's excess "
+              "over it is the softness of its welds (impedance 0.9999, the most MuJoCo "
+              "allows), confirmed by the softer run (impedance 0.999, 10x the leak).", "",
+              "| motion | leg | engine | max position error | max angle error | closure |",
+              "|---|---|---|---|---|---|"]
+    for name, m in s["motions"].items():
+        for side, leg in m["legs"].items():
+            fs = leg.get("forward_simulation")
+            if not fs:
+                continue
+            p = fs["pinocchio_rk4"]
+            if "failed" in p:
+                lines.append(f"| {name} | {side} | Pinocchio RK4 | failed: {p['failed']} | | |")
+            else:
+                lines.append(f"| {name} | {side} | Pinocchio RK4 | {p['max_position_error_m']:.2e} m "
+                             f"| {p['max_angle_error_deg']:.2e} deg | drift {p['max_closure_drift_m']:.1e} m |")
+            for label in ("mujoco_tight", "mujoco_soft"):
+                r = fs[label]
+                lines.append(f"| {name} | {side} | {label} | {r['max_position_error_m']:.2e} m | "
+                             f"{r['max_angle_error_deg']:.2e} deg | weld gap {r['max_weld_gap_m']:.1e} m |")
+            d = fs["mujoco_error_split"]
+            lines.append(f"| {name} | {side} | MuJoCo error split | softness "
+                         f"{d['softness_part_m']:.2e} m, model + PD "
+                         f"{d['model_and_controller_part_m']:.2e} m | soft/tight error "
+                         f"ratio {d['soft_to_tight_error_ratio']:.3g} (leak ratio "
+                         f"{d['soft_to_tight_leak_ratio']:.3g}) | |")
+    lines += ["", "## Figures", ""]
+    lines += [f"![{f}]({f})" for f in s["figures"]]
+    lines += ["", "## The seed's claims (MECHANISM.md section 7)", ""]
+    lines += [f"- {k}: {v}" for k, v in s["seed_claims"].items()]
+    lines += ["", f"Elapsed: {s['elapsed_s']:.1f} s.", ""]
+    return "\n".join(lines)

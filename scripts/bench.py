@@ -43,13 +43,19 @@ def main(argv=None):
     tl, tr = Trajectory.paper(), Trajectory.paper(side="right")
     results = {}
 
-    t_ik = best_of(lambda: (left.inverse_kinematics(tl.pose), right.inverse_kinematics(tr.pose)),
-                   args.repeat)
+    t_ik = best_of(
+        lambda: (left.inverse_kinematics(tl.pose), right.inverse_kinematics(tr.pose)),
+        args.repeat,
+    )
     t_sin = best_of(lambda: np.sin(tl.pose), args.repeat)
     results["ik_paper_both_legs"] = {
-        "seconds": t_ik, "target_seconds": 5e-3, "baseline": "numpy.sin on (20001, 6)",
-        "baseline_seconds": t_sin, "ratio_to_baseline": t_ik / t_sin,
-        "meets_target": t_ik <= 5e-3}
+        "seconds": t_ik,
+        "target_seconds": 5e-3,
+        "baseline": "numpy.sin on (20001, 6)",
+        "baseline_seconds": t_sin,
+        "ratio_to_baseline": t_ik / t_sin,
+        "meets_target": t_ik <= 5e-3,
+    }
 
     fast = Trajectory.paper(0.01, 1000.0)
     n = 500
@@ -59,26 +65,49 @@ def main(argv=None):
     v = np.zeros(left.model.nv)
     data = left.model.createData()
     reps = 2000
-    t_rnea = best_of(lambda: [pin.rnea(left.model, data, q, v, v) for _ in range(reps)],
-                     args.repeat) / reps
+    t_rnea = (
+        best_of(
+            lambda: [pin.rnea(left.model, data, q, v, v) for _ in range(reps)],
+            args.repeat,
+        )
+        / reps
+    )
     results["kinematic_state_per_leg_sample"] = {
-        "seconds": t_state, "target_seconds": 30e-6, "baseline": "pinocchio.rnea, one leg",
-        "baseline_seconds": t_rnea, "ratio_to_baseline": t_state / t_rnea,
-        "meets_target": t_state <= 30e-6}
+        "seconds": t_state,
+        "target_seconds": 30e-6,
+        "baseline": "pinocchio.rnea, one leg",
+        "baseline_seconds": t_rnea,
+        "ratio_to_baseline": t_state / t_rnea,
+        "meets_target": t_state <= 30e-6,
+    }
 
     # Inverse dynamics of the 12-DOF machine (both legs, forces + all reactions).
     from ski_pin import SkiSimulator
     from ski_pin.dynamics import tracking_controller
+
     sim = SkiSimulator()
-    fl, fr = Trajectory.paper(0.01, 1000.0), Trajectory.paper(0.01, 1000.0, side="right")
+    fl, fr = (
+        Trajectory.paper(0.01, 1000.0),
+        Trajectory.paper(0.01, 1000.0, side="right"),
+    )
     m = 200
     bl = Trajectory(fl.time[:m], fl.pose[:m], fl.twist[:m], fl.accel[:m])
     br = Trajectory(fr.time[:m], fr.pose[:m], fr.twist[:m], fr.accel[:m])
-    t_batch = best_of(lambda: sim.inverse_dynamics(bl, br), max(1, args.repeat // 2)) / m
+    t_batch = (
+        best_of(lambda: sim.inverse_dynamics(bl, br), max(1, args.repeat // 2)) / m
+    )
     one_l = fl.pose[0], fl.twist[0], fl.accel[0]
     one_r = fr.pose[0], fr.twist[0], fr.accel[0]
-    t_single = best_of(lambda: [(sim.left.inverse_dynamics(*one_l), sim.right.inverse_dynamics(*one_r))
-                                for _ in range(20)], args.repeat) / 20
+    t_single = (
+        best_of(
+            lambda: [
+                (sim.left.inverse_dynamics(*one_l), sim.right.inverse_dynamics(*one_r))
+                for _ in range(20)
+            ],
+            args.repeat,
+        )
+        / 20
+    )
     comb = sim.combined()
     cdata = comb.model.createData()
     qc = sim.closed_configuration(fl.pose[0], fr.pose[0])
@@ -94,12 +123,19 @@ def main(argv=None):
             pin.getConstraintJacobian(comb.model, cdata, cm, cd)
 
     t_floor = best_of(lambda: [floor() for _ in range(reps)], args.repeat) / reps
-    for key, t, target in (("inverse_dynamics_machine_single_call", t_single, 60e-6),
-                           ("inverse_dynamics_machine_batch_per_sample", t_batch, 25e-6)):
-        results[key] = {"seconds": t, "target_seconds": target,
-                        "baseline": "pin rnea + computeJointJacobians + constraint Jacobians, 12-DOF",
-                        "baseline_seconds": t_floor, "ratio_to_baseline": t / t_floor,
-                        "target_ratio": 2.5, "meets_target": t <= target}
+    for key, t, target in (
+        ("inverse_dynamics_machine_single_call", t_single, 60e-6),
+        ("inverse_dynamics_machine_batch_per_sample", t_batch, 25e-6),
+    ):
+        results[key] = {
+            "seconds": t,
+            "target_seconds": target,
+            "baseline": "pin rnea + computeJointJacobians + constraint Jacobians",
+            "baseline_seconds": t_floor,
+            "ratio_to_baseline": t / t_floor,
+            "target_ratio": 2.5,
+            "meets_target": t <= target,
+        }
 
     # Forward simulation, both legs, 1 kHz, 0.5 s of the dynamic paper motion.
     k = 501
@@ -113,12 +149,20 @@ def main(argv=None):
 
     t_sim = best_of(run_sim, 1)
     results["forward_simulation_machine_1khz"] = {
-        "seconds": t_sim, "simulated_seconds": sl.duration,
-        "real_time_factor": sl.duration / t_sim, "target_real_time_factor": 10.0,
-        "meets_target": sl.duration / t_sim >= 10.0}
+        "seconds": t_sim,
+        "simulated_seconds": sl.duration,
+        "real_time_factor": sl.duration / t_sim,
+        "target_real_time_factor": 10.0,
+        "meets_target": sl.duration / t_sim >= 10.0,
+    }
 
-    doc = {"python": sys.version.split()[0], "pinocchio": pin.__version__,
-           "numpy": np.__version__, "machine": platform.machine(), "results": results}
+    doc = {
+        "python": sys.version.split()[0],
+        "pinocchio": pin.__version__,
+        "numpy": np.__version__,
+        "machine": platform.machine(),
+        "results": results,
+    }
     text = json.dumps(doc, indent=2)
     print(text)
     if args.out:

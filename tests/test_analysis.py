@@ -1,9 +1,8 @@
 import numpy as np
 import pytest
 
-from ski_pin.analysis import RANK_TOL, mobility, numerical_rank
-
 import problems
+from ski_pin.analysis import RANK_TOL, mobility, numerical_rank
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -41,7 +40,7 @@ def test_2t1r_by_moving_the_parallel_actuators():
         M1 = leg.frame_placement(q1, leg.platform_frame)
         d = M1.translation - M0.translation
         R = M0.rotation.T @ M1.rotation
-        assert abs(d[1]) < 1e-12                       # no Ty
+        assert abs(d[1]) < 1e-12  # no Ty
         assert abs(R[0, 1]) < 1e-12 and abs(R[0, 2]) < 1e-12  # rotation about x only
         # and it does move (by more than 1e-6 m or rad, far above the 1e-12 checks)
         assert np.linalg.norm([d[0], d[2], np.arctan2(R[2, 1], R[1, 1])]) > 1e-6

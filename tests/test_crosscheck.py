@@ -3,6 +3,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import problems
 from ski_pin import Load, Trajectory
 from ski_pin.crosscheck import (
     MJ_ACTUATED,
@@ -13,8 +14,6 @@ from ski_pin.crosscheck import (
     mujoco_tracking,
 )
 from ski_pin.dynamics import peak_normalised_error
-
-import problems
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -55,8 +54,9 @@ def test_actuator_forces_agree_with_mujoco(side, make, loaded):
     traj = make(side)
     load = Load.carving_skier(traj) if loaded else None
     ours = leg.inverse_dynamics(traj, load=load)
-    theirs = mujoco_inverse_dynamics(build_mujoco_model(side=side), leg, traj, load,
-                                     state=ours.state)
+    theirs = mujoco_inverse_dynamics(
+        build_mujoco_model(side=side), leg, traj, load, state=ours.state
+    )
     err = peak_normalised_error(ours.actuator_forces, theirs.actuator_forces)
     # Both are exact rigid-body models: agreement to 1e-6 peak-normalised
     # (the seed reports 0.12-0.98% against Adams).
@@ -67,7 +67,9 @@ def test_actuator_forces_agree_with_mujoco(side, make, loaded):
 def test_mujoco_forward_cosimulation_tracks_within_its_softness():
     leg = problems.leg("left")
     full = Trajectory.paper(0.01, 1000.0)
-    traj = Trajectory(full.time[:501], full.pose[:501], full.twist[:501], full.accel[:501])
+    traj = Trajectory(
+        full.time[:501], full.pose[:501], full.twist[:501], full.accel[:501]
+    )
     ref = leg.inverse_dynamics(traj)
     tk = mujoco_tracking(build_mujoco_model(side="left"), leg, traj, ref)
     # MuJoCo's welds leak 1e-4 of the unconstrained dynamics (impedance 0.9999):

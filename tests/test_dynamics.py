@@ -2,11 +2,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import problems
 from ski_pin import Leg, Load, Trajectory
 from ski_pin.dynamics import ABLATIONS, ablation_study, closure_forces, plate_velocity
 from ski_pin.kinematics import euler_rate_matrix
-
-import problems
 
 
 def d4(x, h):
@@ -15,7 +14,11 @@ def d4(x, h):
 
 
 def test_mechanism_md_self_check():
-    u = problems.leg("left").inverse_dynamics([0, 0.32, 0.92, 0, 0, 0]).actuator_forces[0]
+    u = (
+        problems.leg("left")
+        .inverse_dynamics([0, 0.32, 0.92, 0, 0, 0])
+        .actuator_forces[0]
+    )
     np.testing.assert_allclose(u, [-179.90, 17.50, 179.90, 0, 0, 0], atol=0.005)
 
 
@@ -23,8 +26,13 @@ def _power_balance(leg, traj, load):
     res = leg.inverse_dynamics(traj, load=load)
     st = res.state
     model, data = leg.model, leg.model.createData()
-    E = np.array([pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(model, data, q)
-                  for q, v in zip(st.q, st.v)])
+    E = np.array(
+        [
+            pin.computeKineticEnergy(model, data, q, v)
+            + pin.computePotentialEnergy(model, data, q)
+            for q, v in zip(st.q, st.v)
+        ]
+    )
     h = traj.time[1] - traj.time[0]
     dE = d4(E, h)
     p_act = np.sum(res.actuator_forces * st.actuator_velocities, axis=1)
@@ -52,7 +60,9 @@ def _pose_jacobian_of_ik(leg, pose, h=1e-6):
     for k in range(6):
         e = np.zeros(6)
         e[k] = h
-        J[:, k] = (leg.inverse_kinematics(pose + e) - leg.inverse_kinematics(pose - e)) / (2 * h)
+        J[:, k] = (
+            leg.inverse_kinematics(pose + e) - leg.inverse_kinematics(pose - e)
+        ) / (2 * h)
     return J
 
 
@@ -61,9 +71,15 @@ def test_virtual_work_at_random_static_poses():
     data = leg.model.createData()
     h = 1e-6
     for pose in problems.poses("left", 20, seed=8):
+
         def V(p):
-            return pin.computePotentialEnergy(leg.model, data, leg.closed_configuration(p))
-        dV = np.array([(V(pose + h * e) - V(pose - h * e)) / (2 * h) for e in np.eye(6)])
+            return pin.computePotentialEnergy(
+                leg.model, data, leg.closed_configuration(p)
+            )
+
+        dV = np.array(
+            [(V(pose + h * e) - V(pose - h * e)) / (2 * h) for e in np.eye(6)]
+        )
         u_vw = np.linalg.solve(_pose_jacobian_of_ik(leg, pose).T, dV)
         u = leg.inverse_dynamics(pose).actuator_forces[0]
         assert np.max(np.abs(u - u_vw)) / np.max(np.abs(u)) < 1e-6
@@ -71,8 +87,11 @@ def test_virtual_work_at_random_static_poses():
 
 def test_massless_links_map_the_plate_wrench_by_power_equivalence():
     p = problems.leg("left").params
-    light = p.replace(bodies=tuple(
-        type(b)(b.name, 1e-12, b.com, b.shape, b.dimensions) for b in p.bodies))
+    light = p.replace(
+        bodies=tuple(
+            type(b)(b.name, 1e-12, b.com, b.shape, b.dimensions) for b in p.bodies
+        )
+    )
     leg = Leg("left", light, gravity=0.0)
     rng = np.random.default_rng(9)
     for pose in problems.poses("left", 10, seed=3):
@@ -104,9 +123,12 @@ def test_constraint_dynamics_returns_the_prescribed_accelerations():
         q, v = res.state.q[i], res.state.v[i]
         pin.computeJointJacobians(model, data, q)
         JE = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-        tau = leg.selection @ res.actuator_forces[i] + JE.T @ np.concatenate([f[i], m[i]])
-        a = pin.constraintDynamics(model, data, q, v, tau, cms, cds,
-                                   pin.ProximalSettings(1e-14, 1e-9, 50))
+        tau = leg.selection @ res.actuator_forces[i] + JE.T @ np.concatenate(
+            [f[i], m[i]]
+        )
+        a = pin.constraintDynamics(
+            model, data, q, v, tau, cms, cds, pin.ProximalSettings(1e-14, 1e-9, 50)
+        )
         np.testing.assert_allclose(a, res.state.a[i], atol=1e-8)
 
 
@@ -118,6 +140,7 @@ def test_reactions_satisfy_every_bodys_newton_euler_equation():
     model, data = leg.model, leg.model.createData()
     g = np.array([0, 0, -leg.params.gravity])
     from ski_pin.dynamics import plate_load_local
+
     f_load = plate_load_local(leg, leg.plate_frame, traj.pose, load)
     plate_joint = leg.frame(leg.plate_frame).parentJoint
     worst = 0.0
@@ -140,7 +163,8 @@ def test_reactions_satisfy_every_bodys_newton_euler_equation():
             for c in range(1, model.njoints):
                 if model.parents[c] == j:
                     net -= data.liMi[c].act(
-                        pin.Force(res.reactions[model.names[c]].joint[i]))
+                        pin.Force(res.reactions[model.names[c]].joint[i])
+                    )
             worst = max(worst, np.max(np.abs((net - inertial).vector)))
     assert worst < 1e-9
 
@@ -153,7 +177,8 @@ def test_actuated_joint_reaction_along_the_axis_is_the_actuator_force():
     for k, name in enumerate(leg.actuated_joints):
         # The joint's own column of its LOCAL Jacobian is its motion subspace.
         axis = pin.getJointJacobian(leg.model, data, leg.joint_id(name), pin.LOCAL)[
-            :, leg.v_index(name)]
+            :, leg.v_index(name)
+        ]
         along = res.reactions[name].joint @ axis
         np.testing.assert_allclose(along, res.actuator_forces[:, k], atol=1e-9)
 
@@ -209,12 +234,15 @@ def test_machine_inverse_dynamics_matches_the_combined_model():
         tau = pin.rnea(comb.model, data, q, v, a) - tau_load
         A = np.hstack([comb.selection, comb.closure_jacobian(q).T])
         x = np.linalg.lstsq(A, tau, rcond=None)[0]
-        u = np.concatenate([res["left"].actuator_forces[i], res["right"].actuator_forces[i]])
+        u = np.concatenate(
+            [res["left"].actuator_forces[i], res["right"].actuator_forces[i]]
+        )
         np.testing.assert_allclose(x[:12], u, atol=1e-8)
 
 
 def test_forward_simulation_drift_and_tracking():
     from ski_pin.dynamics import tracking_controller
+
     leg = problems.leg("left")
     traj = Trajectory.paper(0.01, 1000.0)
     ref = leg.inverse_dynamics(traj)
@@ -222,8 +250,10 @@ def test_forward_simulation_drift_and_tracking():
     sim = leg.simulate(traj, tracking_controller(leg, ref, kp=2000.0, kd=100.0))
     assert sim.closure_error.max() < 1e-6
     poses = np.array([leg.plate_pose(q) for q in sim.q])
-    assert np.max(np.abs(poses[:, :3] - traj.pose[:, :3])) < 1e-4          # 0.1 mm
-    assert np.degrees(np.max(np.abs(poses[:, 3:] - traj.pose[:, 3:]))) < 0.01  # 0.01 deg
+    assert np.max(np.abs(poses[:, :3] - traj.pose[:, :3])) < 1e-4  # 0.1 mm
+    assert (
+        np.degrees(np.max(np.abs(poses[:, 3:] - traj.pose[:, 3:]))) < 0.01
+    )  # 0.01 deg
 
 
 def test_open_loop_replay_follows_the_reference_at_first():
@@ -231,7 +261,9 @@ def test_open_loop_replay_follows_the_reference_at_first():
     # first 0.2 s the inverse-dynamics forces alone must reproduce the motion.
     leg = problems.leg("left")
     full = Trajectory.paper(0.01, 1000.0)
-    traj = Trajectory(full.time[:201], full.pose[:201], full.twist[:201], full.accel[:201])
+    traj = Trajectory(
+        full.time[:201], full.pose[:201], full.twist[:201], full.accel[:201]
+    )
     sim = leg.simulate(traj)
     poses = np.array([leg.plate_pose(q) for q in sim.q])
     assert np.max(np.abs(poses[:, :3] - traj.pose[:, :3])) < 1e-6
@@ -247,7 +279,11 @@ def test_simulate_rejects_a_bad_schedule():
 def test_ablation_study_shapes_and_physics():
     leg = problems.leg("left")
     study = ablation_study(leg)
-    assert [c.trajectory for c in study.cases] == ["paper s=1", "paper s=0.01", "carving + skier"]
+    assert [c.trajectory for c in study.cases] == [
+        "paper s=1",
+        "paper s=0.01",
+        "carving + skier",
+    ]
     slow, fast, carve = study.cases
     assert set(slow.errors) == set(ABLATIONS)
     # Quasi-static motion (peak accel ~2e-4 m/s^2): inertia barely matters for
@@ -257,17 +293,36 @@ def test_ablation_study_shapes_and_physics():
     assert max(e[loaded].max() for e in slow.errors.values()) < 1e-3
     assert slow.errors["quasi_static"][[3, 5]] == pytest.approx([1.0, 1.0])
     # The fast motion needs inertia: dropping it costs far more than at s = 1.
-    assert fast.errors["quasi_static"][loaded].min() > 100 * slow.errors["quasi_static"][loaded].max()
+    assert (
+        fast.errors["quasi_static"][loaded].min()
+        > 100 * slow.errors["quasi_static"][loaded].max()
+    )
     assert "9.25%" in study.table()
 
 
 def test_cli_dynamics_writes_forces_and_reactions(tmp_path):
     import subprocess
     import sys
+
     out = tmp_path / "forces.csv"
-    run = subprocess.run([sys.executable, "-m", "ski_pin.cli", "dynamics", "--trajectory",
-                          "carving", "--load", "skier", "--reactions", "--out", str(out)],
-                         capture_output=True, text=True, check=True)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ski_pin.cli",
+            "dynamics",
+            "--trajectory",
+            "carving",
+            "--load",
+            "skier",
+            "--reactions",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert "left leg: peak |u|" in run.stdout
     header = out.read_text().splitlines()[0].split(",")
     assert header[:3] == ["t[s]", "left_L1[N]", "left_L2[N]"]
@@ -278,5 +333,9 @@ def test_cli_dynamics_writes_forces_and_reactions(tmp_path):
     ref = problems.leg("left").inverse_dynamics(traj, load=Load.carving_skier(traj))
     np.testing.assert_allclose(data[:, 1:7], ref.actuator_forces, rtol=1e-10, atol=1e-9)
     col = header.index("left_pru_front_hinge_Fz_world[N]")
-    np.testing.assert_allclose(data[:, col], ref.reaction("pru_front_hinge").force_world[:, 2],
-                               rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(
+        data[:, col],
+        ref.reaction("pru_front_hinge").force_world[:, 2],
+        rtol=1e-10,
+        atol=1e-9,
+    )

@@ -3,10 +3,14 @@ import math
 import numpy as np
 import pytest
 
-from ski_pin import ConvergenceError, SingularConfigurationError, StrokeLimitError, UnreachablePoseError
-from ski_pin.trajectory import Trajectory
-
 import problems
+from ski_pin import (
+    ConvergenceError,
+    SingularConfigurationError,
+    StrokeLimitError,
+    UnreachablePoseError,
+)
+from ski_pin.trajectory import Trajectory
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -42,15 +46,18 @@ def test_ik_matches_the_mechanism_md_self_check_pose():
     # w = sqrt(0.8^2 - 0.55^2), the cylinder is vertical: L2 = 0.80 - 0.05.
     act = problems.leg("left").inverse_kinematics([0, 0.32, 0.92, 0, 0, 0])
     w = math.sqrt(0.8**2 - 0.55**2)
-    np.testing.assert_allclose(act, [0.175 + w, 0.75, -0.175 - w, 0.32, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(
+        act, [0.175 + w, 0.75, -0.175 - w, 0.32, 0, 0], atol=1e-15
+    )
 
 
 def test_right_leg_mirrors_the_left():
     left, right = problems.leg("left"), problems.leg("right")
     poses = problems.poses("left", 20)
     mirrored = poses * np.array([1, -1, 1, -1, 1, -1])
-    np.testing.assert_allclose(right.inverse_kinematics(mirrored), left.inverse_kinematics(poses),
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        right.inverse_kinematics(mirrored), left.inverse_kinematics(poses), atol=1e-15
+    )
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -65,8 +72,10 @@ def test_kinematic_state_satisfies_closure_and_ik_derivatives(side):
     # 4th-order central differences: truncation ~ (omega h)^4 ~ 1e-11 relative).
     h = traj.time[1] - traj.time[0]
     act = leg.inverse_kinematics(traj.pose)
+
     def d(x):
         return (x[:-4] - 8 * x[1:-3] + 8 * x[3:-1] - x[4:]) / (12 * h)
+
     fd_v = d(act)
     scale_v = np.abs(st.actuator_velocities).max(axis=0) + 1e-300
     assert np.max(np.abs(fd_v - st.actuator_velocities[2:-2]) / scale_v) < 1e-6
@@ -94,16 +103,25 @@ def test_body_kinematics_against_finite_differences_of_com_positions():
         w = bk.angular_velocity
         fd_w = (w[2:] - w[:-2]) / (2 * h)
         if np.abs(bk.angular_acceleration).max() > 1e-9:
-            assert (np.max(np.abs(fd_w - bk.angular_acceleration[1:-1]))
-                    / np.abs(bk.angular_acceleration).max()) < 1e-6, name
+            assert (
+                np.max(np.abs(fd_w - bk.angular_acceleration[1:-1]))
+                / np.abs(bk.angular_acceleration).max()
+            ) < 1e-6, name
 
 
 def test_body_angular_velocity_against_rotation_finite_differences():
     import pinocchio as pin
+
     leg = problems.leg("left")
     traj = Trajectory.carving(rate_hz=4000.0)
-    st = leg.kinematic_state(Trajectory(traj.time[100:103], traj.pose[100:103],
-                                        traj.twist[100:103], traj.accel[100:103]))
+    st = leg.kinematic_state(
+        Trajectory(
+            traj.time[100:103],
+            traj.pose[100:103],
+            traj.twist[100:103],
+            traj.accel[100:103],
+        )
+    )
     h = traj.time[1] - traj.time[0]
     bodies = leg.body_kinematics(st)
     Rs = [leg.frame_placement(q, "ski_plate").rotation for q in st.q]
@@ -114,8 +132,10 @@ def test_body_angular_velocity_against_rotation_finite_differences():
 def test_stroke_limit_error_names_actuator_sample_time_and_limits():
     leg = problems.leg("left")
     with pytest.raises(StrokeLimitError) as err:
-        leg.inverse_kinematics(Trajectory.paper(literal_pitch=True).pose,
-                               times=Trajectory.paper(literal_pitch=True).time)
+        leg.inverse_kinematics(
+            Trajectory.paper(literal_pitch=True).pose,
+            times=Trajectory.paper(literal_pitch=True).time,
+        )
     e = err.value
     assert e.actuator == "pitch" and e.index == 0 and e.time == 0.0
     assert e.value == pytest.approx(math.radians(44.0))
@@ -128,7 +148,9 @@ def test_stroke_limit_error_names_actuator_sample_time_and_limits():
 def test_unreachable_pose_names_the_chain_and_heights():
     leg = problems.leg("left")
     poses = np.array([[0, 0.32, 0.92, 0, 0, 0], [0, 0.32, 1.20, 0, 0, 0]])
-    with pytest.raises(UnreachablePoseError, match=r"front PRU rod cannot reach at sample 1") as err:
+    with pytest.raises(
+        UnreachablePoseError, match=r"front PRU rod cannot reach at sample 1"
+    ) as err:
         leg.inverse_kinematics(poses, times=[0.0, 0.5])
     assert "rail-to-platform height 0.83 m >= rod 0.8 m" in str(err.value)
     assert err.value.time == 0.5
@@ -153,15 +175,23 @@ def test_forward_kinematics_refuses_bad_actuators():
         leg.forward_kinematics([1.2, 0.7, -1.2, 0.3, 0, 0])
     # Rods vertical (L1 - L3 = 2b) is outside the default strokes; widen them.
     from dataclasses import replace
+
     from ski_pin import Leg
     from ski_pin.parameters import Stroke
+
     p = leg.params
-    wide = Leg("left", p.replace(strokes=replace(p.strokes, L1=Stroke(0.1, 1.2),
-                                                 L3=Stroke(-1.2, -0.1))))
+    wide = Leg(
+        "left",
+        p.replace(
+            strokes=replace(p.strokes, L1=Stroke(0.1, 1.2), L3=Stroke(-1.2, -0.1))
+        ),
+    )
     with pytest.raises(SingularConfigurationError, match="vertical"):
         wide.forward_kinematics([0.175, 0.7, -0.175, 0.3, 0, 0])
     # From a nearby guess Newton cannot converge at the singular point; either
     # error is a clear refusal (never a wrong pose).
     with pytest.raises((SingularConfigurationError, ConvergenceError)):
-        wide.forward_kinematics([0.175, 0.7, -0.175, 0.3, 0, 0],
-                               pose_guess=[0.0, 0.3, 0.25 + 0.8 + 0.12 - 1e-3, 0, 0, 0])
+        wide.forward_kinematics(
+            [0.175, 0.7, -0.175, 0.3, 0, 0],
+            pose_guess=[0.0, 0.3, 0.25 + 0.8 + 0.12 - 1e-3, 0, 0, 0],
+        )

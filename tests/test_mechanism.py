@@ -2,10 +2,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import problems
 from ski_pin import ConvergenceError, Mechanism, SingularConfigurationError
 from ski_pin.urdf import default_urdf_dir
-
-import problems
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -19,8 +18,10 @@ def test_closure_jacobian_matches_finite_differences(side):
         # At a closed configuration log6 = 0, so d log6/dt equals the relative twist.
         for _ in range(3):
             dq = rng.standard_normal(leg.model.nv)
-            fd = (leg.closure_residual(pin.integrate(leg.model, q, eps * dq))
-                  - leg.closure_residual(pin.integrate(leg.model, q, -eps * dq))) / (2 * eps)
+            fd = (
+                leg.closure_residual(pin.integrate(leg.model, q, eps * dq))
+                - leg.closure_residual(pin.integrate(leg.model, q, -eps * dq))
+            ) / (2 * eps)
             np.testing.assert_allclose(J @ dq, fd, atol=1e-8)
 
 
@@ -50,8 +51,14 @@ def test_closure_drift_matches_derivative_of_jacobian():
     for pose in problems.poses("left", 5):
         q = leg.closed_configuration(pose)
         v = rng.standard_normal(leg.model.nv)
-        fd = (leg.closure_jacobian(pin.integrate(leg.model, q, eps * v))
-              - leg.closure_jacobian(pin.integrate(leg.model, q, -eps * v))) @ v / (2 * eps)
+        fd = (
+            (
+                leg.closure_jacobian(pin.integrate(leg.model, q, eps * v))
+                - leg.closure_jacobian(pin.integrate(leg.model, q, -eps * v))
+            )
+            @ v
+            / (2 * eps)
+        )
         np.testing.assert_allclose(leg.closure_drift(q, v), fd, atol=1e-7)
 
 
@@ -85,4 +92,6 @@ def test_generic_mechanism_loads_from_files():
     leg = problems.leg("left")
     assert mech.joint_names == leg.joint_names
     q = leg.closed_configuration(problems.poses("left", 1)[0])
-    np.testing.assert_allclose(mech.closure_jacobian(q), leg.closure_jacobian(q), atol=0)
+    np.testing.assert_allclose(
+        mech.closure_jacobian(q), leg.closure_jacobian(q), atol=0
+    )

@@ -1,4 +1,5 @@
 import math
+from importlib import resources
 
 import numpy as np
 import pinocchio as pin
@@ -6,7 +7,6 @@ import pytest
 
 from ski_pin import MechanismParameters, ParameterError
 from ski_pin.parameters import ACTUATOR_NAMES
-from importlib import resources
 
 DEFAULT_TEXT = resources.files("ski_pin").joinpath("data/default.toml").read_text()
 
@@ -14,11 +14,23 @@ DEFAULT_TEXT = resources.files("ski_pin").joinpath("data/default.toml").read_tex
 def test_default_holds_mechanism_md_values():
     p = MechanismParameters.default()
     g = p.geometry
-    assert (g.rod_length, g.platform_half_size, g.cylinder_top_offset) == (0.8, 0.175, 0.175)
+    assert (g.rod_length, g.platform_half_size, g.cylinder_top_offset) == (
+        0.8,
+        0.175,
+        0.175,
+    )
     assert (g.rail_height, g.cylinder_base_y, g.cylinder_base_z, g.plate_height) == (
-        0.25, 0.175, 0.05, 0.12)
-    assert np.allclose(p.strokes.lower, [0.30, 0.45, -1.20, 0.0, -math.pi / 6, -math.pi / 2])
-    assert np.allclose(p.strokes.upper, [1.20, 1.09, -0.30, 5.0, math.pi / 6, math.pi / 2])
+        0.25,
+        0.175,
+        0.05,
+        0.12,
+    )
+    assert np.allclose(
+        p.strokes.lower, [0.30, 0.45, -1.20, 0.0, -math.pi / 6, -math.pi / 2]
+    )
+    assert np.allclose(
+        p.strokes.upper, [1.20, 1.09, -0.30, 5.0, math.pi / 6, math.pi / 2]
+    )
     assert p.material.youngs_modulus == 210e9 and p.gravity == 9.81
 
 
@@ -27,7 +39,8 @@ def test_density_masses_match_the_spec_figures():
     p = MechanismParameters.default()
     rho = 7850.0
     assert p.body("pru_front_rod").mass == pytest.approx(
-        rho * math.pi / 4 * (0.04**2 - 0.032**2) * 0.8, rel=1e-14)
+        rho * math.pi / 4 * (0.04**2 - 0.032**2) * 0.8, rel=1e-14
+    )
     assert p.body("pru_front_rod").mass == pytest.approx(2.841, abs=5e-4)
     assert p.body("platform").mass == pytest.approx(19.23, abs=5e-3)
     assert p.body("cylinder_rod").mass == pytest.approx(1.734, abs=5e-4)
@@ -40,14 +53,20 @@ def test_inertias_agree_with_pinocchio_shape_formulas():
         if b.shape == "box":
             ref = pin.Inertia.FromBox(b.mass, *b.dimensions).inertia
         elif b.shape == "cylinder":
-            ref = pin.Inertia.FromCylinder(b.mass, b.dimensions[0], b.dimensions[1]).inertia
+            ref = pin.Inertia.FromCylinder(
+                b.mass, b.dimensions[0], b.dimensions[1]
+            ).inertia
         else:  # tube = outer solid cylinder minus inner one, same density
             od, idia, length = b.dimensions
             mo = b.mass * od**2 / (od**2 - idia**2)
             mi = mo - b.mass
-            ref = (pin.Inertia.FromCylinder(mo, od / 2, length).inertia
-                   - pin.Inertia.FromCylinder(mi, idia / 2, length).inertia)
-        np.testing.assert_allclose(b.inertia(), ref, rtol=1e-12, atol=1e-15, err_msg=b.name)
+            ref = (
+                pin.Inertia.FromCylinder(mo, od / 2, length).inertia
+                - pin.Inertia.FromCylinder(mi, idia / 2, length).inertia
+            )
+        np.testing.assert_allclose(
+            b.inertia(), ref, rtol=1e-12, atol=1e-15, err_msg=b.name
+        )
 
 
 def test_member_sections():
@@ -61,14 +80,21 @@ def _with(old: str, new: str) -> str:
     return DEFAULT_TEXT.replace(old, new, 1)
 
 
-@pytest.mark.parametrize("old,new,field", [
-    ("rod_length = 0.80", "rod_length = -0.8", "geometry.rod_length"),
-    ("plate_height = 0.12", "plate_height = 0.0", "geometry.plate_height"),
-    ("mass = 60.0", "mass = 0.0", "bodies.carriage.mass"),
-    ("L1 = [0.30, 1.20]", "L1 = [1.20, 0.30]", "strokes.L1"),
-    ("L2 = [0.45, 1.09]", "L2 = [0.45, 0.45]", "strokes.L2"),
-    ("inner_diameter = 0.050", "inner_diameter = 0.070", "members.cylinder_barrel.inner_diameter"),
-])
+@pytest.mark.parametrize(
+    "old,new,field",
+    [
+        ("rod_length = 0.80", "rod_length = -0.8", "geometry.rod_length"),
+        ("plate_height = 0.12", "plate_height = 0.0", "geometry.plate_height"),
+        ("mass = 60.0", "mass = 0.0", "bodies.carriage.mass"),
+        ("L1 = [0.30, 1.20]", "L1 = [1.20, 0.30]", "strokes.L1"),
+        ("L2 = [0.45, 1.09]", "L2 = [0.45, 0.45]", "strokes.L2"),
+        (
+            "inner_diameter = 0.050",
+            "inner_diameter = 0.070",
+            "members.cylinder_barrel.inner_diameter",
+        ),
+    ],
+)
 def test_bad_values_name_the_field(old, new, field):
     with pytest.raises(ParameterError) as err:
         MechanismParameters.from_toml_string(_with(old, new))
@@ -91,7 +117,9 @@ def test_unknown_and_missing_keys_are_named(tmp_path):
     with pytest.raises(ParameterError, match="geometry.rod_lenght.*unknown key"):
         MechanismParameters.from_toml(f)
     with pytest.raises(ParameterError, match="bodies.wheel.*unknown body"):
-        MechanismParameters.from_toml_string(DEFAULT_TEXT + "\n[bodies.wheel]\nmass = 1.0\n")
+        MechanismParameters.from_toml_string(
+            DEFAULT_TEXT + "\n[bodies.wheel]\nmass = 1.0\n"
+        )
     with pytest.raises(ParameterError, match="geometry.plate_height.*missing"):
         MechanismParameters.from_toml_string(_with("plate_height = 0.12", ""))
     with pytest.raises(ParameterError, match="not valid TOML"):

@@ -9,9 +9,21 @@ import pytest
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("validation")
-    run = subprocess.run([sys.executable, "-m", "ski_pin.cli", "validate", "--quick",
-                          "--no-progress", "--out", str(out)],
-                         capture_output=True, text=True, check=True)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ski_pin.cli",
+            "validate",
+            "--quick",
+            "--no-progress",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return out, run.stdout
 
 
@@ -36,8 +48,11 @@ def test_summary_holds_agreement_ablation_tracking_and_seed_figures(quick_report
     assert set(errors) == {"L1", "L2", "L3", "L4", "pitch", "steer"}
     assert max(errors.values()) < 1e-6
     assert set(leg["pinocchio_vs_mujoco"]["rms_error"]) == set(errors)
-    assert set(leg["ablation"]) == {"no_velocity_products", "no_end_effector_rotation",
-                                    "quasi_static"}
+    assert set(leg["ablation"]) == {
+        "no_velocity_products",
+        "no_end_effector_rotation",
+        "quasi_static",
+    }
     fs = leg["forward_simulation"]
     assert fs["pinocchio_rk4"]["max_closure_drift_m"] < 1e-6
     assert "softness_part_m" in fs["mujoco_error_split"]
@@ -52,9 +67,14 @@ def test_figures_have_unit_labels_and_content(quick_report):
     axes = s["figures"]["paper_s0.01_forces.png"]
     assert len(axes) == 4 * 6  # forces and differences, two legs, six actuators
     assert all(a["xlabel"] in ("", "time [s]") for a in axes)
-    assert {a["ylabel"] for a in axes} >= {"force [N]", "torque [N·m]", "difference [N]"}
+    assert {a["ylabel"] for a in axes} >= {
+        "force [N]",
+        "torque [N·m]",
+        "difference [N]",
+    }
     assert any(a["xlabel"] == "time [s]" for a in axes)
     import matplotlib.image as mpimg
+
     img = mpimg.imread(out / "carving_skier_forces.png")
     assert img.shape[0] > 400 and img.shape[1] > 800
     assert np.std(img[..., :3]) > 0.05  # not a blank canvas

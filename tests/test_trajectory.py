@@ -5,10 +5,9 @@ import sys
 import numpy as np
 import pytest
 
+import problems
 from ski_pin import TrajectoryFormatError
 from ski_pin.trajectory import Trajectory
-
-import problems
 
 DEG = math.pi / 180
 
@@ -17,14 +16,30 @@ def test_paper_matches_eq_27_at_known_instants():
     tr = Trajectory.paper()
     assert len(tr) == 20001 and tr.duration == pytest.approx(200.0)
     i = int(np.argmin(np.abs(tr.time - 50.0)))  # pi tau / 100 = pi / 2
-    np.testing.assert_allclose(tr.pose[i], [0.175, 0.52, 0.92 + 0.07 * math.sin(math.pi * 50 / 60),
-                                            0.0, 10.4 * DEG, 13.0 * DEG], atol=1e-15)
+    np.testing.assert_allclose(
+        tr.pose[i],
+        [
+            0.175,
+            0.52,
+            0.92 + 0.07 * math.sin(math.pi * 50 / 60),
+            0.0,
+            10.4 * DEG,
+            13.0 * DEG,
+        ],
+        atol=1e-15,
+    )
     fast = Trajectory.paper(time_scale=0.01, rate_hz=1000.0)
     assert fast.duration == pytest.approx(2.0) and len(fast) == 2001
 
 
-@pytest.mark.parametrize("traj", [Trajectory.paper(0.01, 1000.0), Trajectory.carving(1000.0),
-                                  Trajectory.paper(0.01, 1000.0, side="right")])
+@pytest.mark.parametrize(
+    "traj",
+    [
+        Trajectory.paper(0.01, 1000.0),
+        Trajectory.carving(1000.0),
+        Trajectory.paper(0.01, 1000.0, side="right"),
+    ],
+)
 def test_analytic_derivatives_match_finite_differences(traj):
     h = traj.time[1] - traj.time[0]
     fd1 = (traj.pose[2:] - traj.pose[:-2]) / (2 * h)
@@ -42,13 +57,16 @@ def test_right_leg_schedules():
     # Half a period (1 s) behind, mirrored.
     mirror = np.array([1, -1, 1, -1, 1, -1])
     np.testing.assert_allclose(right.pose[1500], left.pose[500] * mirror, atol=1e-14)
-    np.testing.assert_allclose(left.for_right_leg(delay=1.0).pose[1500], right.pose[1500],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        left.for_right_leg(delay=1.0).pose[1500], right.pose[1500], atol=1e-12
+    )
     # Carving: in phase, both skis moving, edged and steered the same way in
     # the world; only the rest position is mirrored.
     carv_l, carv_r = Trajectory.carving(), Trajectory.carving(side="right")
     np.testing.assert_allclose(carv_r.pose[:, 1], carv_l.pose[:, 1] - 0.64, atol=1e-15)
-    np.testing.assert_array_equal(carv_r.pose[:, [0, 2, 3, 4, 5]], carv_l.pose[:, [0, 2, 3, 4, 5]])
+    np.testing.assert_array_equal(
+        carv_r.pose[:, [0, 2, 3, 4, 5]], carv_l.pose[:, [0, 2, 3, 4, 5]]
+    )
     np.testing.assert_array_equal(carv_r.twist, carv_l.twist)
 
 
@@ -66,13 +84,26 @@ def test_csv_round_trip_and_spline_derivatives(tmp_path):
     assert np.max(np.abs(back.accel - tr.accel)[inner]) < 1e-3
 
 
-@pytest.mark.parametrize("body,line,column,msg", [
-    ("t,x,y,z,alpha,beta,gamma\n0,0,0.3,0.9,0,0,0\n0.1,0,0.3,abc,0,0,0\n", 3, "z", "not a number"),
-    ("t,x,y,z,alpha,beta,gamma\n0,0,0.3,0.9,0,0,0\n0,0,0.3,0.9,0,0,0\n", 3, "t", "not after"),
-    ("t,x,y,z,alpha,beta\n0,0,0.3,0.9,0,0\n", 1, None, "header"),
-    ("t,x,y,z,alpha,beta,gamma\n0,0,0.3,0.9,0,0\n", 2, None, "expected 7 fields"),
-    ("t,x,y,z,alpha,beta,gamma\n0,0,0.3,nan,0,0,0\n", 2, "z", "not finite"),
-])
+@pytest.mark.parametrize(
+    "body,line,column,msg",
+    [
+        (
+            "t,x,y,z,alpha,beta,gamma\n0,0,0.3,0.9,0,0,0\n0.1,0,0.3,abc,0,0,0\n",
+            3,
+            "z",
+            "not a number",
+        ),
+        (
+            "t,x,y,z,alpha,beta,gamma\n0,0,0.3,0.9,0,0,0\n0,0,0.3,0.9,0,0,0\n",
+            3,
+            "t",
+            "not after",
+        ),
+        ("t,x,y,z,alpha,beta\n0,0,0.3,0.9,0,0\n", 1, None, "header"),
+        ("t,x,y,z,alpha,beta,gamma\n0,0,0.3,0.9,0,0\n", 2, None, "expected 7 fields"),
+        ("t,x,y,z,alpha,beta,gamma\n0,0,0.3,nan,0,0,0\n", 2, "z", "not finite"),
+    ],
+)
 def test_malformed_csv_names_file_line_and_column(tmp_path, body, line, column, msg):
     f = tmp_path / "bad.csv"
     f.write_text(body)
@@ -97,20 +128,55 @@ def test_trajectory_validates_shapes_and_finiteness():
 
 def test_cli_ik_writes_both_legs(tmp_path):
     out = tmp_path / "ik.csv"
-    subprocess.run([sys.executable, "-m", "ski_pin.cli", "ik", "--trajectory", "paper",
-                    "--time-scale", "0.01", "--rate", "1000", "--leg", "both", "--out", str(out)],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ski_pin.cli",
+            "ik",
+            "--trajectory",
+            "paper",
+            "--time-scale",
+            "0.01",
+            "--rate",
+            "1000",
+            "--leg",
+            "both",
+            "--out",
+            str(out),
+        ],
+        check=True,
+        capture_output=True,
+    )
     header = out.read_text().splitlines()[0].split(",")
-    assert header[:2] == ["t", "left_L1"] and header[-1] == "right_steer" and len(header) == 13
+    assert (
+        header[:2] == ["t", "left_L1"]
+        and header[-1] == "right_steer"
+        and len(header) == 13
+    )
     data = np.loadtxt(out, delimiter=",", skiprows=1)
-    ref = problems.leg("right").inverse_kinematics(Trajectory.paper(0.01, 1000.0, side="right").pose)
+    ref = problems.leg("right").inverse_kinematics(
+        Trajectory.paper(0.01, 1000.0, side="right").pose
+    )
     np.testing.assert_allclose(data[:, 7:], ref, rtol=1e-11, atol=1e-12)
 
 
 def test_cli_ik_reports_stroke_errors(tmp_path):
     f = tmp_path / "lit.csv"
     Trajectory.paper(literal_pitch=True, rate_hz=1.0).to_csv(f)
-    run = subprocess.run([sys.executable, "-m", "ski_pin.cli", "ik", "--trajectory", str(f),
-                          "--out", str(tmp_path / "o.csv")], capture_output=True, text=True)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ski_pin.cli",
+            "ik",
+            "--trajectory",
+            str(f),
+            "--out",
+            str(tmp_path / "o.csv"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 2
     assert "actuator pitch leaves its stroke at sample 0" in run.stderr

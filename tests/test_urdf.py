@@ -20,13 +20,18 @@ def test_committed_urdf_matches_the_generator():
     assert committed == set(files), "urdf/ holds other files than the generator writes"
     for name, text in files.items():
         assert (ROOT / "urdf" / name).read_text() == text, (
-            f"urdf/{name} is stale: run python scripts/generate_urdf.py")
+            f"urdf/{name} is stale: run python scripts/generate_urdf.py"
+        )
     assert default_urdf_dir() == ROOT / "urdf"
 
 
 def test_generate_script_writes_the_same_files(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "ski_pin.cli", "urdf", "--out", str(tmp_path)],
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "ski_pin.cli", "urdf", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert "wrote" in out.stdout
     for name, text in generate().items():
         assert (tmp_path / name).read_text() == text
@@ -35,40 +40,56 @@ def test_generate_script_writes_the_same_files(tmp_path):
 def _link_poses_pinocchio(model, data, q):
     pin.forwardKinematics(model, data, q)
     pin.updateFramePlacements(model, data)
-    return {f.name: data.oMf[i].homogeneous for i, f in enumerate(model.frames)
-            if f.type == pin.FrameType.BODY}
+    return {
+        f.name: data.oMf[i].homogeneous
+        for i, f in enumerate(model.frames)
+        if f.type == pin.FrameType.BODY
+    }
 
 
 @pytest.mark.parametrize("stem", sorted(FILE_STEMS.values()))
 def test_yourdfpy_and_pinocchio_agree_on_link_poses(stem):
     path = ROOT / "urdf" / f"{stem}.urdf"
-    robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
+    robot = yourdfpy.URDF.load(
+        str(path), load_meshes=False, build_collision_scene_graph=False
+    )
     model = pin.buildModelFromUrdf(str(path))
     data = model.createData()
     rng = np.random.default_rng(7)
     links = [ln for ln in robot.link_map if ln != robot.base_link]
-    assert len(links) == len([f for f in model.frames if f.type == pin.FrameType.BODY]) - 1
+    assert (
+        len(links) == len([f for f in model.frames if f.type == pin.FrameType.BODY]) - 1
+    )
     for _ in range(20):
         q = np.zeros(model.nq)
         cfg = {}
         for name in robot.actuated_joint_names:
             j = model.getJointId(name)
-            lo, hi = model.lowerPositionLimit[model.idx_qs[j]], model.upperPositionLimit[model.idx_qs[j]]
+            lo, hi = (
+                model.lowerPositionLimit[model.idx_qs[j]],
+                model.upperPositionLimit[model.idx_qs[j]],
+            )
             val = rng.uniform(max(lo, -2.0), min(hi, 2.0))
             cfg[name] = val
             q[model.idx_qs[j]] = val
         robot.update_cfg(cfg)
         pin_poses = _link_poses_pinocchio(model, data, q)
         for ln in links:
-            np.testing.assert_allclose(robot.get_transform(ln, robot.base_link), pin_poses[ln],
-                                       atol=1e-12, err_msg=f"{stem}: {ln}")
+            np.testing.assert_allclose(
+                robot.get_transform(ln, robot.base_link),
+                pin_poses[ln],
+                atol=1e-12,
+                err_msg=f"{stem}: {ln}",
+            )
 
 
 def test_joint_limits_and_inertias_come_from_the_parameters():
     p = MechanismParameters.default()
     leg = Leg("left", p)
     m = leg.model
-    for act, joint in zip(["L1", "L2", "L3", "L4", "pitch", "steer"], leg.actuated_joints):
+    for act, joint in zip(
+        ["L1", "L2", "L3", "L4", "pitch", "steer"], leg.actuated_joints
+    ):
         s = getattr(p.strokes, act)
         i = leg.q_index(joint)
         assert (m.lowerPositionLimit[i], m.upperPositionLimit[i]) == (s.lower, s.upper)
@@ -99,7 +120,9 @@ def test_sidecar_names_frames_that_exist():
         side = json.loads((ROOT / "urdf" / f"{stem}.closures.json").read_text())
         model = pin.buildModelFromUrdf(str(ROOT / "urdf" / f"{stem}.urdf"))
         for c in side["closures"]:
-            assert model.existFrame(c["parent_frame"]) and model.existFrame(c["child_frame"])
+            assert model.existFrame(c["parent_frame"]) and model.existFrame(
+                c["child_frame"]
+            )
         assert len(side["actuated_joints"]) == 6 * len(side["closures"]) // 2
 
 

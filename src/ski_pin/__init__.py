@@ -1,4 +1,4 @@
-"""ski_pin: kinematics, dynamics and compliance of closed-chain hybrid parallel mechanisms."""
+"""ski_pin: kinematics, dynamics and compliance of closed-chain parallel mechanisms."""
 
 from ski_pin.exceptions import (
     ConvergenceError,
@@ -11,9 +11,9 @@ from ski_pin.exceptions import (
 )
 from ski_pin.leg import Leg
 from ski_pin.machine import SkiSimulator
-from ski_pin.trajectory import Load, Trajectory
 from ski_pin.mechanism import Mechanism
 from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
+from ski_pin.trajectory import Load, Trajectory
 
 __version__ = "0.1.0"
 

@@ -64,8 +64,9 @@ class MobilityResult:
         return float(kept), float(dropped)
 
 
-def numerical_rank(J: NDArray[np.float64], rank_tol: float = RANK_TOL
-                   ) -> tuple[int, NDArray[np.float64]]:
+def numerical_rank(
+    J: NDArray[np.float64], rank_tol: float = RANK_TOL
+) -> tuple[int, NDArray[np.float64]]:
     """Rank of ``J`` with a relative singular-value threshold, and the values."""
     s = np.linalg.svd(J, compute_uv=False)
     if s.size == 0 or s[0] == 0.0:
@@ -79,10 +80,15 @@ def _null_space(J: NDArray[np.float64], rank_tol: float) -> NDArray[np.float64]:
     return Vt[rank:].T
 
 
-def free_twists(mech: Mechanism, q: NDArray[np.float64], moving_frame: str,
-                locked_joints: Sequence[str], reference_frame: str | None = None,
-                rank_tol: float = RANK_TOL, label_tol: float = 1e-9
-                ) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+def free_twists(
+    mech: Mechanism,
+    q: NDArray[np.float64],
+    moving_frame: str,
+    locked_joints: Sequence[str],
+    reference_frame: str | None = None,
+    rank_tol: float = RANK_TOL,
+    label_tol: float = 1e-9,
+) -> tuple[NDArray[np.float64], tuple[str, ...]]:
     """Free twists of ``moving_frame`` when ``locked_joints`` are held.
 
     The twists are [v; w] of the frame's origin in world axes, relative to
@@ -116,13 +122,18 @@ def free_twists(mech: Mechanism, q: NDArray[np.float64], moving_frame: str,
     U, s, _ = np.linalg.svd(T, full_matrices=False)
     k = int(np.sum(s > rank_tol * max(s[0], 1e-300))) if s.size else 0
     basis = U[:, :k]
-    labels = tuple(TWIST_LABELS[i] for i in range(6)
-                   if np.linalg.norm(basis[i]) > label_tol)
+    labels = tuple(
+        TWIST_LABELS[i] for i in range(6) if np.linalg.norm(basis[i]) > label_tol
+    )
     return basis, labels
 
 
-def mobility(mech: Mechanism, q: NDArray[np.float64], rank_tol: float = RANK_TOL,
-             platform: bool = True) -> MobilityResult:
+def mobility(
+    mech: Mechanism,
+    q: NDArray[np.float64],
+    rank_tol: float = RANK_TOL,
+    platform: bool = True,
+) -> MobilityResult:
     """Mobility of ``mech`` at the closed configuration ``q``.
 
     For a :class:`~ski_pin.leg.Leg` (``platform=True``) the result also holds
@@ -136,23 +147,40 @@ def mobility(mech: Mechanism, q: NDArray[np.float64], rank_tol: float = RANK_TOL
     basis, labels = None, ()
     platform_frame = getattr(mech, "platform_frame", None)
     if platform and platform_frame is not None:
-        basis, labels = free_twists(mech, q, platform_frame,
-                                    locked_joints=("pulley", "pitch", "steer"),
-                                    reference_frame="carriage", rank_tol=rank_tol)
-    return MobilityResult(rows, rank, mech.model.nv - rank, rows - rank, s, rank_tol,
-                          basis, labels)
+        basis, labels = free_twists(
+            mech,
+            q,
+            platform_frame,
+            locked_joints=("pulley", "pitch", "steer"),
+            reference_frame="carriage",
+            rank_tol=rank_tol,
+        )
+    return MobilityResult(
+        rows, rank, mech.model.nv - rank, rows - rank, s, rank_tol, basis, labels
+    )
 
 
 #: Box that :func:`random_reachable_poses` samples (left leg; y is mirrored for
 #: the right): x, y, z [m], alpha, beta, gamma [rad].
-SAMPLE_BOX = np.array([
-    [-0.20, 0.20], [0.10, 4.90], [0.70, 1.05],
-    [-0.45, 0.45], [-0.45, 0.45], [-1.4, 1.4]])
+SAMPLE_BOX = np.array(
+    [
+        [-0.20, 0.20],
+        [0.10, 4.90],
+        [0.70, 1.05],
+        [-0.45, 0.45],
+        [-0.45, 0.45],
+        [-1.4, 1.4],
+    ]
+)
 
 
-def random_reachable_poses(leg, n: int, rng: np.random.Generator | None = None,
-                           box: NDArray[np.float64] = SAMPLE_BOX,
-                           min_rod_tilt: float = 0.1) -> NDArray[np.float64]:
+def random_reachable_poses(
+    leg,
+    n: int,
+    rng: np.random.Generator | None = None,
+    box: NDArray[np.float64] = SAMPLE_BOX,
+    min_rod_tilt: float = 0.1,
+) -> NDArray[np.float64]:
     """``n`` random poses ``(n, 6)`` of ``leg`` inside strokes and workspace.
 
     Poses are drawn uniformly in ``box`` (y mirrored for a right leg) and kept

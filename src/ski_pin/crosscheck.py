@@ -21,7 +21,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
+from ski_pin.parameters import MechanismParameters
 from ski_pin.trajectory import Load
 
 #: Tight weld settings (default MuJoCo welds keep loops closed to ~1e-4 m only).
@@ -59,16 +59,35 @@ def _leg_table(params: MechanismParameters):
         ("pru_rear_hinge", "hinge", Y, "pru_rear_slider", (0, 0, 0), "pru_rear_rod"),
         ("pru_rear_u_y", "hinge", Y, "pru_rear_rod", (0, 0, c), "pru_rear_cross"),
         ("pru_rear_u_x", "hinge", X, "pru_rear_cross", (0, 0, 0), "pru_rear_closure"),
-        ("prpr_slider", "slide", X, "carriage", (0, g.cylinder_base_y, g.cylinder_base_z),
-         "prpr_slider_block"),
-        ("prpr_base_hinge", "hinge", X, "prpr_slider_block", (0, 0, 0), "cylinder_barrel"),
+        (
+            "prpr_slider",
+            "slide",
+            X,
+            "carriage",
+            (0, g.cylinder_base_y, g.cylinder_base_z),
+            "prpr_slider_block",
+        ),
+        (
+            "prpr_base_hinge",
+            "hinge",
+            X,
+            "prpr_slider_block",
+            (0, 0, 0),
+            "cylinder_barrel",
+        ),
         ("L2", "slide", Z, "cylinder_barrel", (0, 0, 0), "cylinder_rod"),
         ("prpr_top_hinge", "hinge", X, "cylinder_rod", (0, 0, 0), "prpr_closure"),
     )
 
 
-def _add_leg(spec, params: MechanismParameters, side: str, prefix: str,
-             solref: Sequence[float], solimp: Sequence[float]) -> None:
+def _add_leg(
+    spec,
+    params: MechanismParameters,
+    side: str,
+    prefix: str,
+    solref: Sequence[float],
+    solimp: Sequence[float],
+) -> None:
     mujoco = _mujoco()
     sy = -1.0 if side == "right" else 1.0
 
@@ -89,20 +108,30 @@ def _add_leg(spec, params: MechanismParameters, side: str, prefix: str,
         body.inertia = list(np.diag(bp.inertia()))  # diagonal: mirroring keeps it
         body.explicitinertial = True
         j = body.add_joint(name=prefix + joint, axis=axis(ax, kind))
-        j.type = (mujoco.mjtJoint.mjJNT_SLIDE if kind == "slide"
-                  else mujoco.mjtJoint.mjJNT_HINGE)
+        j.type = (
+            mujoco.mjtJoint.mjJNT_SLIDE
+            if kind == "slide"
+            else mujoco.mjtJoint.mjJNT_HINGE
+        )
         bodies[child] = body
     g = params.geometry
     b = g.platform_half_size
-    bodies["platform"].add_site(name=prefix + "platform_rear_u", pos=pos((-2 * b, 0, 0)))
-    bodies["platform"].add_site(name=prefix + "platform_cylinder_top",
-                                pos=pos((-b, g.cylinder_top_offset, 0)))
+    bodies["platform"].add_site(
+        name=prefix + "platform_rear_u", pos=pos((-2 * b, 0, 0))
+    )
+    bodies["platform"].add_site(
+        name=prefix + "platform_cylinder_top", pos=pos((-b, g.cylinder_top_offset, 0))
+    )
     bodies["platform"].add_site(name=prefix + "platform_center", pos=pos((-b, 0, 0)))
-    bodies["ski_plate"].add_site(name=prefix + "ski_plate_E", pos=(0, 0, g.plate_height))
+    bodies["ski_plate"].add_site(
+        name=prefix + "ski_plate_E", pos=(0, 0, g.plate_height)
+    )
     bodies["pru_rear_closure"].add_site(name=prefix + "pru_rear_closure", pos=(0, 0, 0))
     bodies["prpr_closure"].add_site(name=prefix + "prpr_closure", pos=(0, 0, 0))
-    for name, s1, s2 in (("closure_rear_u", "platform_rear_u", "pru_rear_closure"),
-                         ("closure_cylinder_top", "platform_cylinder_top", "prpr_closure")):
+    for name, s1, s2 in (
+        ("closure_rear_u", "platform_rear_u", "pru_rear_closure"),
+        ("closure_cylinder_top", "platform_cylinder_top", "prpr_closure"),
+    ):
         eq = spec.add_equality(name=prefix + name)
         eq.type = mujoco.mjtEq.mjEQ_WELD
         eq.objtype = mujoco.mjtObj.mjOBJ_SITE
@@ -114,9 +143,13 @@ def _add_leg(spec, params: MechanismParameters, side: str, prefix: str,
         eq.solimp = list(solimp)
 
 
-def build_mujoco_model(params: MechanismParameters | None = None, side: str = "left",
-                       solref: Sequence[float] = TIGHT_SOLREF,
-                       solimp: Sequence[float] = TIGHT_SOLIMP, timestep: float = 5e-4):
+def build_mujoco_model(
+    params: MechanismParameters | None = None,
+    side: str = "left",
+    solref: Sequence[float] = TIGHT_SOLREF,
+    solimp: Sequence[float] = TIGHT_SOLIMP,
+    timestep: float = 5e-4,
+):
     """Build the MuJoCo model of one leg (``"left"``/``"right"``) or ``"both"``.
 
     Parameters
@@ -172,9 +205,11 @@ def joint_map(model, joint_names: Sequence[str], actuated: Sequence[str]) -> Joi
         return i
 
     ids = [jid(n) for n in joint_names]
-    return JointMap(np.array([model.jnt_qposadr[i] for i in ids]),
-                    np.array([model.jnt_dofadr[i] for i in ids]),
-                    np.array([model.jnt_dofadr[jid(n)] for n in actuated]))
+    return JointMap(
+        np.array([model.jnt_qposadr[i] for i in ids]),
+        np.array([model.jnt_dofadr[i] for i in ids]),
+        np.array([model.jnt_dofadr[jid(n)] for n in actuated]),
+    )
 
 
 def mass_matrix(model, data, qpos: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -203,8 +238,9 @@ class MujocoInverseDynamics:
     residual: NDArray[np.float64]
 
 
-def mujoco_inverse_dynamics(model, leg, trajectory, load: Load | None = None,
-                            prefix: str = "", state=None) -> MujocoInverseDynamics:
+def mujoco_inverse_dynamics(
+    model, leg, trajectory, load: Load | None = None, prefix: str = "", state=None
+) -> MujocoInverseDynamics:
     """Actuator forces of ``leg``'s trajectory computed by MuJoCo.
 
     The joint trajectory (q, v, a) comes from ``leg.kinematic_state``; the
@@ -229,8 +265,9 @@ def mujoco_inverse_dynamics(model, leg, trajectory, load: Load | None = None,
     mujoco = _mujoco()
     data = mujoco.MjData(model)
     state = leg.kinematic_state(trajectory) if state is None else state
-    jm = joint_map(model, [prefix + n for n in leg.joint_names],
-                   [prefix + n for n in MJ_ACTUATED])
+    jm = joint_map(
+        model, [prefix + n for n in leg.joint_names], [prefix + n for n in MJ_ACTUATED]
+    )
     our_v = np.array([leg.v_index(n) for n in leg.joint_names])
     our_q = np.array([leg.q_index(n) for n in leg.joint_names])
     n, nv = state.q.shape[0], model.nv
@@ -240,8 +277,10 @@ def mujoco_inverse_dynamics(model, leg, trajectory, load: Load | None = None,
     S = np.zeros((nv, 6))
     S[jm.actuated_dof, np.arange(6)] = 1.0
     # Only this leg's equality rows (the two-leg model has four welds).
-    eq_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, prefix + nm)
-              for nm in ("closure_rear_u", "closure_cylinder_top")]
+    eq_ids = [
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, prefix + nm)
+        for nm in ("closure_rear_u", "closure_cylinder_top")
+    ]
     u = np.zeros((n, 6))
     res = np.zeros(n)
     M = np.zeros((nv, nv))
@@ -258,10 +297,16 @@ def mujoco_inverse_dynamics(model, leg, trajectory, load: Load | None = None,
         tau = M @ qacc + data.qfrc_bias
         if f is not None:
             qfrc[:] = 0.0
-            mujoco.mj_applyFT(model, data, f[i], m[i], data.site_xpos[site_e], body_e, qfrc)
+            mujoco.mj_applyFT(
+                model, data, f[i], m[i], data.site_xpos[site_e], body_e, qfrc
+            )
             tau = tau - qfrc
-        rows = [r for r in range(data.nefc) if data.efc_type[r] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
-                and data.efc_id[r] in eq_ids]
+        rows = [
+            r
+            for r in range(data.nefc)
+            if data.efc_type[r] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+            and data.efc_id[r] in eq_ids
+        ]
         J = data.efc_J.reshape(data.nefc, nv)[rows]
         A = np.hstack([S, J.T])[jm.dof]
         x, *_ = np.linalg.lstsq(A, tau[jm.dof], rcond=None)
@@ -292,8 +337,15 @@ class MujocoTracking:
     closure_gap: NDArray[np.float64]
 
 
-def mujoco_tracking(model, leg, trajectory, reference, load: Load | None = None,
-                    kp: float = 2000.0, kd: float = 100.0) -> MujocoTracking:
+def mujoco_tracking(
+    model,
+    leg,
+    trajectory,
+    reference,
+    load: Load | None = None,
+    kp: float = 2000.0,
+    kd: float = 100.0,
+) -> MujocoTracking:
     """Drive MuJoCo with our inverse-dynamics forces plus the light PD.
 
     ``reference`` is our :class:`~ski_pin.dynamics.InverseDynamicsResult` for
@@ -314,10 +366,16 @@ def mujoco_tracking(model, leg, trajectory, reference, load: Load | None = None,
     t_ref = trajectory.time
     site_e = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "ski_plate_E")
     body_e = model.site_bodyid[site_e]
-    pairs = [(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, a),
-              mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, b))
-             for a, b in (("platform_rear_u", "pru_rear_closure"),
-                          ("platform_cylinder_top", "prpr_closure"))]
+    pairs = [
+        (
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, a),
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, b),
+        )
+        for a, b in (
+            ("platform_rear_u", "pru_rear_closure"),
+            ("platform_cylinder_top", "prpr_closure"),
+        )
+    ]
     f, m = load.samples(len(trajectory)) if load is not None else (None, None)
     dt = model.opt.timestep
     steps = int(round((t_ref[-1] - t_ref[0]) / dt))
@@ -325,6 +383,7 @@ def mujoco_tracking(model, leg, trajectory, reference, load: Load | None = None,
     next_sample = 0
     ref_poses = trajectory.pose
     from scipy.spatial.transform import Rotation
+
     R_ref = Rotation.from_euler("XYZ", ref_poses[:, 3:]).as_matrix()
 
     def interp(t, table):
@@ -339,27 +398,40 @@ def mujoco_tracking(model, leg, trajectory, reference, load: Load | None = None,
             out_t.append(t_ref[i])
             out_pos.append(np.linalg.norm(pe - ref_poses[i, :3]))
             out_ang.append(np.linalg.norm(pin.log3(R_ref[i].T @ Re)))
-            out_gap.append(max(np.linalg.norm(data.site_xpos[a] - data.site_xpos[b])
-                               for a, b in pairs))
+            out_gap.append(
+                max(
+                    np.linalg.norm(data.site_xpos[a] - data.site_xpos[b])
+                    for a, b in pairs
+                )
+            )
             next_sample += 1
         if k == steps:
             break
-        u = (interp(t, reference.actuator_forces)
-             + kp * (interp(t, st.actuators) - data.qpos[jm.qpos][leg.actuated_q])
-             + kd * (interp(t, st.actuator_velocities) - data.qvel[jm.dof][leg.actuated_v]))
+        u = (
+            interp(t, reference.actuator_forces)
+            + kp * (interp(t, st.actuators) - data.qpos[jm.qpos][leg.actuated_q])
+            + kd
+            * (interp(t, st.actuator_velocities) - data.qvel[jm.dof][leg.actuated_v])
+        )
         data.qfrc_applied[:] = 0.0
         data.qfrc_applied[jm.actuated_dof] = u
         if f is not None:
             j = min(int(np.searchsorted(t_ref, t)), len(t_ref) - 1)
-            mujoco.mj_applyFT(model, data, f[j], m[j], data.site_xpos[site_e], body_e,
-                              data.qfrc_applied)
+            mujoco.mj_applyFT(
+                model,
+                data,
+                f[j],
+                m[j],
+                data.site_xpos[site_e],
+                body_e,
+                data.qfrc_applied,
+            )
         mujoco.mj_step(model, data)
-    return MujocoTracking(np.array(out_t), np.array(out_pos), np.array(out_ang),
-                          np.array(out_gap))
+    return MujocoTracking(
+        np.array(out_t), np.array(out_pos), np.array(out_ang), np.array(out_gap)
+    )
 
 
 def rms(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Root mean square per column."""
     return np.sqrt(np.mean(np.square(x), axis=0))
-
-

@@ -151,14 +151,20 @@ class InverseDynamicsResult:
         try:
             return self.reactions[name]
         except KeyError:
-            raise KeyError(f"no joint or closure {name!r}; known: "
-                           f"{sorted(self.reactions)}") from None
+            raise KeyError(
+                f"no joint or closure {name!r}; known: {sorted(self.reactions)}"
+            ) from None
 
     @property
     def max_residual(self) -> float:
         """Largest equation or closure residual over all samples."""
-        return float(max(self.equation_residual.max(), self.closure_velocity_error.max(),
-                         self.closure_acceleration_error.max()))
+        return float(
+            max(
+                self.equation_residual.max(),
+                self.closure_velocity_error.max(),
+                self.closure_acceleration_error.max(),
+            )
+        )
 
 
 class _Variant:
@@ -172,7 +178,9 @@ class _Variant:
                 if mech.model.existFrame(body):
                     j = mech.frame(body).parentJoint
                     I = self.model.inertias[j]
-                    self.model.inertias[j] = pin.Inertia(I.mass, I.lever, np.zeros((3, 3)))
+                    self.model.inertias[j] = pin.Inertia(
+                        I.mass, I.lever, np.zeros((3, 3))
+                    )
         self.data = self.model.createData()
 
 
@@ -183,8 +191,9 @@ def _variant(mech: Mechanism, terms: Terms) -> _Variant:
     return cache[terms]
 
 
-def plate_load_local(mech: Mechanism, plate_frame: str, poses: NDArray[np.float64],
-                     load: Load | None) -> NDArray[np.float64] | None:
+def plate_load_local(
+    mech: Mechanism, plate_frame: str, poses: NDArray[np.float64], load: Load | None
+) -> NDArray[np.float64] | None:
     """The plate load as ``(N, 6)`` forces in the plate joint's local frame."""
     if load is None:
         return None
@@ -193,14 +202,21 @@ def plate_load_local(mech: Mechanism, plate_frame: str, poses: NDArray[np.float6
     n = poses.shape[0]
     f, m = load.samples(n)
     Rt = Rotation.from_euler("XYZ", poses[:, 3:]).as_matrix().transpose(0, 2, 1)
-    f_plate = np.hstack([np.einsum("nij,nj->ni", Rt, f), np.einsum("nij,nj->ni", Rt, m)])
+    f_plate = np.hstack(
+        [np.einsum("nij,nj->ni", Rt, f), np.einsum("nij,nj->ni", Rt, m)]
+    )
     X = mech.frame(plate_frame).placement.toDualActionMatrix()
     return f_plate @ X.T
 
 
-def inverse_dynamics(mech: Mechanism, state: KinematicState, plate_frame: str,
-                     plate_poses: NDArray[np.float64], load: Load | None = None,
-                     terms: Terms = FULL) -> InverseDynamicsResult:
+def inverse_dynamics(
+    mech: Mechanism,
+    state: KinematicState,
+    plate_frame: str,
+    plate_poses: NDArray[np.float64],
+    load: Load | None = None,
+    terms: Terms = FULL,
+) -> InverseDynamicsResult:
     """Actuator forces and reactions of a closed chain along a kinematic state.
 
     Parameters
@@ -221,13 +237,16 @@ def inverse_dynamics(mech: Mechanism, state: KinematicState, plate_frame: str,
     var = _variant(mech, terms)
     model, data = var.model, var.data
     n, nv = state.q.shape[0], model.nv
-    na = len(mech.actuated_joints)
     plate_joint = mech.frame(plate_frame).parentJoint
     f_load = plate_load_local(mech, plate_frame, plate_poses, load)
     fext = pin.StdVec_Force()
     for _ in range(model.njoints):
         fext.append(pin.Force.Zero())
-    v_dyn = state.v if (terms.velocity_products and terms.inertia) else np.zeros_like(state.v)
+    v_dyn = (
+        state.v
+        if (terms.velocity_products and terms.inertia)
+        else np.zeros_like(state.v)
+    )
     a_dyn = state.a if terms.inertia else np.zeros_like(state.a)
     tau = np.zeros((n, nv))
     for i in range(n):
@@ -239,14 +258,27 @@ def inverse_dynamics(mech: Mechanism, state: KinematicState, plate_frame: str,
         J = np.array([mech.closure_jacobian(q) for q in state.q])
     u, lam, residual = solve_actuation(mech.selection, J, tau, state.independent_rows)
     reactions = _reactions(mech, var, state, v_dyn, a_dyn, f_load, plate_joint, lam)
-    return InverseDynamicsResult(u, mech.actuator_names, reactions, lam, "min_norm",
-                                 residual, state.closure_velocity_error,
-                                 state.closure_acceleration_error, state.time, terms, state)
+    return InverseDynamicsResult(
+        u,
+        mech.actuator_names,
+        reactions,
+        lam,
+        "min_norm",
+        residual,
+        state.closure_velocity_error,
+        state.closure_acceleration_error,
+        state.time,
+        terms,
+        state,
+    )
 
 
-def solve_actuation(S: NDArray[np.float64], J: NDArray[np.float64],
-                    tau: NDArray[np.float64], rows: NDArray[np.intp] | None = None
-                    ) -> tuple[NDArray[np.float64], ...]:
+def solve_actuation(
+    S: NDArray[np.float64],
+    J: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    rows: NDArray[np.intp] | None = None,
+) -> tuple[NDArray[np.float64], ...]:
     """Solve ``[S, J^T] [u; lambda] = tau`` per sample, minimum-norm lambda.
 
     Batched over samples. With ``J_s`` the independent closure rows (``rows``),
@@ -267,7 +299,9 @@ def solve_actuation(S: NDArray[np.float64], J: NDArray[np.float64],
     ok = np.zeros(n, dtype=bool)
     if rows is not None and na + len(rows) == nv:
         Js = J[:, rows]
-        Asq = np.concatenate([np.broadcast_to(S, (n, nv, na)), Js.transpose(0, 2, 1)], axis=2)
+        Asq = np.concatenate(
+            [np.broadcast_to(S, (n, nv, na)), Js.transpose(0, 2, 1)], axis=2
+        )
         try:  # a singular sample fails the whole batch: then all go to pinv
             sol = np.linalg.solve(Asq, tau[..., None])[..., 0]
             ok[:] = True
@@ -278,20 +312,26 @@ def solve_actuation(S: NDArray[np.float64], J: NDArray[np.float64],
             G = Jso @ Jso.transpose(0, 2, 1)
             C = np.linalg.solve(G, Jso @ Jo.transpose(0, 2, 1)).transpose(0, 2, 1)
             CtC = C.transpose(0, 2, 1) @ C
-            lam = np.einsum("nij,nj->ni", C, np.linalg.solve(CtC, sol[:, na:, None])[..., 0])
+            lam = np.einsum(
+                "nij,nj->ni", C, np.linalg.solve(CtC, sol[:, na:, None])[..., 0]
+            )
             x[ok] = np.concatenate([sol[:, :na], lam], axis=1)
     residual = np.linalg.norm(np.einsum("nij,nj->ni", A, x) - tau, axis=1)
     ok &= residual <= 1e-9 * (1.0 + np.abs(tau).max(axis=1))
     redo = ~ok
     if np.any(redo):
-        x[redo] = np.einsum("nij,nj->ni", np.linalg.pinv(A[redo], rcond=1e-10), tau[redo])
+        x[redo] = np.einsum(
+            "nij,nj->ni", np.linalg.pinv(A[redo], rcond=1e-10), tau[redo]
+        )
         residual[redo] = np.linalg.norm(
-            np.einsum("nij,nj->ni", A[redo], x[redo]) - tau[redo], axis=1)
+            np.einsum("nij,nj->ni", A[redo], x[redo]) - tau[redo], axis=1
+        )
     return x[:, :na], x[:, na:], residual
 
 
-def closure_forces(mech: Mechanism, data: pin.Data, lam: NDArray[np.float64]
-                   ) -> list[tuple[int, pin.Force, int, pin.Force]]:
+def closure_forces(
+    mech: Mechanism, data: pin.Data, lam: NDArray[np.float64]
+) -> list[tuple[int, pin.Force, int, pin.Force]]:
     """Closure multipliers as joint-local forces on the child and parent joints.
 
     Needs forward kinematics in ``data``. Returns, per closure,
@@ -301,7 +341,7 @@ def closure_forces(mech: Mechanism, data: pin.Data, lam: NDArray[np.float64]
     for k, c in enumerate(mech.closures):
         o1 = data.oMi[c.parent_joint] * c.parent_placement
         o2 = data.oMi[c.child_joint] * c.child_placement
-        f_c1 = pin.Force(lam[6 * k:6 * k + 6])
+        f_c1 = pin.Force(lam[6 * k : 6 * k + 6])
         # On the child: +lambda, moved from c1 to c2, then to the child joint.
         f_child = c.child_placement.act(o1.actInv(o2).actInv(f_c1))
         f_parent = -c.parent_placement.act(f_c1)
@@ -309,10 +349,16 @@ def closure_forces(mech: Mechanism, data: pin.Data, lam: NDArray[np.float64]
     return out
 
 
-def _reactions(mech: Mechanism, var: _Variant, state: KinematicState,
-               v_dyn: NDArray[np.float64], a_dyn: NDArray[np.float64],
-               f_load: NDArray[np.float64] | None, plate_joint: int,
-               lam: NDArray[np.float64]) -> dict[str, JointReaction]:
+def _reactions(
+    mech: Mechanism,
+    var: _Variant,
+    state: KinematicState,
+    v_dyn: NDArray[np.float64],
+    a_dyn: NDArray[np.float64],
+    f_load: NDArray[np.float64] | None,
+    plate_joint: int,
+    lam: NDArray[np.float64],
+) -> dict[str, JointReaction]:
     model, data = var.model, var.data
     n = state.q.shape[0]
     names = mech.joint_names
@@ -324,8 +370,11 @@ def _reactions(mech: Mechanism, var: _Variant, state: KinematicState,
     fext = pin.StdVec_Force()
     for _ in range(model.njoints):
         fext.append(pin.Force.Zero())
-    touched = {plate_joint} | {c.parent_joint for c in mech.closures} | {
-        c.child_joint for c in mech.closures}
+    touched = (
+        {plate_joint}
+        | {c.parent_joint for c in mech.closures}
+        | {c.child_joint for c in mech.closures}
+    )
     for i in range(n):
         pin.forwardKinematics(model, data, state.q[i])
         for k in touched:
@@ -336,17 +385,31 @@ def _reactions(mech: Mechanism, var: _Variant, state: KinematicState,
             fext[cj] = fext[cj] + fc
             fext[pj] = fext[pj] + fp
         for k, c in enumerate(mech.closures):
-            R_clo[i, k] = data.oMi[c.parent_joint].rotation @ c.parent_placement.rotation
+            R_clo[i, k] = (
+                data.oMi[c.parent_joint].rotation @ c.parent_placement.rotation
+            )
         pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
         joint_w[i] = [f.vector for f in data.f[1:]]
         R_joint[i] = [M.rotation for M in data.oMi[1:]]
-    world_w = np.concatenate([np.einsum("nkij,nkj->nki", R_joint, joint_w[..., :3]),
-                              np.einsum("nkij,nkj->nki", R_joint, joint_w[..., 3:])], axis=2)
-    out = {name: JointReaction(name, joint_w[:, k], world_w[:, k])
-           for k, name in enumerate(names)}
+    world_w = np.concatenate(
+        [
+            np.einsum("nkij,nkj->nki", R_joint, joint_w[..., :3]),
+            np.einsum("nkij,nkj->nki", R_joint, joint_w[..., 3:]),
+        ],
+        axis=2,
+    )
+    out = {
+        name: JointReaction(name, joint_w[:, k], world_w[:, k])
+        for k, name in enumerate(names)
+    }
     lam6 = lam.reshape(n, nclo, 6)
-    clo_w = np.concatenate([np.einsum("nkij,nkj->nki", R_clo, lam6[..., :3]),
-                            np.einsum("nkij,nkj->nki", R_clo, lam6[..., 3:])], axis=2)
+    clo_w = np.concatenate(
+        [
+            np.einsum("nkij,nkj->nki", R_clo, lam6[..., :3]),
+            np.einsum("nkij,nkj->nki", R_clo, lam6[..., 3:]),
+        ],
+        axis=2,
+    )
     for k, c in enumerate(mech.closures):
         out[c.name] = JointReaction(c.name, lam6[:, k].copy(), clo_w[:, k])
     return out
@@ -377,16 +440,27 @@ class SimulationResult:
     closure_error: NDArray[np.float64]
 
 
-ActuatorInput = Callable[[float, NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
+ActuatorInput = Callable[
+    [float, NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]
+]
 
 
-def simulate(mech: Mechanism, q0: NDArray[np.float64], v0: NDArray[np.float64],
-             actuator_input: ActuatorInput | NDArray[np.float64], dt: float, steps: int,
-             *, plate_frame: str | None = None,
-             load_fn: Callable[[float, NDArray[np.float64]], NDArray[np.float64]] | None = None,
-             baumgarte_kp: float = 400.0, baumgarte_kd: float = 40.0,
-             mu: float = 1e-8, t0: float = 0.0, progress: bool = False
-             ) -> SimulationResult:
+def simulate(
+    mech: Mechanism,
+    q0: NDArray[np.float64],
+    v0: NDArray[np.float64],
+    actuator_input: ActuatorInput | NDArray[np.float64],
+    dt: float,
+    steps: int,
+    *,
+    plate_frame: str | None = None,
+    load_fn: Callable[[float, NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    baumgarte_kp: float = 400.0,
+    baumgarte_kd: float = 40.0,
+    mu: float = 1e-8,
+    t0: float = 0.0,
+    progress: bool = False,
+) -> SimulationResult:
     """Integrate the closed-chain forward dynamics with RK4 on the manifold.
 
     Each stage calls ``pin.constraintDynamics`` (Baumgarte-stabilised welds,
@@ -430,10 +504,14 @@ def simulate(mech: Mechanism, q0: NDArray[np.float64], v0: NDArray[np.float64],
         cds.append(cm.createData())
     pin.initConstraintDynamics(model, data, cms, cds)
     S = mech.selection
-    schedule = None if callable(actuator_input) else np.asarray(actuator_input, dtype=float)
+    schedule = (
+        None if callable(actuator_input) else np.asarray(actuator_input, dtype=float)
+    )
     if schedule is not None and schedule.shape != (steps + 1, S.shape[1]):
-        raise ValueError(f"actuator schedule must have shape ({steps + 1}, {S.shape[1]}), "
-                         f"got {schedule.shape}")
+        raise ValueError(
+            f"actuator schedule must have shape ({steps + 1}, {S.shape[1]}), "
+            f"got {schedule.shape}"
+        )
     fid = None if plate_frame is None else mech.frame_id(plate_frame)
 
     def accel(q, v, tau, t):
@@ -459,10 +537,16 @@ def simulate(mech: Mechanism, q0: NDArray[np.float64], v0: NDArray[np.float64],
             u = np.asarray(actuator_input(t, q, v), dtype=float)  # type: ignore[operator]
         else:
             s = min(max((t - t0) / dt - k, 0.0), 1.0)
-            u = schedule[k] if k == steps else (1 - s) * schedule[k] + s * schedule[k + 1]
+            u = (
+                schedule[k]
+                if k == steps
+                else (1 - s) * schedule[k] + s * schedule[k + 1]
+            )
         if u.shape != (S.shape[1],) or not np.all(np.isfinite(u)):
-            raise ValueError(f"actuator input at step {k} (t = {t:.6g} s) must be "
-                             f"{S.shape[1]} finite numbers, got {u!r}")
+            raise ValueError(
+                f"actuator input at step {k} (t = {t:.6g} s) must be "
+                f"{S.shape[1]} finite numbers, got {u!r}"
+            )
         return u
 
     for k in tqdm(range(steps + 1), disable=not progress, desc="simulate", unit="step"):
@@ -486,13 +570,18 @@ def simulate(mech: Mechanism, q0: NDArray[np.float64], v0: NDArray[np.float64],
         q = pin.integrate(model, q, dt / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
         v = v + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-            raise FloatingPointError(f"simulation diverged at step {k + 1} "
-                                     f"(t = {times[k + 1]:.6g} s)")
+            raise FloatingPointError(
+                f"simulation diverged at step {k + 1} (t = {times[k + 1]:.6g} s)"
+            )
     return SimulationResult(times, Q, V, Acc, U, err)
 
 
-def tracking_controller(mech: Mechanism, reference: InverseDynamicsResult,
-                        kp: float = 2000.0, kd: float = 100.0) -> ActuatorInput:
+def tracking_controller(
+    mech: Mechanism,
+    reference: InverseDynamicsResult,
+    kp: float = 2000.0,
+    kd: float = 100.0,
+) -> ActuatorInput:
     """Feed-forward forces of ``reference`` plus a PD on the actuator errors.
 
     ``u(t) = u_ref(t) + kp (q_ref(t) - q) + kd (qdot_ref(t) - qdot)`` on the
@@ -512,8 +601,11 @@ def tracking_controller(mech: Mechanism, reference: InverseDynamicsResult,
         return np.array([np.interp(t, t_ref, col) for col in table.T])
 
     def controller(t: float, q: NDArray[np.float64], v: NDArray[np.float64]):
-        return (interp(t, u_ref) + kp * (interp(t, q_ref) - q[qa])
-                + kd * (interp(t, v_ref) - v[va]))
+        return (
+            interp(t, u_ref)
+            + kp * (interp(t, q_ref) - q[qa])
+            + kd * (interp(t, v_ref) - v[va])
+        )
 
     return controller
 
@@ -533,7 +625,9 @@ SEED_FIGURES: dict[str, str] = {
 }
 
 
-def peak_normalised_error(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+def peak_normalised_error(
+    a: NDArray[np.float64], b: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """Per column ``max_t |a - b| / max_t |b|`` (MECHANISM.md section 7).
 
     Columns where the reference is identically zero give ``max |a|`` itself
@@ -573,17 +667,25 @@ class AblationStudy:
 
     def table(self) -> str:
         """A plain-text table of the errors in percent."""
-        lines = [f"{'motion':<22}{'variant':<28}" + "".join(f"{n:>10}" for n in self.actuator_names)]
+        lines = [
+            f"{'motion':<22}{'variant':<28}"
+            + "".join(f"{n:>10}" for n in self.actuator_names)
+        ]
         for c in self.cases:
             for label, e in c.errors.items():
-                lines.append(f"{c.trajectory:<22}{label:<28}"
-                             + "".join(f"{100 * x:>9.3g}%" for x in e))
-        lines.append("seed: " + "; ".join(f"{k}: {v}" for k, v in self.seed_figures.items()))
+                lines.append(
+                    f"{c.trajectory:<22}{label:<28}"
+                    + "".join(f"{100 * x:>9.3g}%" for x in e)
+                )
+        lines.append(
+            "seed: " + "; ".join(f"{k}: {v}" for k, v in self.seed_figures.items())
+        )
         return "\n".join(lines)
 
 
-def ablation_study(leg, trajectories: Mapping[str, tuple[Trajectory, Load | None]] | None = None
-                   ) -> AblationStudy:
+def ablation_study(
+    leg, trajectories: Mapping[str, tuple[Trajectory, Load | None]] | None = None
+) -> AblationStudy:
     """Peak-normalised error of each ablated variant against the full model.
 
     By default: ``paper`` at time scales 1 and 0.01 (no load) and ``carving``
@@ -594,20 +696,30 @@ def ablation_study(leg, trajectories: Mapping[str, tuple[Trajectory, Load | None
         trajectories = {
             "paper s=1": (Trajectory.paper(1.0, 100.0, side=leg.side), None),
             "paper s=0.01": (Trajectory.paper(0.01, 1000.0, side=leg.side), None),
-            "carving + skier": (carving, Load.carving_skier(carving, leg.params.gravity)),
+            "carving + skier": (
+                carving,
+                Load.carving_skier(carving, leg.params.gravity),
+            ),
         }
     cases = []
     for name, (traj, load) in trajectories.items():
         state = leg.kinematic_state(traj)
         full = inverse_dynamics(leg, state, leg.plate_frame, traj.pose, load, FULL)
-        errors = {label: peak_normalised_error(
-            inverse_dynamics(leg, state, leg.plate_frame, traj.pose, load, terms).actuator_forces,
-            full.actuator_forces) for label, terms in ABLATIONS.items()}
-        cases.append(AblationCase(name, errors, np.max(np.abs(full.actuator_forces), axis=0)))
+        errors = {
+            label: peak_normalised_error(
+                inverse_dynamics(
+                    leg, state, leg.plate_frame, traj.pose, load, terms
+                ).actuator_forces,
+                full.actuator_forces,
+            )
+            for label, terms in ABLATIONS.items()
+        }
+        cases.append(
+            AblationCase(name, errors, np.max(np.abs(full.actuator_forces), axis=0))
+        )
     return AblationStudy(tuple(cases), leg.actuator_names, dict(SEED_FIGURES))
 
 
 def plate_velocity(traj: Trajectory) -> NDArray[np.float64]:
     """World [linear; angular] velocity ``(N, 6)`` of E along a trajectory."""
     return plate_spatial_targets(traj.pose, traj.twist, traj.accel)[0]
-

@@ -68,7 +68,9 @@ class StrokeLimitError(SkiPinError, ValueError):
         self.lower = lower
         self.upper = upper
         when = f"sample {index}" + ("" if time is None else f" (t = {time:.6g} s)")
-        who = f"actuator {actuator}" if leg is None else f"{leg} leg actuator {actuator}"
+        who = (
+            f"actuator {actuator}" if leg is None else f"{leg} leg actuator {actuator}"
+        )
         super().__init__(
             f"{who} leaves its stroke at {when}: "
             f"{value:.6g} is outside [{lower:.6g}, {upper:.6g}]"

@@ -36,8 +36,9 @@ def euler_rate_matrix(angles: NDArray[np.float64]) -> NDArray[np.float64]:
     return E
 
 
-def euler_rate_matrix_dot(angles: NDArray[np.float64],
-                          rates: NDArray[np.float64]) -> NDArray[np.float64]:
+def euler_rate_matrix_dot(
+    angles: NDArray[np.float64], rates: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """Time derivative of :func:`euler_rate_matrix` ``(N, 3, 3)``."""
     a, b = angles[:, 0], angles[:, 1]
     ad, bd = rates[:, 0], rates[:, 1]
@@ -102,14 +103,23 @@ class KinematicState:
     @property
     def max_closure_error(self) -> float:
         """Largest closure error of any kind over all samples."""
-        return float(max(self.closure_position_error.max(),
-                         self.closure_velocity_error.max(),
-                         self.closure_acceleration_error.max()))
+        return float(
+            max(
+                self.closure_position_error.max(),
+                self.closure_velocity_error.max(),
+                self.closure_acceleration_error.max(),
+            )
+        )
 
 
-def solve_state(mech: Mechanism, q: NDArray[np.float64], plate_frame: str,
-                plate_vel: NDArray[np.float64], plate_acc: NDArray[np.float64],
-                time: NDArray[np.float64] | None = None) -> KinematicState:
+def solve_state(
+    mech: Mechanism,
+    q: NDArray[np.float64],
+    plate_frame: str,
+    plate_vel: NDArray[np.float64],
+    plate_acc: NDArray[np.float64],
+    time: NDArray[np.float64] | None = None,
+) -> KinematicState:
     """Velocities and accelerations of a closed chain from its plate motion.
 
     Parameters
@@ -152,8 +162,20 @@ def solve_state(mech: Mechanism, q: NDArray[np.float64], plate_frame: str,
     vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1)
     acc_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1)
     act_v = mech.actuated_v
-    return KinematicState(q, v, a, q[:, mech.actuated_q], v[:, act_v], a[:, act_v],
-                          pos_err, vel_err, acc_err, time, Jc, rows[:-6])
+    return KinematicState(
+        q,
+        v,
+        a,
+        q[:, mech.actuated_q],
+        v[:, act_v],
+        a[:, act_v],
+        pos_err,
+        vel_err,
+        acc_err,
+        time,
+        Jc,
+        rows[:-6],
+    )
 
 
 def _independent_rows(A: NDArray[np.float64], nc: int) -> NDArray[np.intp]:
@@ -171,8 +193,9 @@ def _independent_rows(A: NDArray[np.float64], nc: int) -> NDArray[np.intp]:
     return np.concatenate([np.sort(piv[:rank]), np.arange(nc, A.shape[1])])
 
 
-def _solve_rows(A: NDArray[np.float64], b: NDArray[np.float64],
-                rows: NDArray[np.intp]) -> NDArray[np.float64]:
+def _solve_rows(
+    A: NDArray[np.float64], b: NDArray[np.float64], rows: NDArray[np.intp]
+) -> NDArray[np.float64]:
     """Solve the consistent, over-determined systems ``A x = b`` per sample.
 
     Uses the square system of the independent ``rows``; any sample where it is
@@ -224,12 +247,17 @@ def body_joints(mech: Mechanism) -> dict[str, int]:
         if f.type != pin.FrameType.BODY or f.parentJoint == 0:
             continue
         parent = model.frames[f.parentFrame]
-        if parent.type == pin.FrameType.JOINT and model.inertias[f.parentJoint].mass > 0:
+        if (
+            parent.type == pin.FrameType.JOINT
+            and model.inertias[f.parentJoint].mass > 0
+        ):
             out[f.name] = int(f.parentJoint)
     return out
 
 
-def body_kinematics(mech: Mechanism, state: KinematicState) -> dict[str, BodyKinematics]:
+def body_kinematics(
+    mech: Mechanism, state: KinematicState
+) -> dict[str, BodyKinematics]:
     """CoM velocities and accelerations of every body (seed eqs. 12-19, general)."""
     model, data = mech.model, mech.data
     bodies = body_joints(mech)

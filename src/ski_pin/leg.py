@@ -38,8 +38,14 @@ from ski_pin.kinematics import (
 from ski_pin.mechanism import Mechanism, placement_from_pose, pose_from_placement
 from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
 from ski_pin.trajectory import MIRROR, Load, Trajectory, as_trajectory
-from ski_pin.urdf import PLATE_FRAME, PLATFORM_FRAME, SIDES, side_spec, sidecar_text, urdf_text
-
+from ski_pin.urdf import (
+    PLATE_FRAME,
+    PLATFORM_FRAME,
+    SIDES,
+    side_spec,
+    sidecar_text,
+    urdf_text,
+)
 
 
 def as_poses(poses: ArrayLike, name: str = "pose") -> tuple[NDArray[np.float64], bool]:
@@ -48,7 +54,9 @@ def as_poses(poses: ArrayLike, name: str = "pose") -> tuple[NDArray[np.float64],
     single = arr.ndim == 1
     arr = np.atleast_2d(arr)
     if arr.ndim != 2 or arr.shape[1] != 6:
-        raise ValueError(f"{name} must have shape (6,) or (N, 6), got {np.shape(poses)}")
+        raise ValueError(
+            f"{name} must have shape (6,) or (N, 6), got {np.shape(poses)}"
+        )
     bad = ~np.all(np.isfinite(arr), axis=1)
     if np.any(bad):
         i = int(np.argmax(bad))
@@ -73,8 +81,12 @@ class Leg(Mechanism):
     side : str
     """
 
-    def __init__(self, side: str = "left", params: MechanismParameters | None = None,
-                 gravity: float | None = None):
+    def __init__(
+        self,
+        side: str = "left",
+        params: MechanismParameters | None = None,
+        gravity: float | None = None,
+    ):
         if side not in SIDES:
             raise ValueError(f"unknown side {side!r}; expected one of {SIDES}")
         self.side = side
@@ -82,15 +94,32 @@ class Leg(Mechanism):
         if gravity is not None:
             self.params = self.params.replace(gravity=float(gravity))
         spec = side_spec(self.params, side)
-        super().__init__(urdf_text(spec), json.loads(sidecar_text(spec, spec.name)),
-                         gravity=self.params.gravity, source=f"{side} leg")
+        super().__init__(
+            urdf_text(spec),
+            json.loads(sidecar_text(spec, spec.name)),
+            gravity=self.params.gravity,
+            source=f"{side} leg",
+        )
         self.plate_frame = PLATE_FRAME
         self.platform_frame = PLATFORM_FRAME
         g = self.params.geometry
-        self._q_names = ("pulley", "L1", "pru_front_hinge", "pru_front_u_y",
-                         "pru_front_u_x", "pitch", "steer", "L3", "pru_rear_hinge",
-                         "pru_rear_u_y", "pru_rear_u_x", "prpr_slider",
-                         "prpr_base_hinge", "L2", "prpr_top_hinge")
+        self._q_names = (
+            "pulley",
+            "L1",
+            "pru_front_hinge",
+            "pru_front_u_y",
+            "pru_front_u_x",
+            "pitch",
+            "steer",
+            "L3",
+            "pru_rear_hinge",
+            "pru_rear_u_y",
+            "pru_rear_u_x",
+            "prpr_slider",
+            "prpr_base_hinge",
+            "L2",
+            "prpr_top_hinge",
+        )
         self._q_cols = np.array([self.q_index(n) for n in self._q_names])
         self._geometry = g
 
@@ -100,13 +129,19 @@ class Leg(Mechanism):
         return poses * MIRROR if self.side == "right" else poses
 
     # ------------------------------------------------------------ closed form
-    def _closed_form(self, poses: ArrayLike, times: Sequence[float] | None,
-                     check_limits: bool) -> tuple[NDArray[np.float64], ...]:
+    def _closed_form(
+        self, poses: ArrayLike, times: Sequence[float] | None, check_limits: bool
+    ) -> tuple[NDArray[np.float64], ...]:
         P, _ = as_poses(poses)
         L = self.to_left_pose(P)
         g = self._geometry
-        c, b, d2, zr, h = (g.rod_length, g.platform_half_size, g.cylinder_top_offset,
-                           g.rail_height, g.plate_height)
+        c, b, d2, zr, h = (
+            g.rod_length,
+            g.platform_half_size,
+            g.cylinder_top_offset,
+            g.rail_height,
+            g.plate_height,
+        )
         x, y, z, al, be, ga = L.T
         sa, ca, sb, cb = np.sin(al), np.cos(al), np.sin(be), np.cos(be)
         x_p = x - h * sb
@@ -117,14 +152,16 @@ class Leg(Mechanism):
         w = np.sqrt(c * c - dz * dz)
         dy2 = d2 * ca - g.cylinder_base_y
         dz2 = z_p + d2 * sa - g.cylinder_base_z
-        act = np.column_stack([x_p + b + w, np.hypot(dy2, dz2), x_p - b - w, y_p,
-                               be, ga])
+        act = np.column_stack(
+            [x_p + b + w, np.hypot(dy2, dz2), x_p - b - w, y_p, be, ga]
+        )
         if check_limits:
             self.check_strokes(act, times)
         return act, x_p, dz, w, al, dy2, dz2
 
-    def _check_reach(self, dz: NDArray[np.float64], c: float,
-                     times: Sequence[float] | None) -> None:
+    def _check_reach(
+        self, dz: NDArray[np.float64], c: float, times: Sequence[float] | None
+    ) -> None:
         over = dz >= c
         under = dz <= 0.0
         for mask, why in ((over, "stretch"), (under, "point down")):
@@ -132,15 +169,20 @@ class Leg(Mechanism):
                 i = int(np.argmax(mask))
                 t = None if times is None else float(times[i])
                 if why == "stretch":
-                    detail = (f"rail-to-platform height {dz[i]:.4g} m >= rod "
-                              f"{c:.4g} m (the rear rod likewise)")
+                    detail = (
+                        f"rail-to-platform height {dz[i]:.4g} m >= rod "
+                        f"{c:.4g} m (the rear rod likewise)"
+                    )
                 else:
-                    detail = (f"rail-to-platform height {dz[i]:.4g} m <= 0: the "
-                              "platform would sit at or below the PRU rails")
+                    detail = (
+                        f"rail-to-platform height {dz[i]:.4g} m <= 0: the "
+                        "platform would sit at or below the PRU rails"
+                    )
                 raise UnreachablePoseError("front PRU rod", i, t, detail)
 
-    def check_strokes(self, actuators: NDArray[np.float64],
-                      times: Sequence[float] | None = None) -> None:
+    def check_strokes(
+        self, actuators: NDArray[np.float64], times: Sequence[float] | None = None
+    ) -> None:
         """Raise :class:`StrokeLimitError` at the first sample leaving a stroke.
 
         Parameters
@@ -155,11 +197,22 @@ class Leg(Mechanism):
         if np.any(bad):
             i, k = np.argwhere(bad)[0]
             t = None if times is None else float(times[i])
-            raise StrokeLimitError(ACTUATOR_NAMES[k], int(i), t, float(actuators[i, k]),
-                                   float(lo[k]), float(hi[k]), leg=self.side)
+            raise StrokeLimitError(
+                ACTUATOR_NAMES[k],
+                int(i),
+                t,
+                float(actuators[i, k]),
+                float(lo[k]),
+                float(hi[k]),
+                leg=self.side,
+            )
 
-    def inverse_kinematics(self, poses: ArrayLike, times: Sequence[float] | None = None,
-                           check_limits: bool = True) -> NDArray[np.float64]:
+    def inverse_kinematics(
+        self,
+        poses: ArrayLike,
+        times: Sequence[float] | None = None,
+        check_limits: bool = True,
+    ) -> NDArray[np.float64]:
         """Closed-form inverse kinematics (MECHANISM.md section 4).
 
         Parameters
@@ -180,8 +233,12 @@ class Leg(Mechanism):
         act = self._closed_form(poses, times, check_limits)[0]
         return act[0] if np.ndim(poses) == 1 else act
 
-    def closed_configuration(self, poses: ArrayLike, times: Sequence[float] | None = None,
-                             check_limits: bool = True) -> NDArray[np.float64]:
+    def closed_configuration(
+        self,
+        poses: ArrayLike,
+        times: Sequence[float] | None = None,
+        check_limits: bool = True,
+    ) -> NDArray[np.float64]:
         """Full tree configuration ``q`` of a pose, every passive joint included.
 
         Returns ``(nq,)`` for a single pose or ``(N, nq)`` for a batch.
@@ -191,8 +248,23 @@ class Leg(Mechanism):
         theta_f = np.arctan2(x_p + self._geometry.platform_half_size - L1, dz)
         theta_r = np.arctan2(x_p - self._geometry.platform_half_size - L3, dz)
         phi = np.arctan2(-dy2, dz2)
-        cols = (L4, L1, theta_f, -theta_f, al, be, ga, L3, theta_r, -theta_r, al,
-                x_p, phi, L2, al - phi)
+        cols = (
+            L4,
+            L1,
+            theta_f,
+            -theta_f,
+            al,
+            be,
+            ga,
+            L3,
+            theta_r,
+            -theta_r,
+            al,
+            x_p,
+            phi,
+            L2,
+            al - phi,
+        )
         q = np.zeros((act.shape[0], self.model.nq))
         q[:, self._q_cols] = np.column_stack(cols)
         return q[0] if np.ndim(poses) == 1 else q
@@ -202,9 +274,12 @@ class Leg(Mechanism):
         """Ski-plate pose ``(6,)`` of the tree configuration ``q``."""
         return pose_from_placement(self.frame_placement(q, self.plate_frame))
 
-    def forward_kinematics(self, actuators: ArrayLike,
-                           pose_guess: ArrayLike | None = None,
-                           tol: float = 1e-12) -> NDArray[np.float64]:
+    def forward_kinematics(
+        self,
+        actuators: ArrayLike,
+        pose_guess: ArrayLike | None = None,
+        tol: float = 1e-12,
+    ) -> NDArray[np.float64]:
         """Ski-plate pose for actuator coordinates, by Newton on the closures.
 
         Parameters
@@ -223,8 +298,10 @@ class Leg(Mechanism):
         """
         act = np.asarray(actuators, dtype=float)
         if act.shape != (6,) or not np.all(np.isfinite(act)):
-            raise ValueError(f"actuators must be 6 finite numbers (not finite or wrong "
-                             f"shape): {actuators!r}")
+            raise ValueError(
+                f"actuators must be 6 finite numbers (not finite or wrong "
+                f"shape): {actuators!r}"
+            )
         self.check_strokes(act[None, :])
         if pose_guess is None:
             pose_guess = self._pose_guess(act)
@@ -240,21 +317,36 @@ class Leg(Mechanism):
         if abs(w) < 1e-9:
             raise SingularConfigurationError(
                 f"{self.side} leg: slider spread L1 - L3 = {L1 - L3:.6g} m = 2b puts "
-                "both PRU rods vertical (singular)")
+                "both PRU rods vertical (singular)"
+            )
         if not 0.0 < w < g.rod_length:
             raise UnreachablePoseError(
-                "PRU rods", 0, None,
+                "PRU rods",
+                0,
+                None,
                 f"slider spread L1 - L3 = {L1 - L3:.4g} m needs a rod reach "
-                f"{w:.4g} m outside (0, {g.rod_length:.4g}) m")
+                f"{w:.4g} m outside (0, {g.rod_length:.4g}) m",
+            )
         z_p = g.rail_height + np.sqrt(g.rod_length**2 - w**2)
-        left = np.array([x_p + g.plate_height * np.sin(be), L4, z_p + g.plate_height
-                         * np.cos(be), 0.0, be, ga])
+        left = np.array(
+            [
+                x_p + g.plate_height * np.sin(be),
+                L4,
+                z_p + g.plate_height * np.cos(be),
+                0.0,
+                be,
+                ga,
+            ]
+        )
         return self.to_left_pose(left)  # MIRROR is its own inverse
 
     # ------------------------------------------------------------ kinematics
-    def kinematic_state(self, pose: ArrayLike | Trajectory,
-                        twist: ArrayLike | None = None,
-                        accel: ArrayLike | None = None) -> KinematicState:
+    def kinematic_state(
+        self,
+        pose: ArrayLike | Trajectory,
+        twist: ArrayLike | None = None,
+        accel: ArrayLike | None = None,
+    ) -> KinematicState:
         """Joint positions, velocities and accelerations of the whole tree.
 
         Parameters
@@ -276,22 +368,32 @@ class Leg(Mechanism):
         vel, acc = plate_spatial_targets(traj.pose, traj.twist, traj.accel)
         return solve_state(self, q, self.plate_frame, vel, acc, times)
 
-    def body_kinematics(self, pose: ArrayLike | Trajectory | KinematicState,
-                        twist: ArrayLike | None = None,
-                        accel: ArrayLike | None = None) -> dict[str, BodyKinematics]:
+    def body_kinematics(
+        self,
+        pose: ArrayLike | Trajectory | KinematicState,
+        twist: ArrayLike | None = None,
+        accel: ArrayLike | None = None,
+    ) -> dict[str, BodyKinematics]:
         """World-frame CoM velocity and acceleration of every body, by name.
 
         Accepts the same inputs as :meth:`kinematic_state`, or its result.
         """
-        state = pose if isinstance(pose, KinematicState) else self.kinematic_state(
-            pose, twist, accel)
+        state = (
+            pose
+            if isinstance(pose, KinematicState)
+            else self.kinematic_state(pose, twist, accel)
+        )
         return body_kinematics(self, state)
 
     # -------------------------------------------------------------- dynamics
-    def inverse_dynamics(self, trajectory: Trajectory | ArrayLike,
-                         twist: ArrayLike | None = None, accel: ArrayLike | None = None,
-                         load: Load | None = None, terms: Terms = FULL
-                         ) -> InverseDynamicsResult:
+    def inverse_dynamics(
+        self,
+        trajectory: Trajectory | ArrayLike,
+        twist: ArrayLike | None = None,
+        accel: ArrayLike | None = None,
+        load: Load | None = None,
+        terms: Terms = FULL,
+    ) -> InverseDynamicsResult:
         """Actuator forces and every joint's reaction wrench (rigid model).
 
         Parameters
@@ -310,13 +412,18 @@ class Leg(Mechanism):
         ``reactions`` by joint name and the minimum-norm closure multipliers.
         """
         traj = self._as_trajectory(trajectory, twist, accel)
-        state = self.kinematic_state(trajectory if isinstance(trajectory, Trajectory)
-                                     else traj)
+        state = self.kinematic_state(
+            trajectory if isinstance(trajectory, Trajectory) else traj
+        )
         return inverse_dynamics(self, state, self.plate_frame, traj.pose, load, terms)
 
-    def simulate(self, trajectory: Trajectory,
-                 actuator_input: ActuatorInput | NDArray[np.float64] | None = None,
-                 load: Load | None = None, **options) -> SimulationResult:
+    def simulate(
+        self,
+        trajectory: Trajectory,
+        actuator_input: ActuatorInput | NDArray[np.float64] | None = None,
+        load: Load | None = None,
+        **options,
+    ) -> SimulationResult:
         """Forward-simulate the leg from the trajectory's first state.
 
         Parameters
@@ -337,10 +444,13 @@ class Leg(Mechanism):
         dt = np.diff(trajectory.time)
         if not np.allclose(dt, dt[0], rtol=1e-9, atol=0):
             raise ValueError("simulate needs evenly spaced trajectory samples")
-        state0 = self.kinematic_state(trajectory.pose[0], trajectory.twist[0],
-                                      trajectory.accel[0])
+        state0 = self.kinematic_state(
+            trajectory.pose[0], trajectory.twist[0], trajectory.accel[0]
+        )
         if actuator_input is None:
-            actuator_input = self.inverse_dynamics(trajectory, load=load).actuator_forces
+            actuator_input = self.inverse_dynamics(
+                trajectory, load=load
+            ).actuator_forces
         load_fn = None
         if load is not None:
             f, m = load.samples(len(trajectory))
@@ -349,9 +459,19 @@ class Leg(Mechanism):
             def load_fn(t, q):
                 k = min(int(round((t - t0) / h)), len(trajectory) - 1)
                 return np.concatenate([f[k], m[k]])
-        return simulate(self, state0.q[0], state0.v[0], actuator_input, float(dt[0]),
-                        len(trajectory) - 1, plate_frame=self.plate_frame, load_fn=load_fn,
-                        t0=float(trajectory.time[0]), **options)
+
+        return simulate(
+            self,
+            state0.q[0],
+            state0.v[0],
+            actuator_input,
+            float(dt[0]),
+            len(trajectory) - 1,
+            plate_frame=self.plate_frame,
+            load_fn=load_fn,
+            t0=float(trajectory.time[0]),
+            **options,
+        )
 
     @staticmethod
     def _as_trajectory(pose, twist, accel) -> Trajectory:

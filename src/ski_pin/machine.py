@@ -39,18 +39,24 @@ class SkiSimulator:
         return (self.left, self.right)
 
     def combined(self) -> Mechanism:
-        """Both legs as one model (``ski_simulator.urdf``): joints ``left_*``, ``right_*``."""
+        """Both legs as one model (``ski_simulator.urdf``), joints ``left_*`` etc."""
         if self._combined is None:
             spec = machine_spec(self.params)
-            self._combined = Mechanism(urdf_text(spec),
-                                       json.loads(sidecar_text(spec, spec.name)),
-                                       gravity=self.params.gravity,
-                                       source="ski simulator")
+            self._combined = Mechanism(
+                urdf_text(spec),
+                json.loads(sidecar_text(spec, spec.name)),
+                gravity=self.params.gravity,
+                source="ski simulator",
+            )
         return self._combined
 
-    def inverse_dynamics(self, left: Trajectory, right: Trajectory,
-                         loads: tuple[Load | None, Load | None] | None = None,
-                         terms: Terms = FULL) -> dict[str, InverseDynamicsResult]:
+    def inverse_dynamics(
+        self,
+        left: Trajectory,
+        right: Trajectory,
+        loads: tuple[Load | None, Load | None] | None = None,
+        terms: Terms = FULL,
+    ) -> dict[str, InverseDynamicsResult]:
         """Both legs' inverse dynamics: ``{"left": ..., "right": ...}``.
 
         Parameters
@@ -62,8 +68,10 @@ class SkiSimulator:
             ``(left_load, right_load)``; ``None`` for no load.
         """
         loads = (None, None) if loads is None else loads
-        return {leg.side: leg.inverse_dynamics(traj, load=load, terms=terms)
-                for leg, traj, load in zip(self.legs, (left, right), loads)}
+        return {
+            leg.side: leg.inverse_dynamics(traj, load=load, terms=terms)
+            for leg, traj, load in zip(self.legs, (left, right), loads)
+        }
 
     def closed_configuration(self, pose_left, pose_right) -> "np.ndarray":
         """Configuration ``(30,)`` of :meth:`combined` for one pose per leg.

@@ -85,29 +85,45 @@ class Mechanism:
         Where the description came from, for error messages.
     """
 
-    def __init__(self, urdf_text: str, sidecar: Mapping[str, Any],
-                 gravity: float = 9.81, source: str = "<urdf>") -> None:
+    def __init__(
+        self,
+        urdf_text: str,
+        sidecar: Mapping[str, Any],
+        gravity: float = 9.81,
+        source: str = "<urdf>",
+    ) -> None:
         self.source = source
         self.model: pin.Model = pin.buildModelFromXML(urdf_text)
         self.model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity]), np.zeros(3))
         self.data: pin.Data = self.model.createData()
         self._check_sidecar(sidecar)
         self.closures: tuple[Closure, ...] = tuple(
-            self._closure(c) for c in sidecar["closures"])
+            self._closure(c) for c in sidecar["closures"]
+        )
         self.actuated_joints: tuple[str, ...] = tuple(sidecar["actuated_joints"])
         self.actuator_names: tuple[str, ...] = tuple(
-            sidecar.get("actuator_names", sidecar["actuated_joints"]))
+            sidecar.get("actuator_names", sidecar["actuated_joints"])
+        )
         for j in self.actuated_joints:
             self.joint_id(j)
         self.passive_joints: tuple[str, ...] = tuple(
-            n for n in list(self.model.names)[1:] if n not in self.actuated_joints)
+            n for n in list(self.model.names)[1:] if n not in self.actuated_joints
+        )
         self.end_effector_frames: tuple[str, ...] = tuple(
-            sidecar.get("end_effector_frames", ()))
+            sidecar.get("end_effector_frames", ())
+        )
         self.constraint_models: list[pin.RigidConstraintModel] = [
-            pin.RigidConstraintModel(pin.ContactType.CONTACT_6D, self.model,
-                                     c.parent_joint, c.parent_placement,
-                                     c.child_joint, c.child_placement, LOCAL)
-            for c in self.closures]
+            pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_6D,
+                self.model,
+                c.parent_joint,
+                c.parent_placement,
+                c.child_joint,
+                c.child_placement,
+                LOCAL,
+            )
+            for c in self.closures
+        ]
         for cm, c in zip(self.constraint_models, self.closures):
             cm.name = c.name
         self.actuated_v = np.array([self.v_index(j) for j in self.actuated_joints])
@@ -120,8 +136,12 @@ class Mechanism:
 
     # ------------------------------------------------------------ construction
     @classmethod
-    def from_files(cls, urdf_path: str | Path, sidecar_path: str | Path | None = None,
-                   gravity: float = 9.81) -> "Mechanism":
+    def from_files(
+        cls,
+        urdf_path: str | Path,
+        sidecar_path: str | Path | None = None,
+        gravity: float = 9.81,
+    ) -> "Mechanism":
         """Load a mechanism from a URDF and its ``.closures.json`` sidecar."""
         urdf_path = Path(urdf_path)
         if sidecar_path is None:
@@ -137,7 +157,8 @@ class Mechanism:
         if sidecar.get("format") != SIDECAR_FORMAT:
             raise ClosureFileError(
                 f"{self.source}: sidecar format {sidecar.get('format')!r}, "
-                f"expected {SIDECAR_FORMAT!r}")
+                f"expected {SIDECAR_FORMAT!r}"
+            )
         for key in ("closures", "actuated_joints"):
             if key not in sidecar:
                 raise ClosureFileError(f"{self.source}: sidecar has no {key!r}")
@@ -146,12 +167,20 @@ class Mechanism:
         if entry.get("type") != "weld_6d":
             raise ClosureFileError(
                 f"{self.source}: closure {entry.get('name')!r} has type "
-                f"{entry.get('type')!r}; only 'weld_6d' is supported")
+                f"{entry.get('type')!r}; only 'weld_6d' is supported"
+            )
         f1, f2 = (self.frame(entry["parent_frame"]), self.frame(entry["child_frame"]))
-        return Closure(entry["name"], entry["parent_frame"], entry["child_frame"],
-                       f1.parentJoint, f2.parentJoint, f1.placement.copy(),
-                       f2.placement.copy(), self.frame_id(entry["parent_frame"]),
-                       self.frame_id(entry["child_frame"]))
+        return Closure(
+            entry["name"],
+            entry["parent_frame"],
+            entry["child_frame"],
+            f1.parentJoint,
+            f2.parentJoint,
+            f1.placement.copy(),
+            f2.placement.copy(),
+            self.frame_id(entry["parent_frame"]),
+            self.frame_id(entry["child_frame"]),
+        )
 
     # ------------------------------------------------------------------ naming
     def frame(self, name: str) -> pin.Frame:
@@ -168,8 +197,10 @@ class Mechanism:
     def joint_id(self, name: str) -> int:
         """Id of the joint called ``name``."""
         if not self.model.existJointName(name):
-            raise KeyError(f"{self.source}: no joint {name!r}; joints are "
-                           f"{list(self.model.names)[1:]}")
+            raise KeyError(
+                f"{self.source}: no joint {name!r}; joints are "
+                f"{list(self.model.names)[1:]}"
+            )
         return int(self.model.getJointId(name))
 
     def q_index(self, name: str) -> int:
@@ -215,7 +246,9 @@ class Mechanism:
 
     def closure_residual(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Stacked ``log6(c1Mc2)`` of every weld ``(6 n_closures,)`` [m, rad]."""
-        return np.concatenate([pin.log6(M).vector for M in self._closure_pass(q, False)[1]])
+        return np.concatenate(
+            [pin.log6(M).vector for M in self._closure_pass(q, False)[1]]
+        )
 
     def closure_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Velocity Jacobian of the relative twists ``(6 n_closures, nv)``.
@@ -225,8 +258,9 @@ class Mechanism:
         """
         return self._closure_pass(q)[0]
 
-    def closure_drift(self, q: NDArray[np.float64],
-                      v: NDArray[np.float64]) -> NDArray[np.float64]:
+    def closure_drift(
+        self, q: NDArray[np.float64], v: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         """The term ``Jdot v`` of the closure acceleration ``J a + Jdot v``.
 
         Computed from Pinocchio's spatial accelerations at zero joint
@@ -254,10 +288,15 @@ class Mechanism:
             out.append((c1Mc2.act(term) - a1).vector)
         return np.concatenate(out)
 
-    def close_loops(self, q_guess: NDArray[np.float64],
-                    actuators: NDArray[np.float64] | None = None, *,
-                    tol: float = 1e-12, max_iter: int = 50,
-                    singular_tol: float = 1e-7) -> NDArray[np.float64]:
+    def close_loops(
+        self,
+        q_guess: NDArray[np.float64],
+        actuators: NDArray[np.float64] | None = None,
+        *,
+        tol: float = 1e-12,
+        max_iter: int = 50,
+        singular_tol: float = 1e-7,
+    ) -> NDArray[np.float64]:
         """Close the loops by damped Newton on the passive joints.
 
         Parameters
@@ -286,9 +325,12 @@ class Mechanism:
             raise ValueError(f"q_guess must be a finite array of shape ({model.nq},)")
         if actuators is not None:
             act = np.asarray(actuators, dtype=float)
-            if act.shape != (len(self.actuated_joints),) or not np.all(np.isfinite(act)):
+            if act.shape != (len(self.actuated_joints),) or not np.all(
+                np.isfinite(act)
+            ):
                 raise ValueError(
-                    f"actuators must be finite, shape ({len(self.actuated_joints)},)")
+                    f"actuators must be finite, shape ({len(self.actuated_joints)},)"
+                )
             q[self.actuated_q] = act
         residual = np.inf
         worst_conditioning = np.inf
@@ -299,7 +341,7 @@ class Mechanism:
             # d log6(M) = Jlog6(M) * (twist of c2 relative to c1, in c2 axes)
             blocks = []
             for k, M in enumerate(rel):
-                Jk = Jv[6 * k:6 * k + 6]
+                Jk = Jv[6 * k : 6 * k + 6]
                 blocks.append(pin.Jlog6(M) @ M.toActionMatrixInverse() @ Jk)
             Jr = np.vstack(blocks)[:, self.passive_v]
             if residual <= tol:
@@ -320,17 +362,20 @@ class Mechanism:
             raise SingularConfigurationError(
                 f"{self.source}: loop closure did not converge (residual "
                 f"{residual:.2e}) and passed a singular configuration, "
-                f"sigma_min/sigma_max = {worst_conditioning:.2e} < {singular_tol:.1e}")
+                f"sigma_min/sigma_max = {worst_conditioning:.2e} < {singular_tol:.1e}"
+            )
         raise ConvergenceError("loop closure", max_iter, residual, tol)
 
-    def _check_singular(self, J_passive: NDArray[np.float64], tol: float,
-                        q: NDArray[np.float64]) -> None:
+    def _check_singular(
+        self, J_passive: NDArray[np.float64], tol: float, q: NDArray[np.float64]
+    ) -> None:
         s = np.linalg.svd(J_passive, compute_uv=False)
         if s[-1] < tol * s[0]:
             raise SingularConfigurationError(
                 f"{self.source}: singular configuration, passive closure Jacobian "
                 f"has sigma_min/sigma_max = {s[-1] / s[0]:.2e} < {tol:.1e} "
-                f"(q = {np.array2string(q, precision=4)})")
+                f"(q = {np.array2string(q, precision=4)})"
+            )
 
     # ------------------------------------------------------------ placements
     def frame_placement(self, q: NDArray[np.float64], frame: str) -> pin.SE3:

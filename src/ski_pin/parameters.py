@@ -9,13 +9,13 @@ Everything is SI: m, kg, s, rad, N, Pa.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+import tomllib
 from numpy.typing import NDArray
 
 from ski_pin.exceptions import ParameterError
@@ -68,8 +68,12 @@ class Geometry:
     plate_height: float  #: h, pitch axis to ski plate E [m]
 
     def __post_init__(self) -> None:
-        for name in ("rod_length", "platform_half_size", "cylinder_top_offset",
-                     "plate_height"):
+        for name in (
+            "rod_length",
+            "platform_half_size",
+            "cylinder_top_offset",
+            "plate_height",
+        ):
             _positive(f"geometry.{name}", getattr(self, name))
         for name in ("rail_height", "cylinder_base_y", "cylinder_base_z"):
             _finite(f"geometry.{name}", getattr(self, name))
@@ -170,13 +174,19 @@ class BodyParameters:
                 f"{where}.shape", self.shape, f"must be one of {sorted(expected)}"
             )
         if len(self.dimensions) != expected[self.shape]:
-            raise ParameterError(f"{where}.dimensions", self.dimensions,
-                                 f"a {self.shape} needs {expected[self.shape]}")
+            raise ParameterError(
+                f"{where}.dimensions",
+                self.dimensions,
+                f"a {self.shape} needs {expected[self.shape]}",
+            )
         for d in self.dimensions:
             _positive(f"{where}.dimensions", d)
         if self.shape == "tube" and not self.dimensions[1] < self.dimensions[0]:
-            raise ParameterError(f"{where}.inner_diameter", self.dimensions[1],
-                                 "must be smaller than outer_diameter")
+            raise ParameterError(
+                f"{where}.inner_diameter",
+                self.dimensions[1],
+                "must be smaller than outer_diameter",
+            )
 
     @property
     def volume(self) -> float:
@@ -231,8 +241,11 @@ class MemberSection:
         where = f"members.{self.name}"
         _positive(f"{where}.outer_diameter", self.outer_diameter)
         if not (0.0 <= self.inner_diameter < self.outer_diameter):
-            raise ParameterError(f"{where}.inner_diameter", self.inner_diameter,
-                                 "needs 0 <= inner_diameter < outer_diameter")
+            raise ParameterError(
+                f"{where}.inner_diameter",
+                self.inner_diameter,
+                "needs 0 <= inner_diameter < outer_diameter",
+            )
         if self.length is not None:
             _positive(f"{where}.length", self.length)
 
@@ -268,31 +281,44 @@ class MechanismParameters:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.gravity) and self.gravity >= 0.0):
-            raise ParameterError("environment.gravity", self.gravity,
-                                 "must be a finite number >= 0 (it acts along -z)")
+            raise ParameterError(
+                "environment.gravity",
+                self.gravity,
+                "must be a finite number >= 0 (it acts along -z)",
+            )
         names = tuple(b.name for b in self.bodies)
         if sorted(names) != sorted(BODY_NAMES):
             missing = sorted(set(BODY_NAMES) - set(names))
             extra = sorted(set(names) - set(BODY_NAMES))
-            raise ParameterError("bodies", names,
-                                 f"must be exactly {BODY_NAMES}; missing {missing}, "
-                                 f"unknown {extra}")
+            raise ParameterError(
+                "bodies",
+                names,
+                f"must be exactly {BODY_NAMES}; missing {missing}, unknown {extra}",
+            )
         if sorted(m.name for m in self.members) != sorted(MEMBER_NAMES):
-            raise ParameterError("members", [m.name for m in self.members],
-                                 f"must be exactly {MEMBER_NAMES}")
+            raise ParameterError(
+                "members",
+                [m.name for m in self.members],
+                f"must be exactly {MEMBER_NAMES}",
+            )
         g = self.geometry
         for rod in ("pru_front_rod", "pru_rear_rod"):
             length = self.body(rod).dimensions[-1]
             if abs(length - g.rod_length) > 1e-12:
-                raise ParameterError(f"bodies.{rod}.length", length,
-                                     f"must equal geometry.rod_length = {g.rod_length}")
+                raise ParameterError(
+                    f"bodies.{rod}.length",
+                    length,
+                    f"must equal geometry.rod_length = {g.rod_length}",
+                )
         reach = self.min_rail_to_platform_height
         if not g.rod_length > reach:
             raise ParameterError(
-                "geometry.rod_length", g.rod_length,
+                "geometry.rod_length",
+                g.rod_length,
                 f"the rod must be longer than the smallest reachable "
                 f"rail-to-platform height {reach:.6g} m (level platform, "
-                f"cylinder fully retracted)")
+                f"cylinder fully retracted)",
+            )
 
     # ------------------------------------------------------------------ derived
     @property
@@ -307,8 +333,9 @@ class MechanismParameters:
         dy = g.cylinder_top_offset - g.cylinder_base_y
         l2 = self.strokes.L2.lower
         if l2 <= abs(dy):
-            raise ParameterError("strokes.L2[0]", l2,
-                                 f"must exceed |d2 - y_D| = {abs(dy):.6g} m")
+            raise ParameterError(
+                "strokes.L2[0]", l2, f"must exceed |d2 - y_D| = {abs(dy):.6g} m"
+            )
         return g.cylinder_base_z + math.sqrt(l2**2 - dy**2) - g.rail_height
 
     def body(self, name: str) -> BodyParameters:
@@ -352,7 +379,9 @@ class MechanismParameters:
         return cls.from_toml_string(text, source=str(path))
 
     @classmethod
-    def from_toml_string(cls, text: str, source: str = "<string>") -> MechanismParameters:
+    def from_toml_string(
+        cls, text: str, source: str = "<string>"
+    ) -> MechanismParameters:
         """Load parameters from TOML text; ``source`` names it in errors."""
         try:
             data = tomllib.loads(text)
@@ -379,12 +408,19 @@ def _table(data: Mapping[str, Any], key: str, where: str) -> Mapping[str, Any]:
     return value
 
 
-def _check_keys(table: Mapping[str, Any], allowed: set[str], where: str,
-                required: set[str] | None = None) -> None:
+def _check_keys(
+    table: Mapping[str, Any],
+    allowed: set[str],
+    where: str,
+    required: set[str] | None = None,
+) -> None:
     for key in table:
         if key not in allowed:
-            raise ParameterError(f"{where}.{key}", table[key],
-                                 f"unknown key; allowed keys are {sorted(allowed)}")
+            raise ParameterError(
+                f"{where}.{key}",
+                table[key],
+                f"unknown key; allowed keys are {sorted(allowed)}",
+            )
     for key in sorted((allowed if required is None else required) - set(table)):
         raise ParameterError(f"{where}.{key}", None, "is missing")
 
@@ -396,10 +432,15 @@ def _number(table: Mapping[str, Any], key: str, where: str) -> float:
     return float(value)
 
 
-def _numbers(table: Mapping[str, Any], key: str, where: str, n: int) -> tuple[float, ...]:
+def _numbers(
+    table: Mapping[str, Any], key: str, where: str, n: int
+) -> tuple[float, ...]:
     value = table[key]
-    if (not isinstance(value, list) or len(value) != n
-            or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+    if (
+        not isinstance(value, list)
+        or len(value) != n
+        or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)
+    ):
         raise ParameterError(f"{where}.{key}", value, f"must be a list of {n} numbers")
     return tuple(float(v) for v in value)
 
@@ -413,8 +454,9 @@ def _from_mapping(data: Mapping[str, Any]) -> MechanismParameters:
 
     st_t = _table(data, "strokes", "")
     _check_keys(st_t, set(ACTUATOR_NAMES), "strokes")
-    strokes = Strokes(**{k: Stroke(*_numbers(st_t, k, "strokes", 2))
-                         for k in ACTUATOR_NAMES})
+    strokes = Strokes(
+        **{k: Stroke(*_numbers(st_t, k, "strokes", 2)) for k in ACTUATOR_NAMES}
+    )
 
     mat_t = _table(data, "material", "")
     mat_keys = {f.name for f in fields(Material)}
@@ -430,17 +472,21 @@ def _from_mapping(data: Mapping[str, Any]) -> MechanismParameters:
     for name, bt in bodies_t.items():
         where = f"bodies.{name}"
         if name not in BODY_NAMES:
-            raise ParameterError(where, None,
-                                 f"unknown body; bodies are {BODY_NAMES}")
+            raise ParameterError(where, None, f"unknown body; bodies are {BODY_NAMES}")
         if not isinstance(bt, Mapping):
             raise ParameterError(where, bt, "must be a table")
         shape = bt.get("shape")
         if shape not in _SHAPE_KEYS:
-            raise ParameterError(f"{where}.shape", shape,
-                                 f"must be one of {sorted(_SHAPE_KEYS)}")
+            raise ParameterError(
+                f"{where}.shape", shape, f"must be one of {sorted(_SHAPE_KEYS)}"
+            )
         dims_keys = set(_SHAPE_KEYS[shape])
-        _check_keys(bt, {"mass", "com", "shape"} | dims_keys, where,
-                    required={"com", "shape"} | dims_keys)
+        _check_keys(
+            bt,
+            {"mass", "com", "shape"} | dims_keys,
+            where,
+            required={"com", "shape"} | dims_keys,
+        )
         if shape == "box":
             dims = _numbers(bt, "size", where, 3)
         else:
@@ -458,14 +504,26 @@ def _from_mapping(data: Mapping[str, Any]) -> MechanismParameters:
     for name, mt in mem_t.items():
         where = f"members.{name}"
         if name not in MEMBER_NAMES:
-            raise ParameterError(where, None,
-                                 f"unknown member; members are {MEMBER_NAMES}")
+            raise ParameterError(
+                where, None, f"unknown member; members are {MEMBER_NAMES}"
+            )
         if not isinstance(mt, Mapping):
             raise ParameterError(where, mt, "must be a table")
-        _check_keys(mt, {"outer_diameter", "inner_diameter", "length"}, where,
-                    required={"outer_diameter", "inner_diameter"})
+        _check_keys(
+            mt,
+            {"outer_diameter", "inner_diameter", "length"},
+            where,
+            required={"outer_diameter", "inner_diameter"},
+        )
         length = _number(mt, "length", where) if "length" in mt else None
-        members.append(MemberSection(name, _number(mt, "outer_diameter", where),
-                                     _number(mt, "inner_diameter", where), length))
-    return MechanismParameters(geometry, strokes, material, gravity,
-                               tuple(bodies), tuple(members))
+        members.append(
+            MemberSection(
+                name,
+                _number(mt, "outer_diameter", where),
+                _number(mt, "inner_diameter", where),
+                length,
+            )
+        )
+    return MechanismParameters(
+        geometry, strokes, material, gravity, tuple(bodies), tuple(members)
+    )

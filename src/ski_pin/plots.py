@@ -1,4 +1,4 @@
-"""Matplotlib figures (Agg backend, files only). Plots read results; they compute nothing."""
+"""Matplotlib figures (Agg backend, files only): they read results, compute nothing."""
 
 from __future__ import annotations
 
@@ -22,13 +22,19 @@ def _pyplot():
 
 def figure_labels(fig) -> list[dict[str, str]]:
     """Title and axis labels of every axes of a figure (for reports and tests)."""
-    return [{"title": ax.get_title(), "xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel()}
-            for ax in fig.axes]
+    return [
+        {"title": ax.get_title(), "xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel()}
+        for ax in fig.axes
+    ]
 
 
-def engine_comparison(path: Path, title: str, time: NDArray[np.float64],
-                      series: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
-                      actuator_names: Sequence[str]) -> list[dict[str, str]]:
+def engine_comparison(
+    path: Path,
+    title: str,
+    time: NDArray[np.float64],
+    series: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
+    actuator_names: Sequence[str],
+) -> list[dict[str, str]]:
     """Actuator forces of two engines and their difference, per leg and actuator.
 
     Parameters
@@ -50,9 +56,13 @@ def engine_comparison(path: Path, title: str, time: NDArray[np.float64],
     """
     plt = _pyplot()
     legs = list(series)
-    fig, axes = plt.subplots(2 * len(legs), len(actuator_names), sharex=True,
-                             figsize=(3.2 * len(actuator_names), 2.6 * 2 * len(legs)),
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        2 * len(legs),
+        len(actuator_names),
+        sharex=True,
+        figsize=(3.2 * len(actuator_names), 2.6 * 2 * len(legs)),
+        squeeze=False,
+    )
     for r, leg in enumerate(legs):
         ours, theirs = series[leg]
         for c, name in enumerate(actuator_names):
@@ -80,9 +90,13 @@ def engine_comparison(path: Path, title: str, time: NDArray[np.float64],
     return labels
 
 
-def tracking_plot(path: Path, title: str,
-                  runs: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64],
-                                           NDArray[np.float64]]]) -> list[dict[str, str]]:
+def tracking_plot(
+    path: Path,
+    title: str,
+    runs: Mapping[
+        str, tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+    ],
+) -> list[dict[str, str]]:
     """Ski-plate tracking error of forward simulations.
 
     ``runs`` maps a label to (time [s], position error [m], angle error [rad]).

@@ -81,8 +81,9 @@ class Motion:
 
 def _truncate(traj: Trajectory, duration: float) -> Trajectory:
     k = int(np.searchsorted(traj.time, traj.time[0] + duration, side="right"))
-    return Trajectory(traj.time[:k], traj.pose[:k], traj.twist[:k], traj.accel[:k],
-                      name=traj.name)
+    return Trajectory(
+        traj.time[:k], traj.pose[:k], traj.twist[:k], traj.accel[:k], name=traj.name
+    )
 
 
 def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
@@ -90,6 +91,7 @@ def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
 
     ``quick`` shortens every motion to its first 0.3 s (for tests).
     """
+
     def shorten(fn):
         if not quick:
             return fn
@@ -97,17 +99,29 @@ def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
 
     rate = 1000.0  # the co-simulation step: the 2e4 PD needs <= 1 ms
     return [
-        Motion("paper_s1", shorten(lambda side: Trajectory.paper(1.0, 100.0, side=side)),
-               note="quasi-static (200 s at 100 Hz); no co-simulation"),
-        Motion("paper_s0.01",
-               shorten(lambda side: Trajectory.paper(0.01, rate, side=side)),
-               simulate=True, kp=2000.0, kd=100.0,
-               note="dynamic (periods 2 s and 1.2 s); light PD 2000 / 100"),
-        Motion("carving_skier", shorten(lambda side: Trajectory.carving(rate, side=side)),
-               load=lambda traj: Load.carving_skier(traj, gravity), simulate=True,
-               kp=2.0e4, kd=300.0,
-               note="skier load; PD 2e4 / 300 (the light 2000 / 100 PD is unstable "
-                    "under the 392 N load in both engines)"),
+        Motion(
+            "paper_s1",
+            shorten(lambda side: Trajectory.paper(1.0, 100.0, side=side)),
+            note="quasi-static (200 s at 100 Hz); no co-simulation",
+        ),
+        Motion(
+            "paper_s0.01",
+            shorten(lambda side: Trajectory.paper(0.01, rate, side=side)),
+            simulate=True,
+            kp=2000.0,
+            kd=100.0,
+            note="dynamic (periods 2 s and 1.2 s); light PD 2000 / 100",
+        ),
+        Motion(
+            "carving_skier",
+            shorten(lambda side: Trajectory.carving(rate, side=side)),
+            load=lambda traj: Load.carving_skier(traj, gravity),
+            simulate=True,
+            kp=2.0e4,
+            kd=300.0,
+            note="skier load; PD 2e4 / 300 (the light 2000 / 100 PD is unstable "
+            "under the 392 N load in both engines)",
+        ),
     ]
 
 
@@ -130,19 +144,22 @@ class _Collected:
 
 
 def _write_csv(path: Path, columns: Sequence[str], table: NDArray[np.float64]) -> None:
-    np.savetxt(path, table, delimiter=",", header=",".join(columns), comments="",
-               fmt="%.12g")
+    np.savetxt(
+        path, table, delimiter=",", header=",".join(columns), comments="", fmt="%.12g"
+    )
 
 
 def _units(name: str) -> str:
     return "N*m" if name in ("pitch", "steer") else "N"
 
 
-def run_validation(out_dir: str | Path = "out/validation",
-                   params: MechanismParameters | None = None,
-                   motions: Sequence[Motion] | None = None,
-                   sides: Sequence[str] = ("left", "right"),
-                   progress: bool = True) -> dict:
+def run_validation(
+    out_dir: str | Path = "out/validation",
+    params: MechanismParameters | None = None,
+    motions: Sequence[Motion] | None = None,
+    sides: Sequence[str] = ("left", "right"),
+    progress: bool = True,
+) -> dict:
     """Run the whole validation study and write its files into ``out_dir``.
 
     Returns the summary (also written as ``summary.json``).
@@ -151,26 +168,38 @@ def run_validation(out_dir: str | Path = "out/validation",
 
     t_start = _time.perf_counter()
     params = MechanismParameters.default() if params is None else params
-    motions = default_motions(gravity=params.gravity) if motions is None else list(motions)
+    motions = (
+        default_motions(gravity=params.gravity) if motions is None else list(motions)
+    )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     legs = {side: Leg(side, params) for side in sides}
     mj_tight = {side: build_mujoco_model(params, side) for side in sides}
-    mj_soft = {side: build_mujoco_model(params, side, solimp=SOFT_SOLIMP) for side in sides}
+    mj_soft = {
+        side: build_mujoco_model(params, side, solimp=SOFT_SOLIMP) for side in sides
+    }
     col = _Collected()
     col.summary = {
         "machine": "2(P-(2PRU-PRPR)-2R) ski simulator (MECHANISM.md)",
         "error_measure": "peak-normalised: max_t |a - b| / max_t |b| per actuator "
-                         "(MECHANISM.md section 7); rms: sqrt(mean((a - b)^2)) in N or N*m",
-        "mujoco_weld": {"solref": list(TIGHT_SOLREF), "solimp": list(TIGHT_SOLIMP),
-                        "timestep_s": 5e-4, "integrator": "RK4",
-                        "soft_variant_solimp": list(SOFT_SOLIMP)},
+        "(MECHANISM.md section 7); rms: sqrt(mean((a - b)^2)) in N or N*m",
+        "mujoco_weld": {
+            "solref": list(TIGHT_SOLREF),
+            "solimp": list(TIGHT_SOLIMP),
+            "timestep_s": 5e-4,
+            "integrator": "RK4",
+            "soft_variant_solimp": list(SOFT_SOLIMP),
+        },
         "seed_claims": SEED_CLAIMS,
         "motions": {},
     }
     tasks = [(m, side) for m in motions for side in sides]
-    bar = tqdm(total=sum(2 + int(m.simulate) for m, _ in tasks),
-               disable=not progress, desc="validate", unit="step")
+    bar = tqdm(
+        total=sum(2 + int(m.simulate) for m, _ in tasks),
+        disable=not progress,
+        desc="validate",
+        unit="step",
+    )
     series: dict[str, dict[str, tuple]] = {}
     tracks: dict[str, dict[str, tuple]] = {}
     for motion, side in tasks:
@@ -183,42 +212,74 @@ def run_validation(out_dir: str | Path = "out/validation",
         theirs = mujoco_inverse_dynamics(mj_tight[side], leg, traj, load, state=state)
         u, v = ours.actuator_forces, theirs.actuator_forces
         diff = u - v
-        entry = col.summary["motions"].setdefault(motion.name, {"note": motion.note,
-                                                                "samples": len(traj),
-                                                                "duration_s": traj.duration,
-                                                                "legs": {}})
+        entry = col.summary["motions"].setdefault(
+            motion.name,
+            {
+                "note": motion.note,
+                "samples": len(traj),
+                "duration_s": traj.duration,
+                "legs": {},
+            },
+        )
         leg_entry = {
             "pinocchio_vs_mujoco": {
-                "peak_normalised_error": dict(zip(ACTUATOR_NAMES,
-                                                  peak_normalised_error(u, v).tolist())),
+                "peak_normalised_error": dict(
+                    zip(ACTUATOR_NAMES, peak_normalised_error(u, v).tolist())
+                ),
                 "rms_error": dict(zip(ACTUATOR_NAMES, rms(diff).tolist())),
                 "rms_error_units": {n: _units(n) for n in ACTUATOR_NAMES},
                 "peak_force": dict(zip(ACTUATOR_NAMES, np.abs(v).max(axis=0).tolist())),
             },
-            "residuals": {"pinocchio_equation": float(ours.equation_residual.max()),
-                          "mujoco_equation": float(theirs.residual.max()),
-                          "closure_velocity": float(ours.closure_velocity_error.max()),
-                          "closure_acceleration": float(ours.closure_acceleration_error.max())},
+            "residuals": {
+                "pinocchio_equation": float(ours.equation_residual.max()),
+                "mujoco_equation": float(theirs.residual.max()),
+                "closure_velocity": float(ours.closure_velocity_error.max()),
+                "closure_acceleration": float(ours.closure_acceleration_error.max()),
+            },
         }
         bar.update()
         bar.set_postfix_str(f"{motion.name} {side}: ablation")
         leg_entry["ablation"] = {
-            label: dict(zip(ACTUATOR_NAMES, peak_normalised_error(
-                inverse_dynamics(leg, state, leg.plate_frame, traj.pose, load, terms)
-                .actuator_forces, u).tolist()))
-            for label, terms in ABLATIONS.items()}
+            label: dict(
+                zip(
+                    ACTUATOR_NAMES,
+                    peak_normalised_error(
+                        inverse_dynamics(
+                            leg, state, leg.plate_frame, traj.pose, load, terms
+                        ).actuator_forces,
+                        u,
+                    ).tolist(),
+                )
+            )
+            for label, terms in ABLATIONS.items()
+        }
         bar.update()
-        cols = (["t[s]"] + [f"pinocchio_{n}[{_units(n)}]" for n in ACTUATOR_NAMES]
-                + [f"mujoco_{n}[{_units(n)}]" for n in ACTUATOR_NAMES]
-                + [f"difference_{n}[{_units(n)}]" for n in ACTUATOR_NAMES])
-        _write_csv(out / f"{motion.name}_{side}_forces.csv", cols,
-                   np.column_stack([traj.time, u, v, diff]))
+        cols = (
+            ["t[s]"]
+            + [f"pinocchio_{n}[{_units(n)}]" for n in ACTUATOR_NAMES]
+            + [f"mujoco_{n}[{_units(n)}]" for n in ACTUATOR_NAMES]
+            + [f"difference_{n}[{_units(n)}]" for n in ACTUATOR_NAMES]
+        )
+        _write_csv(
+            out / f"{motion.name}_{side}_forces.csv",
+            cols,
+            np.column_stack([traj.time, u, v, diff]),
+        )
         series.setdefault(motion.name, {})[side] = (traj.time, u, v)
         if motion.simulate:
             bar.set_postfix_str(f"{motion.name} {side}: co-simulation")
             leg_entry["forward_simulation"] = _cosimulate(
-                leg, traj, load, ours, motion, mj_tight[side], mj_soft[side], out, side,
-                tracks.setdefault(motion.name, {}))
+                leg,
+                traj,
+                load,
+                ours,
+                motion,
+                mj_tight[side],
+                mj_soft[side],
+                out,
+                side,
+                tracks.setdefault(motion.name, {}),
+            )
             bar.update()
         entry["legs"][side] = leg_entry
     bar.close()
@@ -226,13 +287,23 @@ def run_validation(out_dir: str | Path = "out/validation",
         t = next(iter(by_leg.values()))[0]
         png = out / f"{name}_forces.png"
         col.figures[png.name] = engine_comparison(
-            png, f"{name}: actuator forces, Pinocchio vs MuJoCo", t,
-            {side: (u, v) for side, (_, u, v) in by_leg.items()}, ACTUATOR_NAMES)
+            png,
+            f"{name}: actuator forces, Pinocchio vs MuJoCo",
+            t,
+            {side: (u, v) for side, (_, u, v) in by_leg.items()},
+            ACTUATOR_NAMES,
+        )
     for name, runs in tracks.items():
         png = out / f"{name}_tracking.png"
         col.figures[png.name] = tracking_plot(
-            png, f"{name}: forward co-simulation with inverse-dynamics forces + PD",
-            {f"{side} {label}": r for side, by in runs.items() for label, r in by.items()})
+            png,
+            f"{name}: forward co-simulation with inverse-dynamics forces + PD",
+            {
+                f"{side} {label}": r
+                for side, by in runs.items()
+                for label, r in by.items()
+            },
+        )
     col.summary["headline"] = _headline(col.summary)
     col.summary["figures"] = col.figures
     col.summary["replay"] = None  # the HTML replay arrives with the replay issue
@@ -247,36 +318,59 @@ def _cosimulate(leg, traj, load, ours, motion, mj_tight, mj_soft, out, side, run
 
     result: dict = {"pd_gains": {"kp": motion.kp, "kd": motion.kd}}
     try:
-        sim = leg.simulate(traj, tracking_controller(leg, ours, motion.kp, motion.kd),
-                           load=load)
-        from scipy.spatial.transform import Rotation
+        sim = leg.simulate(
+            traj, tracking_controller(leg, ours, motion.kp, motion.kd), load=load
+        )
         import pinocchio as pin
+        from scipy.spatial.transform import Rotation
 
         poses = np.array([leg.plate_pose(q) for q in sim.q])
         pos = np.linalg.norm(poses[:, :3] - traj.pose[:, :3], axis=1)
         R_sim = Rotation.from_euler("XYZ", poses[:, 3:]).as_matrix()
         R_ref = Rotation.from_euler("XYZ", traj.pose[:, 3:]).as_matrix()
-        ang = np.array([np.linalg.norm(pin.log3(a.T @ b)) for a, b in zip(R_ref, R_sim)])
-        result["pinocchio_rk4"] = {"max_position_error_m": float(pos.max()),
-                                   "max_angle_error_deg": float(np.degrees(ang.max())),
-                                   "max_closure_drift_m": float(sim.closure_error.max())}
+        ang = np.array(
+            [np.linalg.norm(pin.log3(a.T @ b)) for a, b in zip(R_ref, R_sim)]
+        )
+        result["pinocchio_rk4"] = {
+            "max_position_error_m": float(pos.max()),
+            "max_angle_error_deg": float(np.degrees(ang.max())),
+            "max_closure_drift_m": float(sim.closure_error.max()),
+        }
         runs.setdefault(side, {})["Pinocchio RK4"] = (traj.time, pos, ang)
     except (FloatingPointError, ValueError, SkiPinError) as exc:
         result["pinocchio_rk4"] = {"failed": str(exc)}
     for label, model in (("mujoco_tight", mj_tight), ("mujoco_soft", mj_soft)):
         tk = mujoco_tracking(model, leg, traj, ours, load, motion.kp, motion.kd)
         ok = bool(np.all(np.isfinite(tk.plate_position_error)))
-        result[label] = {"max_position_error_m": float(np.nanmax(tk.plate_position_error)),
-                         "max_angle_error_deg": float(np.degrees(np.nanmax(tk.plate_angle_error))),
-                         "max_weld_gap_m": float(np.nanmax(tk.closure_gap)), "finite": ok}
+        result[label] = {
+            "max_position_error_m": float(np.nanmax(tk.plate_position_error)),
+            "max_angle_error_deg": float(np.degrees(np.nanmax(tk.plate_angle_error))),
+            "max_weld_gap_m": float(np.nanmax(tk.closure_gap)),
+            "finite": ok,
+        }
         if label == "mujoco_tight":
             runs.setdefault(side, {})["MuJoCo (tight welds)"] = (
-                tk.time, tk.plate_position_error, tk.plate_angle_error)
-            _write_csv(out / f"{motion.name}_{side}_tracking.csv",
-                       ["t[s]", "mujoco_position_error[m]", "mujoco_angle_error[rad]",
-                        "mujoco_weld_gap[m]"],
-                       np.column_stack([tk.time, tk.plate_position_error,
-                                        tk.plate_angle_error, tk.closure_gap]))
+                tk.time,
+                tk.plate_position_error,
+                tk.plate_angle_error,
+            )
+            _write_csv(
+                out / f"{motion.name}_{side}_tracking.csv",
+                [
+                    "t[s]",
+                    "mujoco_position_error[m]",
+                    "mujoco_angle_error[rad]",
+                    "mujoco_weld_gap[m]",
+                ],
+                np.column_stack(
+                    [
+                        tk.time,
+                        tk.plate_position_error,
+                        tk.plate_angle_error,
+                        tk.closure_gap,
+                    ]
+                ),
+            )
     # Where MuJoCo's error comes from: the same forces and PD on the exact
     # (hard-constraint) model give the model/controller part; MuJoCo's excess
     # over it is constraint softness, which scales with 1 - impedance.
@@ -300,10 +394,12 @@ def _headline(summary: dict) -> dict:
             e = leg["pinocchio_vs_mujoco"]["peak_normalised_error"]
             worst_force = max(worst_force, *(e[n] for n in ("L1", "L2", "L3", "L4")))
             worst_moment = max(worst_moment, e["pitch"], e["steer"])
-    return {"max_peak_normalised_force_error_vs_mujoco": worst_force,
-            "max_peak_normalised_moment_error_vs_mujoco": worst_moment,
-            "seed_force_error_vs_adams": "0.12% (after compensation), 0.53% (rigid)",
-            "seed_moment_error_vs_adams": "0.98% (after compensation)"}
+    return {
+        "max_peak_normalised_force_error_vs_mujoco": worst_force,
+        "max_peak_normalised_moment_error_vs_mujoco": worst_moment,
+        "seed_force_error_vs_adams": "0.12% (after compensation), 0.53% (rigid)",
+        "seed_moment_error_vs_adams": "0.98% (after compensation)",
+    }
 
 
 def _fmt(x: float) -> str:
@@ -313,41 +409,65 @@ def _fmt(x: float) -> str:
 def _report_md(s: dict) -> str:
     h = s["headline"]
     lines = [
-        "# ski_pin validation report", "",
-        f"Machine: {s['machine']}. Error measure: {s['error_measure']}.", "",
-        "## Headline", "",
+        "# ski_pin validation report",
+        "",
+        f"Machine: {s['machine']}. Error measure: {s['error_measure']}.",
+        "",
+        "## Headline",
+        "",
         "| figure | ski_pin (Pinocchio vs MuJoCo) | seed (MATLAB vs Adams) |",
         "|---|---|---|",
-        f"| force error, peak-normalised | {_fmt(h['max_peak_normalised_force_error_vs_mujoco'])} "
+        "| force error, peak-normalised | "
+        f"{_fmt(h['max_peak_normalised_force_error_vs_mujoco'])} "
         f"| {h['seed_force_error_vs_adams']} |",
-        f"| moment error, peak-normalised | {_fmt(h['max_peak_normalised_moment_error_vs_mujoco'])} "
-        f"| {h['seed_moment_error_vs_adams']} |", "",
-        "## Pinocchio against MuJoCo, per motion and actuator", "",
+        "| moment error, peak-normalised | "
+        f"{_fmt(h['max_peak_normalised_moment_error_vs_mujoco'])} "
+        f"| {h['seed_moment_error_vs_adams']} |",
+        "",
+        "## Pinocchio against MuJoCo, per motion and actuator",
+        "",
         "| motion | leg | " + " | ".join(ACTUATOR_NAMES) + " |",
         "|---|---|" + "---|" * len(ACTUATOR_NAMES),
     ]
     for name, m in s["motions"].items():
         for side, leg in m["legs"].items():
             e = leg["pinocchio_vs_mujoco"]["peak_normalised_error"]
-            lines.append(f"| {name} | {side} | " + " | ".join(_fmt(e[n]) for n in ACTUATOR_NAMES) + " |")
-    lines += ["", "## Term ablation (error of each reduced model against the full one)", "",
-              "The seed blames its 9.25-9.61% deviation on the missing angular-momentum "
-              "balance of the end-effector subsystem (`no_end_effector_rotation`).", "",
-              "| motion | leg | variant | " + " | ".join(ACTUATOR_NAMES) + " |",
-              "|---|---|---|" + "---|" * len(ACTUATOR_NAMES)]
+            lines.append(
+                f"| {name} | {side} | "
+                + " | ".join(_fmt(e[n]) for n in ACTUATOR_NAMES)
+                + " |"
+            )
+    lines += [
+        "",
+        "## Term ablation (error of each reduced model against the full one)",
+        "",
+        "The seed blames its 9.25-9.61% deviation on the missing angular-momentum "
+        "balance of the end-effector subsystem (`no_end_effector_rotation`).",
+        "",
+        "| motion | leg | variant | " + " | ".join(ACTUATOR_NAMES) + " |",
+        "|---|---|---|" + "---|" * len(ACTUATOR_NAMES),
+    ]
     for name, m in s["motions"].items():
         for side, leg in m["legs"].items():
             for label, e in leg["ablation"].items():
-                lines.append(f"| {name} | {side} | {label} | "
-                             + " | ".join(_fmt(e[n]) for n in ACTUATOR_NAMES) + " |")
-    lines += ["", "## Forward co-simulation (our forces + PD)", "",
-              "Both engines are driven by ski_pin's inverse-dynamics forces plus a PD on "
-              "the actuator errors. Pinocchio RK4 uses exact (Baumgarte-stabilised) "
-              "closures, so its error is the model + controller part; MuJoCo's excess "
-              "over it is the softness of its welds (impedance 0.9999, the most MuJoCo "
-              "allows), confirmed by the softer run (impedance 0.999, 10x the leak).", "",
-              "| motion | leg | engine | max position error | max angle error | closure |",
-              "|---|---|---|---|---|---|"]
+                lines.append(
+                    f"| {name} | {side} | {label} | "
+                    + " | ".join(_fmt(e[n]) for n in ACTUATOR_NAMES)
+                    + " |"
+                )
+    lines += [
+        "",
+        "## Forward co-simulation (our forces + PD)",
+        "",
+        "Both engines are driven by ski_pin's inverse-dynamics forces plus a PD on "
+        "the actuator errors. Pinocchio RK4 uses exact (Baumgarte-stabilised) "
+        "closures, so its error is the model + controller part; MuJoCo's excess "
+        "over it is the softness of its welds (impedance 0.9999, the most MuJoCo "
+        "allows), confirmed by the softer run (impedance 0.999, 10x the leak).",
+        "",
+        "| motion | leg | engine | max position error | max angle error | closure |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, m in s["motions"].items():
         for side, leg in m["legs"].items():
             fs = leg.get("forward_simulation")
@@ -355,20 +475,32 @@ def _report_md(s: dict) -> str:
                 continue
             p = fs["pinocchio_rk4"]
             if "failed" in p:
-                lines.append(f"| {name} | {side} | Pinocchio RK4 | failed: {p['failed']} | | |")
+                lines.append(
+                    f"| {name} | {side} | Pinocchio RK4 | failed: {p['failed']} | | |"
+                )
             else:
-                lines.append(f"| {name} | {side} | Pinocchio RK4 | {p['max_position_error_m']:.2e} m "
-                             f"| {p['max_angle_error_deg']:.2e} deg | drift {p['max_closure_drift_m']:.1e} m |")
+                lines.append(
+                    f"| {name} | {side} | Pinocchio RK4 | "
+                    f"{p['max_position_error_m']:.2e} m "
+                    f"| {p['max_angle_error_deg']:.2e} deg "
+                    f"| drift {p['max_closure_drift_m']:.1e} m |"
+                )
             for label in ("mujoco_tight", "mujoco_soft"):
                 r = fs[label]
-                lines.append(f"| {name} | {side} | {label} | {r['max_position_error_m']:.2e} m | "
-                             f"{r['max_angle_error_deg']:.2e} deg | weld gap {r['max_weld_gap_m']:.1e} m |")
+                lines.append(
+                    f"| {name} | {side} | {label} | "
+                    f"{r['max_position_error_m']:.2e} m | "
+                    f"{r['max_angle_error_deg']:.2e} deg | "
+                    f"weld gap {r['max_weld_gap_m']:.1e} m |"
+                )
             d = fs["mujoco_error_split"]
-            lines.append(f"| {name} | {side} | MuJoCo error split | softness "
-                         f"{d['softness_part_m']:.2e} m, model + PD "
-                         f"{d['model_and_controller_part_m']:.2e} m | soft/tight error "
-                         f"ratio {d['soft_to_tight_error_ratio']:.3g} (leak ratio "
-                         f"{d['soft_to_tight_leak_ratio']:.3g}) | |")
+            lines.append(
+                f"| {name} | {side} | MuJoCo error split | softness "
+                f"{d['softness_part_m']:.2e} m, model + PD "
+                f"{d['model_and_controller_part_m']:.2e} m | soft/tight error "
+                f"ratio {d['soft_to_tight_error_ratio']:.3g} (leak ratio "
+                f"{d['soft_to_tight_leak_ratio']:.3g}) | |"
+            )
     lines += ["", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in s["figures"]]
     lines += ["", "## The seed's claims (MECHANISM.md section 7)", ""]

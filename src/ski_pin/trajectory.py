@@ -30,8 +30,9 @@ PAPER_PERIOD = 200.0
 CARVING_PERIOD = 2.5
 
 
-def _sinusoids(t: NDArray[np.float64], terms: list[list[tuple[float, float, float, float]]]
-               ) -> tuple[NDArray[np.float64], ...]:
+def _sinusoids(
+    t: NDArray[np.float64], terms: list[list[tuple[float, float, float, float]]]
+) -> tuple[NDArray[np.float64], ...]:
     """Evaluate per-coordinate sums of ``offset + amp sin(omega t + phase)``.
 
     ``terms[k]`` lists ``(offset, amp, omega, phase)`` for coordinate k.
@@ -84,13 +85,17 @@ class Trajectory:
     def __post_init__(self) -> None:
         t = np.asarray(self.time, dtype=float)
         if t.ndim != 1 or t.size < 1:
-            raise ValueError(f"time must have shape (N,), N >= 1; got {np.shape(self.time)}")
+            raise ValueError(
+                f"time must have shape (N,), N >= 1; got {np.shape(self.time)}"
+            )
         object.__setattr__(self, "time", t)
         for field in ("pose", "twist", "accel"):
             a = np.asarray(getattr(self, field), dtype=float)
             if a.shape != (t.size, 6):
-                raise ValueError(f"{field} must have shape ({t.size}, 6) to match time; "
-                                 f"got {a.shape}")
+                raise ValueError(
+                    f"{field} must have shape ({t.size}, 6) to match time; "
+                    f"got {a.shape}"
+                )
             object.__setattr__(self, field, a)
         for field in ("time", "pose", "twist", "accel"):
             a = getattr(self, field)
@@ -101,8 +106,10 @@ class Trajectory:
         dt = np.diff(t)
         if np.any(dt <= 0):
             i = int(np.argmax(dt <= 0)) + 1
-            raise ValueError(f"time must be strictly increasing; sample {i} has "
-                             f"t = {t[i]!r} after {t[i - 1]!r}")
+            raise ValueError(
+                f"time must be strictly increasing; sample {i} has "
+                f"t = {t[i]!r} after {t[i - 1]!r}"
+            )
 
     def __len__(self) -> int:
         return int(self.time.size)
@@ -114,8 +121,13 @@ class Trajectory:
 
     # ----------------------------------------------------------- reference
     @classmethod
-    def paper(cls, time_scale: float = 1.0, rate_hz: float = 100.0,
-              side: str = "left", literal_pitch: bool = False) -> Trajectory:
+    def paper(
+        cls,
+        time_scale: float = 1.0,
+        rate_hz: float = 100.0,
+        side: str = "left",
+        literal_pitch: bool = False,
+    ) -> Trajectory:
         """The seed's eq. (27) with time scale ``s`` (tau = t / s), 200 s long.
 
         Parameters
@@ -134,7 +146,9 @@ class Trajectory:
         """
         s = float(time_scale)
         if not (math.isfinite(s) and s > 0):
-            raise ValueError(f"time_scale must be a finite number > 0, got {time_scale}")
+            raise ValueError(
+                f"time_scale must be a finite number > 0, got {time_scale}"
+            )
         t = _times(PAPER_PERIOD * s, rate_hz)
         w1, w2 = math.pi / (100.0 * s), math.pi / (60.0 * s)
         ph1 = ph2 = 0.0
@@ -155,8 +169,9 @@ class Trajectory:
         return traj.mirrored() if side == "right" else traj
 
     @classmethod
-    def carving(cls, rate_hz: float = 1000.0, periods: int = 1,
-                side: str = "left") -> Trajectory:
+    def carving(
+        cls, rate_hz: float = 1000.0, periods: int = 1, side: str = "left"
+    ) -> Trajectory:
         """A parallel carving turn, period 2.5 s (MECHANISM.md section 6).
 
         ``side = "right"`` is the right ski of the same parallel turn, in
@@ -183,8 +198,13 @@ class Trajectory:
 
     def mirrored(self) -> Trajectory:
         """The mirror-image motion (y, alpha, gamma change sign), same times."""
-        return Trajectory(self.time, self.pose * MIRROR, self.twist * MIRROR,
-                          self.accel * MIRROR, name=f"{self.name} mirrored")
+        return Trajectory(
+            self.time,
+            self.pose * MIRROR,
+            self.twist * MIRROR,
+            self.accel * MIRROR,
+            name=f"{self.name} mirrored",
+        )
 
     def for_right_leg(self, delay: float = 0.0) -> Trajectory:
         """The right leg's motion from this left-leg motion.
@@ -203,8 +223,13 @@ class Trajectory:
         idx = np.where(nearer_lo, hi - 1, hi)
         if not np.allclose(self.time[idx], shifted, atol=1e-9 * max(1.0, period)):
             raise ValueError(f"delay {delay} s is not a whole number of samples")
-        moved = Trajectory(self.time, self.pose[idx], self.twist[idx], self.accel[idx],
-                           name=f"{self.name} delayed {delay:g} s")
+        moved = Trajectory(
+            self.time,
+            self.pose[idx],
+            self.twist[idx],
+            self.accel[idx],
+            name=f"{self.name} delayed {delay:g} s",
+        )
         return moved.mirrored()
 
     # ------------------------------------------------------------------ CSV
@@ -224,43 +249,56 @@ class Trajectory:
         try:
             text = path.read_text()
         except OSError as exc:
-            raise TrajectoryFormatError(str(path), None, None,
-                                        f"cannot be read: {exc}") from exc
+            raise TrajectoryFormatError(
+                str(path), None, None, f"cannot be read: {exc}"
+            ) from exc
         rows = list(csv.reader(text.splitlines()))
         if not rows:
             raise TrajectoryFormatError(str(path), 1, None, "file is empty")
         header = [h.strip() for h in rows[0]]
         if header != list(CSV_COLUMNS):
-            raise TrajectoryFormatError(str(path), 1, None,
-                                        f"header must be {','.join(CSV_COLUMNS)}, "
-                                        f"got {','.join(header)}")
+            raise TrajectoryFormatError(
+                str(path),
+                1,
+                None,
+                f"header must be {','.join(CSV_COLUMNS)}, got {','.join(header)}",
+            )
         values = []
         for lineno, row in enumerate(rows[1:], start=2):
             if not row or all(not c.strip() for c in row):
                 continue
             if len(row) != len(CSV_COLUMNS):
-                raise TrajectoryFormatError(str(path), lineno, None,
-                                            f"expected {len(CSV_COLUMNS)} fields, "
-                                            f"got {len(row)}")
+                raise TrajectoryFormatError(
+                    str(path),
+                    lineno,
+                    None,
+                    f"expected {len(CSV_COLUMNS)} fields, got {len(row)}",
+                )
             rec = []
             for col, cell in zip(CSV_COLUMNS, row):
                 try:
                     x = float(cell)
                 except ValueError:
-                    raise TrajectoryFormatError(str(path), lineno, col,
-                                                f"{cell.strip()!r} is not a number") from None
+                    raise TrajectoryFormatError(
+                        str(path), lineno, col, f"{cell.strip()!r} is not a number"
+                    ) from None
                 if not math.isfinite(x):
-                    raise TrajectoryFormatError(str(path), lineno, col,
-                                                f"{cell.strip()!r} is not finite")
+                    raise TrajectoryFormatError(
+                        str(path), lineno, col, f"{cell.strip()!r} is not finite"
+                    )
                 rec.append(x)
             if values and rec[0] <= values[-1][0]:
-                raise TrajectoryFormatError(str(path), lineno, "t",
-                                            f"time {rec[0]!r} is not after the "
-                                            f"previous {values[-1][0]!r}")
+                raise TrajectoryFormatError(
+                    str(path),
+                    lineno,
+                    "t",
+                    f"time {rec[0]!r} is not after the previous {values[-1][0]!r}",
+                )
             values.append(rec)
         if len(values) < 4:
-            raise TrajectoryFormatError(str(path), None, None,
-                                        f"needs at least 4 samples, got {len(values)}")
+            raise TrajectoryFormatError(
+                str(path), None, None, f"needs at least 4 samples, got {len(values)}"
+            )
         data = np.array(values)
         t, pose = data[:, 0], data[:, 1:]
         if smoothing is None:
@@ -268,8 +306,9 @@ class Trajectory:
             d1, d2 = spline(t, 1), spline(t, 2)
             p = pose
         else:
-            splines = [make_smoothing_spline(t, pose[:, k], lam=smoothing)
-                       for k in range(6)]
+            splines = [
+                make_smoothing_spline(t, pose[:, k], lam=smoothing) for k in range(6)
+            ]
             p = np.column_stack([s(t) for s in splines])
             d1 = np.column_stack([s.derivative(1)(t) for s in splines])
             d2 = np.column_stack([s.derivative(2)(t) for s in splines])
@@ -285,13 +324,20 @@ class Trajectory:
             raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
         path.parent.mkdir(parents=True, exist_ok=True)
         data = np.column_stack([self.time, self.pose])
-        np.savetxt(path, data, delimiter=",", header=",".join(CSV_COLUMNS),
-                   comments="", fmt="%.17g")
+        np.savetxt(
+            path,
+            data,
+            delimiter=",",
+            header=",".join(CSV_COLUMNS),
+            comments="",
+            fmt="%.17g",
+        )
         return path
 
 
-def as_trajectory(pose: ArrayLike, twist: ArrayLike | None = None,
-                  accel: ArrayLike | None = None) -> Trajectory:
+def as_trajectory(
+    pose: ArrayLike, twist: ArrayLike | None = None, accel: ArrayLike | None = None
+) -> Trajectory:
     """A trajectory from one pose (or a batch), zero derivatives by default."""
     p = np.atleast_2d(np.asarray(pose, dtype=float))
     if p.ndim != 2 or p.shape[1] != 6:
@@ -323,35 +369,48 @@ class Load:
 
     def __post_init__(self) -> None:
         f = np.atleast_2d(np.asarray(self.force_world, dtype=float))
-        m = (np.zeros_like(f) if self.moment_world is None
-             else np.atleast_2d(np.asarray(self.moment_world, dtype=float)))
+        m = (
+            np.zeros_like(f)
+            if self.moment_world is None
+            else np.atleast_2d(np.asarray(self.moment_world, dtype=float))
+        )
         for name, arr in (("force_world", f), ("moment_world", m)):
             if arr.ndim != 2 or arr.shape[1] != 3:
-                raise ValueError(f"{name} must have shape (3,) or (N, 3), got {arr.shape}")
+                raise ValueError(
+                    f"{name} must have shape (3,) or (N, 3), got {arr.shape}"
+                )
             bad = ~np.isfinite(arr).all(axis=1)
             if np.any(bad):
-                raise ValueError(f"{name} is not finite at sample {int(np.argmax(bad))}")
+                raise ValueError(
+                    f"{name} is not finite at sample {int(np.argmax(bad))}"
+                )
         if f.shape[0] != m.shape[0] and 1 not in (f.shape[0], m.shape[0]):
-            raise ValueError(f"force_world has {f.shape[0]} samples but moment_world "
-                             f"has {m.shape[0]}")
+            raise ValueError(
+                f"force_world has {f.shape[0]} samples but moment_world "
+                f"has {m.shape[0]}"
+            )
         object.__setattr__(self, "force_world", f)
         object.__setattr__(self, "moment_world", m)
 
     def samples(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Force and moment broadcast to ``(n, 3)`` each; checks the count."""
         out = []
-        for name, arr in (("force_world", self.force_world),
-                          ("moment_world", self.moment_world)):
+        for name, arr in (
+            ("force_world", self.force_world),
+            ("moment_world", self.moment_world),
+        ):
             assert arr is not None
             if arr.shape[0] not in (1, n):
-                raise ValueError(f"load {name} has {arr.shape[0]} samples, the "
-                                 f"trajectory has {n}")
+                raise ValueError(
+                    f"load {name} has {arr.shape[0]} samples, the trajectory has {n}"
+                )
             out.append(np.broadcast_to(arr, (n, 3)))
         return out[0], out[1]
 
     @classmethod
-    def in_plate_frame(cls, force_plate: ArrayLike, moment_plate: ArrayLike,
-                       trajectory: Trajectory) -> Load:
+    def in_plate_frame(
+        cls, force_plate: ArrayLike, moment_plate: ArrayLike, trajectory: Trajectory
+    ) -> Load:
         """A load given in the ski-plate frame E, rotated to world by the poses."""
         from scipy.spatial.transform import Rotation
 
@@ -362,9 +421,14 @@ class Load:
         return cls(np.einsum("nij,nj->ni", R, f), np.einsum("nij,nj->ni", R, m))
 
     @classmethod
-    def carving_skier(cls, trajectory: Trajectory, gravity: float = 9.81,
-                      skier_mass: float = 80.0, lateral_peak: float = 4.0,
-                      period: float = CARVING_PERIOD) -> Load:
+    def carving_skier(
+        cls,
+        trajectory: Trajectory,
+        gravity: float = 9.81,
+        skier_mass: float = 80.0,
+        lateral_peak: float = 4.0,
+        period: float = CARVING_PERIOD,
+    ) -> Load:
         """The skier load of MECHANISM.md section 6, per ski.
 
         Half of an 80 kg skier per ski: ``F = (0, -40 a_lat, -40 g)`` in world,
@@ -377,7 +441,9 @@ class Load:
         t = trajectory.time
         half = 0.5 * skier_mass
         a_lat = lateral_peak * np.sin(2 * np.pi * t / period)
-        f = np.column_stack([np.zeros_like(t), -half * a_lat, -half * gravity * np.ones_like(t)])
+        f = np.column_stack(
+            [np.zeros_like(t), -half * a_lat, -half * gravity * np.ones_like(t)]
+        )
         my = f[:, 2] * 0.05 * np.sin(4 * np.pi * t / period)
         y_axis = Rotation.from_euler("XYZ", trajectory.pose[:, 3:]).as_matrix()[:, :, 1]
         return cls(f, my[:, None] * y_axis)
@@ -386,4 +452,5 @@ class Load:
         """Power ``F . v_E + M . omega`` [W] for plate velocities ``(N, 6)``."""
         f, m = self.samples(plate_velocity_world.shape[0])
         return np.sum(f * plate_velocity_world[:, :3], axis=1) + np.sum(
-            m * plate_velocity_world[:, 3:], axis=1)
+            m * plate_velocity_world[:, 3:], axis=1
+        )

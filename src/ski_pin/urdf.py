@@ -110,8 +110,9 @@ class TreeSpec:
     meta: dict[str, str] = field(default_factory=dict)
 
 
-def _body_link(params: MechanismParameters, name: str,
-               visuals: tuple[VisualSpec, ...]) -> LinkSpec:
+def _body_link(
+    params: MechanismParameters, name: str, visuals: tuple[VisualSpec, ...]
+) -> LinkSpec:
     b = params.body(name)
     return LinkSpec(name, b.mass, b.com, tuple(b.inertia().ravel()), visuals)
 
@@ -123,8 +124,13 @@ def leg_spec(params: MechanismParameters) -> TreeSpec:
     steer, rear chain, PRPR chain) so every subtree's indices are contiguous.
     """
     g, s = params.geometry, params.strokes
-    c, b, d2, zr, h = (g.rod_length, g.platform_half_size, g.cylinder_top_offset,
-                       g.rail_height, g.plate_height)
+    c, b, d2, zr, h = (
+        g.rod_length,
+        g.platform_half_size,
+        g.cylinder_top_offset,
+        g.rail_height,
+        g.plate_height,
+    )
     stroke = {n: (getattr(s, n).lower, getattr(s, n).upper) for n in ACTUATOR_NAMES}
 
     def vbox(size: tuple[float, float, float], xyz=(0.0, 0.0, 0.0), color="frame"):
@@ -143,9 +149,16 @@ def leg_spec(params: MechanismParameters) -> TreeSpec:
     piston = params.body("cylinder_rod")
     y_rail = s.L4.upper - s.L4.lower
     links = (
-        LinkSpec("base", visuals=(
-            vbox((0.10, y_rail + 1.6, 0.02), (0.0, s.L4.lower + y_rail / 2, -0.01),
-                 "rail"),)),
+        LinkSpec(
+            "base",
+            visuals=(
+                vbox(
+                    (0.10, y_rail + 1.6, 0.02),
+                    (0.0, s.L4.lower + y_rail / 2, -0.01),
+                    "rail",
+                ),
+            ),
+        ),
         _body_link(params, "carriage", box_of("carriage", "frame")),
         _body_link(params, "pru_front_slider", box_of("pru_front_slider", "drive")),
         _body_link(params, "pru_front_rod", rod_vis),
@@ -162,12 +175,30 @@ def leg_spec(params: MechanismParameters) -> TreeSpec:
         _body_link(params, "pru_rear_cross", box_of("pru_rear_cross", "joint")),
         _body_link(params, "pru_rear_closure", box_of("pru_rear_closure", "joint")),
         _body_link(params, "prpr_slider_block", box_of("prpr_slider_block", "frame")),
-        _body_link(params, "cylinder_barrel", (
-            vcyl(barrel.dimensions[0], barrel.dimensions[1],
-                 (0.0, 0.0, barrel.dimensions[1] / 2), "drive"),)),
-        _body_link(params, "cylinder_rod", (
-            vcyl(piston.dimensions[0], piston.dimensions[1],
-                 (0.0, 0.0, -piston.dimensions[1] / 2), "rod"),)),
+        _body_link(
+            params,
+            "cylinder_barrel",
+            (
+                vcyl(
+                    barrel.dimensions[0],
+                    barrel.dimensions[1],
+                    (0.0, 0.0, barrel.dimensions[1] / 2),
+                    "drive",
+                ),
+            ),
+        ),
+        _body_link(
+            params,
+            "cylinder_rod",
+            (
+                vcyl(
+                    piston.dimensions[0],
+                    piston.dimensions[1],
+                    (0.0, 0.0, -piston.dimensions[1] / 2),
+                    "rod",
+                ),
+            ),
+        ),
         _body_link(params, "prpr_closure", box_of("prpr_closure", "joint")),
     )
     X, Y, Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
@@ -175,49 +206,157 @@ def leg_spec(params: MechanismParameters) -> TreeSpec:
     ang, sl = _PASSIVE_ANGLE, _PASSIVE_SLIDE
     joints = (
         JointSpec("pulley", "prismatic", "base", "carriage", O, Y, *stroke["L4"]),
-        JointSpec("L1", "prismatic", "carriage", "pru_front_slider", (0.0, 0.0, zr), X,
-                  *stroke["L1"]),
-        JointSpec("pru_front_hinge", "revolute", "pru_front_slider", "pru_front_rod",
-                  O, Y, -ang, ang),
-        JointSpec("pru_front_u_y", "revolute", "pru_front_rod", "pru_front_cross",
-                  (0.0, 0.0, c), Y, -ang, ang),
-        JointSpec("pru_front_u_x", "revolute", "pru_front_cross", "platform", O, X,
-                  -ang, ang),
-        JointSpec("pitch", "revolute", "platform", "pitch_yoke", (-b, 0.0, 0.0), Y,
-                  *stroke["pitch"]),
-        JointSpec("steer", "revolute", "pitch_yoke", "ski_plate", O, Z,
-                  *stroke["steer"]),
-        JointSpec("ski_plate_E_mount", "fixed", "ski_plate", PLATE_FRAME,
-                  (0.0, 0.0, h)),
-        JointSpec("platform_center_mount", "fixed", "platform", PLATFORM_FRAME,
-                  (-b, 0.0, 0.0)),
-        JointSpec("platform_rear_u_mount", "fixed", "platform", "platform_rear_u",
-                  (-2.0 * b, 0.0, 0.0)),
-        JointSpec("platform_cylinder_top_mount", "fixed", "platform",
-                  "platform_cylinder_top", (-b, d2, 0.0)),
-        JointSpec("L3", "prismatic", "carriage", "pru_rear_slider", (0.0, 0.0, zr), X,
-                  *stroke["L3"]),
-        JointSpec("pru_rear_hinge", "revolute", "pru_rear_slider", "pru_rear_rod", O, Y,
-                  -ang, ang),
-        JointSpec("pru_rear_u_y", "revolute", "pru_rear_rod", "pru_rear_cross",
-                  (0.0, 0.0, c), Y, -ang, ang),
-        JointSpec("pru_rear_u_x", "revolute", "pru_rear_cross", "pru_rear_closure", O,
-                  X, -ang, ang),
-        JointSpec("prpr_slider", "prismatic", "carriage", "prpr_slider_block",
-                  (0.0, g.cylinder_base_y, g.cylinder_base_z), X, -sl, sl),
-        JointSpec("prpr_base_hinge", "revolute", "prpr_slider_block", "cylinder_barrel",
-                  O, X, -ang, ang),
-        JointSpec("L2", "prismatic", "cylinder_barrel", "cylinder_rod", O, Z,
-                  *stroke["L2"]),
-        JointSpec("prpr_top_hinge", "revolute", "cylinder_rod", "prpr_closure", O, X,
-                  -ang, ang),
+        JointSpec(
+            "L1",
+            "prismatic",
+            "carriage",
+            "pru_front_slider",
+            (0.0, 0.0, zr),
+            X,
+            *stroke["L1"],
+        ),
+        JointSpec(
+            "pru_front_hinge",
+            "revolute",
+            "pru_front_slider",
+            "pru_front_rod",
+            O,
+            Y,
+            -ang,
+            ang,
+        ),
+        JointSpec(
+            "pru_front_u_y",
+            "revolute",
+            "pru_front_rod",
+            "pru_front_cross",
+            (0.0, 0.0, c),
+            Y,
+            -ang,
+            ang,
+        ),
+        JointSpec(
+            "pru_front_u_x", "revolute", "pru_front_cross", "platform", O, X, -ang, ang
+        ),
+        JointSpec(
+            "pitch",
+            "revolute",
+            "platform",
+            "pitch_yoke",
+            (-b, 0.0, 0.0),
+            Y,
+            *stroke["pitch"],
+        ),
+        JointSpec(
+            "steer", "revolute", "pitch_yoke", "ski_plate", O, Z, *stroke["steer"]
+        ),
+        JointSpec(
+            "ski_plate_E_mount", "fixed", "ski_plate", PLATE_FRAME, (0.0, 0.0, h)
+        ),
+        JointSpec(
+            "platform_center_mount", "fixed", "platform", PLATFORM_FRAME, (-b, 0.0, 0.0)
+        ),
+        JointSpec(
+            "platform_rear_u_mount",
+            "fixed",
+            "platform",
+            "platform_rear_u",
+            (-2.0 * b, 0.0, 0.0),
+        ),
+        JointSpec(
+            "platform_cylinder_top_mount",
+            "fixed",
+            "platform",
+            "platform_cylinder_top",
+            (-b, d2, 0.0),
+        ),
+        JointSpec(
+            "L3",
+            "prismatic",
+            "carriage",
+            "pru_rear_slider",
+            (0.0, 0.0, zr),
+            X,
+            *stroke["L3"],
+        ),
+        JointSpec(
+            "pru_rear_hinge",
+            "revolute",
+            "pru_rear_slider",
+            "pru_rear_rod",
+            O,
+            Y,
+            -ang,
+            ang,
+        ),
+        JointSpec(
+            "pru_rear_u_y",
+            "revolute",
+            "pru_rear_rod",
+            "pru_rear_cross",
+            (0.0, 0.0, c),
+            Y,
+            -ang,
+            ang,
+        ),
+        JointSpec(
+            "pru_rear_u_x",
+            "revolute",
+            "pru_rear_cross",
+            "pru_rear_closure",
+            O,
+            X,
+            -ang,
+            ang,
+        ),
+        JointSpec(
+            "prpr_slider",
+            "prismatic",
+            "carriage",
+            "prpr_slider_block",
+            (0.0, g.cylinder_base_y, g.cylinder_base_z),
+            X,
+            -sl,
+            sl,
+        ),
+        JointSpec(
+            "prpr_base_hinge",
+            "revolute",
+            "prpr_slider_block",
+            "cylinder_barrel",
+            O,
+            X,
+            -ang,
+            ang,
+        ),
+        JointSpec(
+            "L2", "prismatic", "cylinder_barrel", "cylinder_rod", O, Z, *stroke["L2"]
+        ),
+        JointSpec(
+            "prpr_top_hinge",
+            "revolute",
+            "cylinder_rod",
+            "prpr_closure",
+            O,
+            X,
+            -ang,
+            ang,
+        ),
     )
     closures = (
         ClosureSpec("closure_rear_u", "platform_rear_u", "pru_rear_closure"),
         ClosureSpec("closure_cylinder_top", "platform_cylinder_top", "prpr_closure"),
     )
-    return TreeSpec("left_leg", links, joints, closures, ACTUATED_JOINTS,
-                    ACTUATOR_NAMES, (PLATE_FRAME,), {"side": "left"})
+    return TreeSpec(
+        "left_leg",
+        links,
+        joints,
+        closures,
+        ACTUATED_JOINTS,
+        ACTUATOR_NAMES,
+        (PLATE_FRAME,),
+        {"side": "left"},
+    )
 
 
 def _mirror_vec(v: tuple[float, float, float], pseudo: bool = False):
@@ -234,14 +373,26 @@ def mirror_spec(spec: TreeSpec, name: str, side: str) -> TreeSpec:
     for ln in spec.links:
         inertia = (M @ np.reshape(ln.inertia, (3, 3)) @ M).ravel()
         visuals = tuple(replace(v, xyz=_mirror_vec(v.xyz)) for v in ln.visuals)
-        links.append(replace(ln, com=_mirror_vec(ln.com), inertia=tuple(inertia),
-                             visuals=visuals))
+        links.append(
+            replace(
+                ln, com=_mirror_vec(ln.com), inertia=tuple(inertia), visuals=visuals
+            )
+        )
     joints = tuple(
-        replace(j, xyz=_mirror_vec(j.xyz),
-                axis=_mirror_vec(j.axis, pseudo=(j.kind == "revolute")))
-        for j in spec.joints)
-    return replace(spec, name=name, links=tuple(links), joints=joints,
-                   meta={**spec.meta, "side": side})
+        replace(
+            j,
+            xyz=_mirror_vec(j.xyz),
+            axis=_mirror_vec(j.axis, pseudo=(j.kind == "revolute")),
+        )
+        for j in spec.joints
+    )
+    return replace(
+        spec,
+        name=name,
+        links=tuple(links),
+        joints=joints,
+        meta={**spec.meta, "side": side},
+    )
 
 
 def side_spec(params: MechanismParameters, side: str) -> TreeSpec:
@@ -254,8 +405,14 @@ def side_spec(params: MechanismParameters, side: str) -> TreeSpec:
 
 def machine_spec(params: MechanismParameters) -> TreeSpec:
     """Both legs under one fixed base; names prefixed ``left_`` / ``right_``."""
-    links: list[LinkSpec] = [LinkSpec("base", visuals=tuple(
-        v for side in SIDES for v in side_spec(params, side).links[0].visuals))]
+    links: list[LinkSpec] = [
+        LinkSpec(
+            "base",
+            visuals=tuple(
+                v for side in SIDES for v in side_spec(params, side).links[0].visuals
+            ),
+        )
+    ]
     joints: list[JointSpec] = []
     closures: list[ClosureSpec] = []
     actuated: list[str] = []
@@ -269,15 +426,27 @@ def machine_spec(params: MechanismParameters) -> TreeSpec:
             return n if n == "base" else p + n
 
         links += [replace(ln, name=pre(ln.name)) for ln in leg.links[1:]]
-        joints += [replace(j, name=p + j.name, parent=pre(j.parent), child=pre(j.child))
-                   for j in leg.joints]
-        closures += [ClosureSpec(p + c.name, p + c.parent_frame, p + c.child_frame)
-                     for c in leg.closures]
+        joints += [
+            replace(j, name=p + j.name, parent=pre(j.parent), child=pre(j.child))
+            for j in leg.joints
+        ]
+        closures += [
+            ClosureSpec(p + c.name, p + c.parent_frame, p + c.child_frame)
+            for c in leg.closures
+        ]
         actuated += [p + n for n in leg.actuated_joints]
         actuators += [p + n for n in leg.actuator_names]
         frames += [p + f for f in leg.end_effector_frames]
-    return TreeSpec("ski_simulator", tuple(links), tuple(joints), tuple(closures),
-                    tuple(actuated), tuple(actuators), tuple(frames), {"side": "both"})
+    return TreeSpec(
+        "ski_simulator",
+        tuple(links),
+        tuple(joints),
+        tuple(closures),
+        tuple(actuated),
+        tuple(actuators),
+        tuple(frames),
+        {"side": "both"},
+    )
 
 
 # ---------------------------------------------------------------------- writing
@@ -290,31 +459,53 @@ def _origin(xyz: tuple[float, ...]) -> NDArray[np.float64]:
 def to_urdf(spec: TreeSpec) -> yourdfpy.URDF:
     """Build the ``yourdfpy.URDF`` object of a tree (no meshes, no scene)."""
     U = yourdfpy
-    materials = [U.Material(name=k, color=U.Color(np.array(v)))
-                 for k, v in _COLORS.items()]
+    materials = [
+        U.Material(name=k, color=U.Color(np.array(v))) for k, v in _COLORS.items()
+    ]
     links = []
     for ln in spec.links:
         inertial = None
         if ln.mass > 0.0:
-            inertial = U.Inertial(origin=_origin(ln.com), mass=ln.mass,
-                                  inertia=np.reshape(ln.inertia, (3, 3)))
+            inertial = U.Inertial(
+                origin=_origin(ln.com),
+                mass=ln.mass,
+                inertia=np.reshape(ln.inertia, (3, 3)),
+            )
         visuals = []
         for k, v in enumerate(ln.visuals):
-            geom = (U.Geometry(box=U.Box(size=np.array(v.dims))) if v.kind == "box"
-                    else U.Geometry(cylinder=U.Cylinder(radius=v.dims[0],
-                                                        length=v.dims[1])))
-            visuals.append(U.Visual(name=f"{ln.name}_visual_{k}", origin=_origin(v.xyz),
-                                    geometry=geom, material=U.Material(name=v.color)))
+            geom = (
+                U.Geometry(box=U.Box(size=np.array(v.dims)))
+                if v.kind == "box"
+                else U.Geometry(cylinder=U.Cylinder(radius=v.dims[0], length=v.dims[1]))
+            )
+            visuals.append(
+                U.Visual(
+                    name=f"{ln.name}_visual_{k}",
+                    origin=_origin(v.xyz),
+                    geometry=geom,
+                    material=U.Material(name=v.color),
+                )
+            )
         links.append(U.Link(name=ln.name, inertial=inertial, visuals=visuals))
     joints = []
     for j in spec.joints:
         limit = axis = None
         if j.kind != "fixed":
             axis = np.array(j.axis)
-            limit = U.Limit(effort=_EFFORT, velocity=_VELOCITY, lower=j.lower,
-                            upper=j.upper)
-        joints.append(U.Joint(name=j.name, type=j.kind, parent=j.parent, child=j.child,
-                              origin=_origin(j.xyz), axis=axis, limit=limit))
+            limit = U.Limit(
+                effort=_EFFORT, velocity=_VELOCITY, lower=j.lower, upper=j.upper
+            )
+        joints.append(
+            U.Joint(
+                name=j.name,
+                type=j.kind,
+                parent=j.parent,
+                child=j.child,
+                origin=_origin(j.xyz),
+                axis=axis,
+                limit=limit,
+            )
+        )
     robot = U.Robot(name=spec.name, links=links, joints=joints, materials=materials)
     return U.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
 
@@ -322,8 +513,9 @@ def to_urdf(spec: TreeSpec) -> yourdfpy.URDF:
 def urdf_text(spec: TreeSpec) -> str:
     """URDF XML text of a tree."""
     tree = to_urdf(spec).write_xml()
-    return etree.tostring(tree, pretty_print=True, xml_declaration=True,
-                          encoding="utf-8").decode()
+    return etree.tostring(
+        tree, pretty_print=True, xml_declaration=True, encoding="utf-8"
+    ).decode()
 
 
 def sidecar_text(spec: TreeSpec, urdf_name: str) -> str:
@@ -331,8 +523,15 @@ def sidecar_text(spec: TreeSpec, urdf_name: str) -> str:
     doc = {
         "format": SIDECAR_FORMAT,
         "urdf": urdf_name,
-        "closures": [{"name": c.name, "type": "weld_6d", "parent_frame": c.parent_frame,
-                      "child_frame": c.child_frame} for c in spec.closures],
+        "closures": [
+            {
+                "name": c.name,
+                "type": "weld_6d",
+                "parent_frame": c.parent_frame,
+                "child_frame": c.child_frame,
+            }
+            for c in spec.closures
+        ],
         "actuated_joints": list(spec.actuated_joints),
         "actuator_names": list(spec.actuator_names),
         "end_effector_frames": list(spec.end_effector_frames),
@@ -347,8 +546,11 @@ FILE_STEMS = {"left": "left_leg", "right": "right_leg", "machine": "ski_simulato
 def generate(params: MechanismParameters | None = None) -> dict[str, str]:
     """All generated files: file name -> text (URDF and sidecar per description)."""
     params = MechanismParameters.default() if params is None else params
-    specs = {"left": side_spec(params, "left"), "right": side_spec(params, "right"),
-             "machine": machine_spec(params)}
+    specs = {
+        "left": side_spec(params, "left"),
+        "right": side_spec(params, "right"),
+        "machine": machine_spec(params),
+    }
     files = {}
     for key, spec in specs.items():
         stem = FILE_STEMS[key]
@@ -357,8 +559,11 @@ def generate(params: MechanismParameters | None = None) -> dict[str, str]:
     return files
 
 
-def write_urdf(out_dir: str | Path, params: MechanismParameters | None = None,
-               overwrite: bool = True) -> list[Path]:
+def write_urdf(
+    out_dir: str | Path,
+    params: MechanismParameters | None = None,
+    overwrite: bool = True,
+) -> list[Path]:
     """Write the generated files into ``out_dir``; return the paths written.
 
     With ``overwrite=False`` an existing file that differs raises

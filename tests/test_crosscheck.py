@@ -32,6 +32,14 @@ def test_mass_matrices_agree_at_random_closed_configurations(side):
         np.testing.assert_allclose(M_mj, M_pin, atol=1e-10)
 
 
+def test_mujoco_inverse_dynamics_without_a_leg_uses_the_models_side():
+    traj = Trajectory.carving(50.0, side="right")
+    load = Load.carving_skier(traj)
+    theirs = mujoco_inverse_dynamics(build_mujoco_model(side="right"), traj, load)
+    ours = problems.leg("right").inverse_dynamics(traj, load=load)
+    assert peak_normalised_error(ours.actuator_forces, theirs.actuator_forces).max() < 1e-6
+
+
 def test_two_leg_mujoco_model_has_both_legs_by_name():
     model = build_mujoco_model(side="both")
     sim = problems.machine()
@@ -55,7 +63,7 @@ def test_actuator_forces_agree_with_mujoco(side, make, loaded):
     load = Load.carving_skier(traj) if loaded else None
     ours = leg.inverse_dynamics(traj, load=load)
     theirs = mujoco_inverse_dynamics(
-        build_mujoco_model(side=side), leg, traj, load, state=ours.state
+        build_mujoco_model(side=side), traj, load, leg=leg, state=ours.state
     )
     err = peak_normalised_error(ours.actuator_forces, theirs.actuator_forces)
     # Both are exact rigid-body models: agreement to 1e-6 peak-normalised

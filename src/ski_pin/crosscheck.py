@@ -239,9 +239,15 @@ class MujocoInverseDynamics:
 
 
 def mujoco_inverse_dynamics(
-    model, leg, trajectory, load: Load | None = None, prefix: str = "", state=None
+    model,
+    trajectory,
+    load: Load | None = None,
+    *,
+    leg=None,
+    prefix: str = "",
+    state=None,
 ) -> MujocoInverseDynamics:
-    """Actuator forces of ``leg``'s trajectory computed by MuJoCo.
+    """Actuator forces of a leg's trajectory computed by MuJoCo.
 
     The joint trajectory (q, v, a) comes from ``leg.kinematic_state``; the
     mass matrix, bias forces, constraint Jacobian and the load's generalised
@@ -250,13 +256,15 @@ def mujoco_inverse_dynamics(
     Parameters
     ----------
     model
-        From :func:`build_mujoco_model` for ``leg.side``.
-    leg
-        The :class:`~ski_pin.leg.Leg` whose trajectory it is.
+        From :func:`build_mujoco_model`.
     trajectory
-        A :class:`~ski_pin.trajectory.Trajectory`.
+        A :class:`~ski_pin.trajectory.Trajectory` of the leg's ski plate.
     load
         Load on frame E, or ``None``.
+    leg
+        The :class:`~ski_pin.leg.Leg` that gives the joint trajectory. By
+        default the default-parameter leg of the model's side (``left_leg`` /
+        ``right_leg``); pass it for other parameters or for the two-leg model.
     prefix
         Joint-name prefix in ``model`` (``"left_"`` in the two-leg model).
     state
@@ -264,6 +272,15 @@ def mujoco_inverse_dynamics(
     """
     mujoco = _mujoco()
     data = mujoco.MjData(model)
+    if leg is None:
+        from ski_pin.leg import Leg
+
+        side = {"left_leg": "left", "right_leg": "right"}.get(
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_MODEL, 0) or ""
+        )
+        if side is None:
+            raise ValueError("pass leg= for a model that is not a single leg")
+        leg = Leg(side)
     state = leg.kinematic_state(trajectory) if state is None else state
     jm = joint_map(
         model, [prefix + n for n in leg.joint_names], [prefix + n for n in MJ_ACTUATED]

@@ -209,7 +209,9 @@ def run_validation(
         state = leg.kinematic_state(traj)
         bar.set_postfix_str(f"{motion.name} {side}: dynamics")
         ours = inverse_dynamics(leg, state, leg.plate_frame, traj.pose, load)
-        theirs = mujoco_inverse_dynamics(mj_tight[side], leg, traj, load, state=state)
+        theirs = mujoco_inverse_dynamics(
+            mj_tight[side], traj, load, leg=leg, state=state
+        )
         u, v = ours.actuator_forces, theirs.actuator_forces
         diff = u - v
         entry = col.summary["motions"].setdefault(

@@ -275,9 +275,8 @@ def mujoco_inverse_dynamics(
     if leg is None:
         from ski_pin.leg import Leg
 
-        side = {"left_leg": "left", "right_leg": "right"}.get(
-            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_MODEL, 0) or ""
-        )
+        model_name = bytes(model.names).split(b"\0", 1)[0].decode()
+        side = {"left_leg": "left", "right_leg": "right"}.get(model_name)
         if side is None:
             raise ValueError("pass leg= for a model that is not a single leg")
         leg = Leg(side)

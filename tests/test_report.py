@@ -37,7 +37,7 @@ def test_validate_writes_every_file(quick_report):
             assert f"{motion}_{side}_forces.csv" in names
     for motion in ("paper_s0.01", "carving_skier"):
         assert f"{motion}_tracking.png" in names
-    assert {"summary.json", "report.md"} <= names
+    assert {"summary.json", "report.md", "paper_s0.01_replay.html"} <= names
 
 
 def test_summary_holds_agreement_ablation_tracking_and_seed_figures(quick_report):

@@ -201,6 +201,7 @@ def run_validation(
         unit="step",
     )
     series: dict[str, dict[str, tuple]] = {}
+    results: dict[str, dict[str, tuple]] = {}
     tracks: dict[str, dict[str, tuple]] = {}
     for motion, side in tasks:
         leg = legs[side]
@@ -268,6 +269,7 @@ def run_validation(
             np.column_stack([traj.time, u, v, diff]),
         )
         series.setdefault(motion.name, {})[side] = (traj.time, u, v)
+        results.setdefault(motion.name, {})[side] = (traj, ours)
         if motion.simulate:
             bar.set_postfix_str(f"{motion.name} {side}: co-simulation")
             leg_entry["forward_simulation"] = _cosimulate(
@@ -308,7 +310,7 @@ def run_validation(
         )
     col.summary["headline"] = _headline(col.summary)
     col.summary["figures"] = col.figures
-    col.summary["replay"] = None  # the HTML replay arrives with the replay issue
+    col.summary["replay"] = _replay(out, params, results, sides)
     col.summary["elapsed_s"] = _time.perf_counter() - t_start
     (out / "summary.json").write_text(json.dumps(col.summary, indent=2) + "\n")
     (out / "report.md").write_text(_report_md(col.summary))
@@ -387,6 +389,27 @@ def _cosimulate(leg, traj, load, ours, motion, mj_tight, mj_soft, out, side, run
         "soft_to_tight_leak_ratio": (1 - SOFT_SOLIMP[0]) / (1 - TIGHT_SOLIMP[0]),
     }
     return result
+
+
+def _replay(out: Path, params, results, sides) -> str | None:
+    """HTML replay of the dynamic paper motion (else the first), with forces."""
+    from ski_pin.machine import SkiSimulator
+    from ski_pin.replay import record_html
+
+    if not results:
+        return None
+    name = "paper_s0.01" if "paper_s0.01" in results else next(iter(results))
+    by_side = results[name]
+    path = out / f"{name}_replay.html"
+    if set(by_side) >= {"left", "right"}:
+        sim = SkiSimulator(params)
+        record_html(sim, by_side["left"][0], path, right_trajectory=by_side["right"][0],
+                    forces={s: r for s, (_, r) in by_side.items()}, overwrite=True)
+    else:
+        side = next(iter(by_side))
+        traj, res = by_side[side]
+        record_html(Leg(side, params), traj, path, forces=res, overwrite=True)
+    return path.name
 
 
 def _headline(summary: dict) -> dict:
@@ -505,6 +528,9 @@ def _report_md(s: dict) -> str:
             )
     lines += ["", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in s["figures"]]
+    if s.get("replay"):
+        lines += ["", f"Replay of the motion (open in a browser, no server): "
+                      f"[{s['replay']}]({s['replay']})"]
     lines += ["", "## The seed's claims (MECHANISM.md section 7)", ""]
     lines += [f"- {k}: {v}" for k, v in s["seed_claims"].items()]
     lines += ["", f"Elapsed: {s['elapsed_s']:.1f} s.", ""]

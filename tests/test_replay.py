@@ -1,0 +1,114 @@
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ski_pin import Trajectory
+from ski_pin.replay import RecordingWindow, record_html
+
+import problems
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def replay(tmp_path_factory):
+    sim = problems.machine()
+    left = Trajectory.paper(0.01, 200.0)
+    right = Trajectory.paper(0.01, 200.0, side="right")
+    forces = sim.inverse_dynamics(left, right)
+    path = tmp_path_factory.mktemp("replay") / "replay.html"
+    record_html(sim, left, path, right_trajectory=right, forces=forces)
+    return path
+
+
+def test_recording_opens_no_socket(tmp_path, monkeypatch):
+    def refuse(*args, **kwargs):
+        raise AssertionError("recording tried to open a network socket")
+
+    for name in ("bind", "listen", "connect"):
+        monkeypatch.setattr(socket.socket, name, refuse)
+    path = record_html(problems.leg("left"), Trajectory.carving(100.0), tmp_path / "r.html")
+    assert path.stat().st_size > 800_000
+
+
+def test_page_is_self_contained(replay):
+    html = replay.read_text()
+    urls = set(re.findall(r"https?://[^\s\"'<>)]+", html))
+    # Only XML namespace identifiers (never fetched) may appear.
+    assert urls <= {"http://www.w3.org/1999/xhtml", "http://www.w3.org/2000/svg"}, urls
+    # Outside meshcat's inlined viewer code, nothing loads anything.
+    from importlib import resources
+    viewer_js = resources.files("meshcat").joinpath("viewer/dist/main.min.js").read_text()
+    assert viewer_js in html
+    page = html.replace(viewer_js, "")
+    assert "src=" not in page and "fetch(" not in page and "href=" not in page
+    assert page.count("viewer.handle_command_bytearray(") > 20
+
+
+def test_existing_file_is_not_overwritten_silently(replay):
+    with pytest.raises(FileExistsError, match="exists"):
+        record_html(problems.leg("left"), Trajectory.carving(50.0), replay)
+
+
+def test_long_motion_stays_under_the_size_cap(tmp_path):
+    sim = problems.machine()
+    path = record_html(sim, Trajectory.paper(), tmp_path / "long.html",
+                       right_trajectory=Trajectory.paper(side="right"), fps=30.0)
+    assert path.stat().st_size < 15_000_000
+
+
+def test_window_refuses_unknown_commands():
+    class Bogus:
+        def lower(self):
+            return {"type": "capture_image", "path": ""}
+
+    with pytest.raises(ValueError, match="cannot record"):
+        RecordingWindow().send(Bogus())
+
+
+def _screenshot(html: Path, budget_ms: int) -> np.ndarray:
+    import matplotlib.image as mpimg
+    with tempfile.TemporaryDirectory() as profile:
+        png = Path(profile) / "shot.png"
+        subprocess.run(
+            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+             "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update",
+             "--disable-sync", "--host-resolver-rules=MAP * ~NOTFOUND",
+             f"--user-data-dir={profile}", "--window-size=800,600",
+             f"--virtual-time-budget={budget_ms}", f"--screenshot={png}",
+             html.resolve().as_uri()],
+            check=True, capture_output=True, timeout=120)
+        return mpimg.imread(png)[..., :3]
+
+
+def test_replay_renders_and_moves_in_headless_chromium(replay):
+    if CHROMIUM is None:
+        if os.environ.get("CI"):
+            pytest.fail("CI must have Debian chromium (.ci/run installs it)")
+        pytest.skip("Debian chromium is not installed (apt-get install chromium)")
+    early = _screenshot(replay, 300)
+    late = _screenshot(replay, 1500)
+    assert early.shape == (600, 800, 3)
+    # Non-blank: the scene has structure, not one flat colour.
+    assert early.std() > 0.05 and late.std() > 0.05
+    # The machine moved between the two animation times.
+    changed = np.mean(np.any(np.abs(early - late) > 0.1, axis=2))
+    assert changed > 0.005
+
+
+def test_cli_replay(tmp_path):
+    out = tmp_path / "r.html"
+    run = subprocess.run([sys.executable, "-m", "ski_pin.cli", "replay", "--trajectory",
+                          "carving", "--rate", "50", "--leg", "left", "--forces",
+                          "--out", str(out)], capture_output=True, text=True, check=True)
+    assert f"wrote {out}" in run.stdout and "MB" in run.stdout
+    assert out.stat().st_size > 800_000

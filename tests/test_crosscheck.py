@@ -37,7 +37,9 @@ def test_mujoco_inverse_dynamics_without_a_leg_uses_the_models_side():
     load = Load.carving_skier(traj)
     theirs = mujoco_inverse_dynamics(build_mujoco_model(side="right"), traj, load)
     ours = problems.leg("right").inverse_dynamics(traj, load=load)
-    assert peak_normalised_error(ours.actuator_forces, theirs.actuator_forces).max() < 1e-6
+    assert (
+        peak_normalised_error(ours.actuator_forces, theirs.actuator_forces).max() < 1e-6
+    )
 
 
 def test_two_leg_mujoco_model_has_both_legs_by_name():

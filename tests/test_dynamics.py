@@ -339,3 +339,31 @@ def test_cli_dynamics_writes_forces_and_reactions(tmp_path):
         rtol=1e-10,
         atol=1e-9,
     )
+
+
+def test_member_axial_forces_balance_the_rod_statics():
+    # Independent route at a static pose: a two-force-like rod check. The axial
+    # force at the rod base minus the one at its top equals the rod's weight
+    # component along the rod (the U joint and the hinge carry no moment about
+    # the hinge axis, so the rod's axial equilibrium is exact).
+    from ski_pin.dynamics import member_axial_forces
+
+    leg = problems.leg("left")
+    pose = problems.poses("left", 1, seed=5)[0]
+    res = leg.inverse_dynamics(pose)
+    axial = member_axial_forces(res)
+    data = leg.model.createData()
+    pin.forwardKinematics(leg.model, data, res.state.q[0])
+    for rod, top in (
+        ("pru_front_rod", "pru_front_u_y"),
+        ("pru_rear_rod", "pru_rear_u_y"),
+    ):
+        j = leg.joint_id(top)
+        z_rod = data.oMi[leg.joint_id(rod.replace("rod", "hinge"))].rotation[:, 2]
+        f_top_world = data.oMi[j].rotation @ res.reaction(top).joint[0, :3]
+        weight_along = leg.params.body(rod).mass * leg.params.gravity * z_rod[2]
+        # base pushes up by axial; the top joint takes f_top from the rod.
+        assert axial[rod][0] == pytest.approx(
+            f_top_world @ z_rod + weight_along, rel=1e-9
+        )
+    assert axial["cylinder"][0] == pytest.approx(res.actuator_forces[0, 1], rel=1e-12)

@@ -35,7 +35,9 @@ def test_recording_opens_no_socket(tmp_path, monkeypatch):
 
     for name in ("bind", "listen", "connect"):
         monkeypatch.setattr(socket.socket, name, refuse)
-    path = record_html(problems.leg("left"), Trajectory.carving(100.0), tmp_path / "r.html")
+    path = record_html(
+        problems.leg("left"), Trajectory.carving(100.0), tmp_path / "r.html"
+    )
     assert path.stat().st_size > 800_000
 
 
@@ -46,7 +48,10 @@ def test_page_is_self_contained(replay):
     assert urls <= {"http://www.w3.org/1999/xhtml", "http://www.w3.org/2000/svg"}, urls
     # Outside meshcat's inlined viewer code, nothing loads anything.
     from importlib import resources
-    viewer_js = resources.files("meshcat").joinpath("viewer/dist/main.min.js").read_text()
+
+    viewer_js = (
+        resources.files("meshcat").joinpath("viewer/dist/main.min.js").read_text()
+    )
     assert viewer_js in html
     page = html.replace(viewer_js, "")
     assert "src=" not in page and "fetch(" not in page and "href=" not in page
@@ -60,8 +65,13 @@ def test_existing_file_is_not_overwritten_silently(replay):
 
 def test_long_motion_stays_under_the_size_cap(tmp_path):
     sim = problems.machine()
-    path = record_html(sim, Trajectory.paper(), tmp_path / "long.html",
-                       right_trajectory=Trajectory.paper(side="right"), fps=30.0)
+    path = record_html(
+        sim,
+        Trajectory.paper(),
+        tmp_path / "long.html",
+        right_trajectory=Trajectory.paper(side="right"),
+        fps=30.0,
+    )
     assert path.stat().st_size < 15_000_000
 
 
@@ -76,17 +86,32 @@ def test_window_refuses_unknown_commands():
 
 def _screenshot(html: Path, budget_ms: int) -> np.ndarray:
     import matplotlib.image as mpimg
+
     with tempfile.TemporaryDirectory() as profile:
         png = Path(profile) / "shot.png"
         subprocess.run(
-            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
-             "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update",
-             "--disable-sync", "--host-resolver-rules=MAP * ~NOTFOUND",
-             f"--user-data-dir={profile}", "--window-size=800,600",
-             f"--virtual-time-budget={budget_ms}", f"--screenshot={png}",
-             html.resolve().as_uri()],
-            check=True, capture_output=True, timeout=120)
+            [
+                CHROMIUM,
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--enable-unsafe-swiftshader",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--host-resolver-rules=MAP * ~NOTFOUND",
+                f"--user-data-dir={profile}",
+                "--window-size=800,600",
+                f"--virtual-time-budget={budget_ms}",
+                f"--screenshot={png}",
+                html.resolve().as_uri(),
+            ],
+            check=True,
+            capture_output=True,
+            timeout=120,
+        )
         return mpimg.imread(png)[..., :3]
 
 
@@ -107,8 +132,25 @@ def test_replay_renders_and_moves_in_headless_chromium(replay):
 
 def test_cli_replay(tmp_path):
     out = tmp_path / "r.html"
-    run = subprocess.run([sys.executable, "-m", "ski_pin.cli", "replay", "--trajectory",
-                          "carving", "--rate", "50", "--leg", "left", "--forces",
-                          "--out", str(out)], capture_output=True, text=True, check=True)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ski_pin.cli",
+            "replay",
+            "--trajectory",
+            "carving",
+            "--rate",
+            "50",
+            "--leg",
+            "left",
+            "--forces",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert f"wrote {out}" in run.stdout and "MB" in run.stdout
     assert out.stat().st_size > 800_000

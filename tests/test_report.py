@@ -33,6 +33,7 @@ def test_validate_writes_every_file(quick_report):
     names = {p.name for p in out.iterdir()}
     for motion in ("paper_s1", "paper_s0.01", "carving_skier"):
         assert f"{motion}_forces.png" in names
+        assert f"{motion}_members.png" in names
         for side in ("left", "right"):
             assert f"{motion}_{side}_forces.csv" in names
     for motion in ("paper_s0.01", "carving_skier"):
@@ -73,6 +74,8 @@ def test_figures_have_unit_labels_and_content(quick_report):
         "difference [N]",
     }
     assert any(a["xlabel"] == "time [s]" for a in axes)
+    members = s["figures"]["carving_skier_members.png"]
+    assert [a["ylabel"] for a in members] == ["axial force [N] (+ = compression)"] * 2
     import matplotlib.image as mpimg
 
     img = mpimg.imread(out / "carving_skier_forces.png")

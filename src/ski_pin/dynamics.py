@@ -723,3 +723,25 @@ def ablation_study(
 def plate_velocity(traj: Trajectory) -> NDArray[np.float64]:
     """World [linear; angular] velocity ``(N, 6)`` of E along a trajectory."""
     return plate_spatial_targets(traj.pose, traj.twist, traj.accel)[0]
+
+
+#: Compliant members of the leg and the joint at their base (MECHANISM.md §5).
+MEMBER_BASE_JOINTS: dict[str, str] = {
+    "pru_front_rod": "pru_front_hinge",
+    "pru_rear_rod": "pru_rear_hinge",
+    "cylinder": "L2",
+}
+
+
+def member_axial_forces(
+    result: InverseDynamicsResult,
+) -> dict[str, NDArray[np.float64]]:
+    """Axial force at the base of each compliant member ``(N,)`` [N].
+
+    The component along the member's axis (its joint frame z) of the wrench
+    that the joint at its base exerts on it; positive is compression. For
+    the cylinder it is the force of the barrel on the piston rod (= L2).
+    """
+    return {
+        m: result.reaction(j).joint[:, 2].copy() for m, j in MEMBER_BASE_JOINTS.items()
+    }

@@ -120,3 +120,33 @@ def tracking_plot(
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return labels
+
+
+def member_forces_plot(
+    path: Path,
+    title: str,
+    time: NDArray[np.float64],
+    forces: Mapping[str, Mapping[str, NDArray[np.float64]]],
+) -> list[dict[str, str]]:
+    """Axial force of each compliant member over time, one panel per leg.
+
+    ``forces`` maps a leg name to ``{member: (N,) axial force [N]}``.
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(
+        1, len(forces), figsize=(6.5 * len(forces), 4), squeeze=False
+    )
+    for ax, (leg, members) in zip(axes[0], forces.items()):
+        for name, f in members.items():
+            ax.plot(time, f, label=name)
+        ax.set_title(f"{leg} leg: member axial forces")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("axial force [N] (+ = compression)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    labels = figure_labels(fig)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return labels

@@ -233,7 +233,9 @@ def record_html(
     # Frames: subsample to fps, then to the size cap.
     duration = max(tr.duration for _, tr, _ in legs)
     n_frames = max(2, int(math.floor(duration * fps)) + 1)
-    animated = sum(len(leg.params.bodies) + 6 * (forces is not None) for leg, _, _ in legs)
+    animated = sum(
+        len(leg.params.bodies) + 6 * (forces is not None) for leg, _, _ in legs
+    )
     per_frame = 90 * animated  # bytes per frame: position + quaternion tracks, base64
     budget = max(2, int((max_bytes - 1_200_000) // max(per_frame, 1)))
     if n_frames > budget:
@@ -257,8 +259,11 @@ def record_html(
         frame_ids = {link: leg.frame_id(link) for link in moving}
         plate = traj.pose[:, :3]
         node["plate_path"].set_object(
-            g.Line(g.PointsGeometry(plate.T.astype(np.float32)),
-                   g.LineBasicMaterial(color=0xD62728)))
+            g.Line(
+                g.PointsGeometry(plate.T.astype(np.float32)),
+                g.LineBasicMaterial(color=0xD62728),
+            )
+        )
         leg_forces = forces
         if isinstance(forces, dict):
             leg_forces = forces.get(leg.side)
@@ -266,8 +271,10 @@ def record_html(
         if leg_forces is not None:
             u = np.asarray(leg_forces.actuator_forces)
             if u.shape[0] != len(traj):
-                raise ValueError(f"forces have {u.shape[0]} samples, the {leg.side} "
-                                 f"trajectory has {len(traj)}")
+                raise ValueError(
+                    f"forces have {u.shape[0]} samples, the {leg.side} "
+                    f"trajectory has {len(traj)}"
+                )
             peak = np.max(np.abs(u), axis=0)
             u_scaled = np.abs(u[idx]) / np.where(peak > 0, peak, 1.0)
             side_y = 0.3 if leg.side == "left" else -0.3  # outboard
@@ -276,8 +283,10 @@ def record_html(
                 T = np.eye(4)
                 T[:3, 3] = [-0.6 + 0.08 * a, side_y, 0.1]
                 bar.set_transform(T)
-                bar["box"].set_object(g.Box([0.05, 0.05, 1.0]),
-                                      g.MeshLambertMaterial(color=_ACTUATOR_COLORS[a]))
+                bar["box"].set_object(
+                    g.Box([0.05, 0.05, 1.0]),
+                    g.MeshLambertMaterial(color=_ACTUATOR_COLORS[a]),
+                )
                 T = np.eye(4)
                 T[2, 3] = 0.5  # the bar grows upwards from its base
                 bar["box"].set_transform(T)

@@ -30,12 +30,13 @@ from ski_pin.dynamics import (
     ABLATIONS,
     SEED_FIGURES,
     inverse_dynamics,
+    member_axial_forces,
     peak_normalised_error,
     tracking_controller,
 )
 from ski_pin.leg import Leg
 from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
-from ski_pin.plots import engine_comparison, tracking_plot
+from ski_pin.plots import engine_comparison, member_forces_plot, tracking_plot
 from ski_pin.trajectory import Load, Trajectory
 
 #: The seed's claims (MECHANISM.md section 7), quoted beside our figures.
@@ -77,6 +78,12 @@ class Motion:
     kp: float = 2000.0
     kd: float = 100.0
     note: str = ""
+    title: str = ""
+
+    @property
+    def label(self) -> str:
+        """Human title: motion, time scale and load."""
+        return self.title or self.name
 
 
 def _truncate(traj: Trajectory, duration: float) -> Trajectory:
@@ -103,6 +110,7 @@ def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
             "paper_s1",
             shorten(lambda side: Trajectory.paper(1.0, 100.0, side=side)),
             note="quasi-static (200 s at 100 Hz); no co-simulation",
+            title="paper, time scale s = 1, no load",
         ),
         Motion(
             "paper_s0.01",
@@ -111,6 +119,7 @@ def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
             kp=2000.0,
             kd=100.0,
             note="dynamic (periods 2 s and 1.2 s); light PD 2000 / 100",
+            title="paper, time scale s = 0.01, no load",
         ),
         Motion(
             "carving_skier",
@@ -121,6 +130,7 @@ def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
             kd=300.0,
             note="skier load; PD 2e4 / 300 (the light 2000 / 100 PD is unstable "
             "under the 392 N load in both engines)",
+            title="carving (T = 2.5 s), skier load 40 kg per ski",
         ),
     ]
 
@@ -134,7 +144,13 @@ def csv_motion(path: str | Path) -> Motion:
 
     dt = np.diff(left.time)
     even = bool(np.allclose(dt, dt[0], rtol=1e-9)) and left.duration <= 10.0
-    return Motion(Path(path).stem, traj, simulate=even, note=f"from {path}")
+    return Motion(
+        Path(path).stem,
+        traj,
+        simulate=even,
+        note=f"from {path}",
+        title=f"{Path(path).name}, no load",
+    )
 
 
 @dataclass
@@ -202,6 +218,7 @@ def run_validation(
     )
     series: dict[str, dict[str, tuple]] = {}
     results: dict[str, dict[str, tuple]] = {}
+    labels = {m.name: m.label for m in motions}
     tracks: dict[str, dict[str, tuple]] = {}
     for motion, side in tasks:
         leg = legs[side]
@@ -292,16 +309,25 @@ def run_validation(
         png = out / f"{name}_forces.png"
         col.figures[png.name] = engine_comparison(
             png,
-            f"{name}: actuator forces, Pinocchio vs MuJoCo",
+            f"{labels[name]}: actuator forces, Pinocchio vs MuJoCo",
             t,
             {side: (u, v) for side, (_, u, v) in by_leg.items()},
             ACTUATOR_NAMES,
+        )
+    for name, by_side in results.items():
+        png = out / f"{name}_members.png"
+        t = next(iter(by_side.values()))[0].time
+        col.figures[png.name] = member_forces_plot(
+            png,
+            f"{labels[name]}: member axial forces (rigid model, min-norm split)",
+            t,
+            {side: member_axial_forces(r) for side, (_, r) in by_side.items()},
         )
     for name, runs in tracks.items():
         png = out / f"{name}_tracking.png"
         col.figures[png.name] = tracking_plot(
             png,
-            f"{name}: forward co-simulation with inverse-dynamics forces + PD",
+            f"{labels[name]}: forward co-simulation, inverse-dynamics forces + PD",
             {
                 f"{side} {label}": r
                 for side, by in runs.items()
@@ -403,8 +429,14 @@ def _replay(out: Path, params, results, sides) -> str | None:
     path = out / f"{name}_replay.html"
     if set(by_side) >= {"left", "right"}:
         sim = SkiSimulator(params)
-        record_html(sim, by_side["left"][0], path, right_trajectory=by_side["right"][0],
-                    forces={s: r for s, (_, r) in by_side.items()}, overwrite=True)
+        record_html(
+            sim,
+            by_side["left"][0],
+            path,
+            right_trajectory=by_side["right"][0],
+            forces={s: r for s, (_, r) in by_side.items()},
+            overwrite=True,
+        )
     else:
         side = next(iter(by_side))
         traj, res = by_side[side]
@@ -529,8 +561,11 @@ def _report_md(s: dict) -> str:
     lines += ["", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in s["figures"]]
     if s.get("replay"):
-        lines += ["", f"Replay of the motion (open in a browser, no server): "
-                      f"[{s['replay']}]({s['replay']})"]
+        lines += [
+            "",
+            f"Replay of the motion (open in a browser, no server): "
+            f"[{s['replay']}]({s['replay']})",
+        ]
     lines += ["", "## The seed's claims (MECHANISM.md section 7)", ""]
     lines += [f"- {k}: {v}" for k, v in s["seed_claims"].items()]
     lines += ["", f"Elapsed: {s['elapsed_s']:.1f} s.", ""]

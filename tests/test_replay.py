@@ -10,10 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import problems
 from ski_pin import Trajectory
 from ski_pin.replay import RecordingWindow, record_html
-
-import problems
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

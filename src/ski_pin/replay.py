@@ -125,6 +125,7 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 
     # meshcat's Visualizer calls these on its window; recording needs none.
     def open(self) -> None:  # pragma: no cover - never used for recording
+        """Refuse: a recording has no browser window."""
         raise RuntimeError("a RecordingWindow has no browser to open")
 
     def close(self) -> None:

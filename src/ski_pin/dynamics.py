@@ -26,7 +26,7 @@ Term ablation
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 import pinocchio as pin
@@ -132,6 +132,20 @@ class InverseDynamicsResult:
         The :class:`Terms` used.
     state
         The kinematic state the forces were computed at.
+    members
+        With the compliant split: member name -> internal-force diagrams and
+        end deformations (:class:`ski_pin.compliance.MemberResult`).
+    plate_deflection
+        With the compliant split: ``(N, 6)`` small ski-plate displacement,
+        translation [m] then rotation [rad], world axes.
+    split_coefficients
+        With the compliant split: ``(N, k)`` move along the null space of
+        ``J^T`` from the minimum-norm multipliers.
+    geometric_iterations
+        With ``geometric_correction``: iterations of the fixed point.
+    force_correction
+        With ``geometric_correction``: ``(6,)`` peak-normalised change of the
+        actuator forces from the rigid ones.
     """
 
     actuator_forces: NDArray[np.float64]
@@ -145,6 +159,11 @@ class InverseDynamicsResult:
     time: NDArray[np.float64] | None
     terms: Terms
     state: KinematicState = field(repr=False)
+    members: Mapping[str, Any] | None = field(default=None, repr=False)
+    plate_deflection: NDArray[np.float64] | None = None
+    split_coefficients: NDArray[np.float64] | None = field(default=None, repr=False)
+    geometric_iterations: int | None = None
+    force_correction: NDArray[np.float64] | None = None
 
     def reaction(self, name: str) -> JointReaction:
         """The reaction of joint (or closure) ``name``."""

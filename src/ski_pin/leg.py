@@ -393,8 +393,10 @@ class Leg(Mechanism):
         accel: ArrayLike | None = None,
         load: Load | None = None,
         terms: Terms = FULL,
+        reaction_split: str = "min_norm",
+        geometric_correction: bool = False,
     ) -> InverseDynamicsResult:
-        """Actuator forces and every joint's reaction wrench (rigid model).
+        """Actuator forces and every joint's reaction wrench.
 
         Parameters
         ----------
@@ -405,17 +407,42 @@ class Leg(Mechanism):
             External load on the ski plate (frame E), or ``None``.
         terms
             Terms of the model to keep (see :class:`ski_pin.dynamics.Terms`).
+        reaction_split
+            ``"min_norm"`` (rigid model: minimum-norm closure multipliers) or
+            ``"compliant"`` (the compatible split of the elastic bars, with
+            member forces, deformations and the plate deflection; see
+            :mod:`ski_pin.compliance`).
+        geometric_correction
+            With ``"compliant"``: re-solve at the deflected plate pose until
+            the forces change by less than 1e-9 (the seed's Fig. 10).
 
         Returns
         -------
-        InverseDynamicsResult with ``actuator_forces (N, 6)`` [N, N m],
-        ``reactions`` by joint name and the minimum-norm closure multipliers.
+        InverseDynamicsResult with ``actuator_forces (N, 6)`` [N, N m] and
+        ``reactions`` by joint name.
         """
+        if reaction_split not in ("min_norm", "compliant"):
+            raise ValueError(
+                f"unknown reaction_split {reaction_split!r}; expected "
+                "'min_norm' or 'compliant'"
+            )
+        if geometric_correction and reaction_split != "compliant":
+            raise ValueError("geometric_correction needs reaction_split='compliant'")
         traj = self._as_trajectory(trajectory, twist, accel)
         state = self.kinematic_state(
             trajectory if isinstance(trajectory, Trajectory) else traj
         )
-        return inverse_dynamics(self, state, self.plate_frame, traj.pose, load, terms)
+        rigid = inverse_dynamics(self, state, self.plate_frame, traj.pose, load, terms)
+        if reaction_split == "min_norm":
+            return rigid
+        from ski_pin.compliance import compliant_inverse_dynamics, geometric_iteration
+
+        comp = compliant_inverse_dynamics(
+            self, state, traj.pose, load, terms, rigid=rigid
+        )
+        if geometric_correction:
+            return geometric_iteration(self, traj, load, terms, comp)
+        return comp
 
     def simulate(
         self,

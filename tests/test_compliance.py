@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+import problems
 from ski_pin import Leg, Load, Trajectory
 from ski_pin.compliance import (  # noqa: I001
     Segment,
@@ -13,8 +14,6 @@ from ski_pin.compliance import (  # noqa: I001
     internal_forces,
 )
 from ski_pin.flexible import static_equilibrium
-
-import problems
 
 E = 210e9
 STEEL = 7850.0
@@ -43,7 +42,9 @@ def test_bar_under_its_own_weight():
     # Hanging from its top: put the support at z = 0 with gravity along +z
     # (the bar hangs "down" the z axis); the support pulls with -m g.
     base = np.array([0, 0, -mu * L * g, 0, 0, 0])
-    field = internal_forces(seg, base, 0.0, seg.stations(), np.array([0, 0, g]), np.zeros(3))
+    field = internal_forces(
+        seg, base, 0.0, seg.stations(), np.array([0, 0, g]), np.zeros(3)
+    )
     elongation = end_deformation(seg, field)[0]
     assert elongation == pytest.approx(STEEL * g * L**2 / (2 * E), rel=1e-12)
 
@@ -56,12 +57,17 @@ def test_statically_indeterminate_three_bar_truss(theta_deg):
     th = math.radians(theta_deg)
     P, L, EA = 1000.0, 1.0, 2.0e7
     lengths = [L / math.cos(th), L, L / math.cos(th)]
-    dirs = np.array([[math.sin(-th), math.cos(th)], [0.0, 1.0], [math.sin(th), math.cos(th)]])
+    dirs = np.array(
+        [[math.sin(-th), math.cos(th)], [0.0, 1.0], [math.sin(th), math.cos(th)]]
+    )
     # Equilibrium of the node: dirs^T N = (0, P). Particular (min-norm) + null space.
     A = dirs.T
     N0 = np.linalg.lstsq(A, np.array([0.0, P]), rcond=None)[0]
     null = np.linalg.svd(A)[2][-1]
-    segs = [Segment(f"bar{i}", 0.0, Li, Stiffness(EA, 1.0, 1.0)) for i, Li in enumerate(lengths)]
+    segs = [
+        Segment(f"bar{i}", 0.0, Li, Stiffness(EA, 1.0, 1.0))
+        for i, Li in enumerate(lengths)
+    ]
 
     def axial_field(seg, n_axial):
         f = np.zeros((seg.stations().size, 6))
@@ -87,13 +93,20 @@ def test_compliant_split_keeps_equilibrium_and_actuator_forces():
     # The compatible multipliers still solve [S, J^T] x = tau.
     for i in range(len(traj)):
         J = comp.state.closure_jacobians[i]
-        np.testing.assert_allclose(J.T @ comp.multipliers[i], J.T @ rigid.multipliers[i],
-                                   atol=1e-8 * np.abs(rigid.multipliers[i]).max())
+        np.testing.assert_allclose(
+            J.T @ comp.multipliers[i],
+            J.T @ rigid.multipliers[i],
+            atol=1e-8 * np.abs(rigid.multipliers[i]).max(),
+        )
     moved = np.abs(comp.multipliers - rigid.multipliers).max()
     assert moved > 1.0  # the lateral split really changes (tens of N)
     assert comp.plate_deflection.shape == (len(traj), 6)
-    assert set(comp.members) == {"pru_front_rod", "pru_rear_rod", "cylinder_barrel",
-                                 "piston_rod"}
+    assert set(comp.members) == {
+        "pru_front_rod",
+        "pru_rear_rod",
+        "cylinder_barrel",
+        "piston_rod",
+    }
     assert comp.members["pru_front_rod"].internal_forces.shape == (len(traj), 11, 6)
 
 
@@ -101,8 +114,9 @@ def test_geometric_iteration_converges_and_reports_the_correction():
     leg = problems.leg("left")
     traj = Trajectory.carving(20.0)
     load = Load.carving_skier(traj)
-    res = leg.inverse_dynamics(traj, load=load, reaction_split="compliant",
-                               geometric_correction=True)
+    res = leg.inverse_dynamics(
+        traj, load=load, reaction_split="compliant", geometric_correction=True
+    )
     assert 1 <= res.geometric_iterations <= 5
     assert res.force_correction.shape == (6,)
     # Deflections are ~1e-4 of the bar lengths: so is the correction, far
@@ -125,14 +139,20 @@ def _errors(leg, pose, load, n):
     fe = static_equilibrium(leg, pose, load, n)
     C, F = comp.plate_deflection[0], fe.plate_deflection
     rel = lambda a, b: np.linalg.norm(a - b) / np.linalg.norm(b)  # noqa: E731
-    return rel(F[:3], C[:3]), rel(F[3:], C[3:]), rel(fe.multipliers, comp.multipliers[0])
+    return (
+        rel(F[:3], C[:3]),
+        rel(F[3:], C[3:]),
+        rel(fe.multipliers, comp.multipliers[0]),
+    )
 
 
 def test_flexible_reference_converges_in_the_linear_regime(flexible_case):
     # Small loads (no gravity, 1% of the skier load): geometric nonlinearity
     # is negligible, so the lumped model must converge to the beam theory.
     leg = Leg("left", gravity=0.0)
-    load = Load(np.array([30.0, -160.0, -392.4]) * 0.01, np.array([5.0, 10.0, 2.0]) * 0.01)
+    load = Load(
+        np.array([30.0, -160.0, -392.4]) * 0.01, np.array([5.0, 10.0, 2.0]) * 0.01
+    )
     errs = {n: _errors(leg, flexible_case, load, n) for n in (2, 4, 8, 16)}
     trans = [errs[n][0] for n in (2, 4, 8, 16)]
     # O(1/N^2): each halving of the element size divides the error by ~4.
@@ -155,3 +175,43 @@ def test_flexible_reference_at_full_skier_load(flexible_case):
     rot_tenth = _errors(nograv, flexible_case, Load(w[0] * 0.1, w[1] * 0.1), 8)[1]
     assert rot_full / rot_tenth == pytest.approx(10.0, rel=0.25)
     assert rot < 0.05
+
+
+def test_cli_dynamics_with_the_compliant_split(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "f.csv"
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ski_pin.cli",
+            "dynamics",
+            "--trajectory",
+            "carving",
+            "--rate",
+            "20",
+            "--load",
+            "skier",
+            "--reaction-split",
+            "compliant",
+            "--reactions",
+            "--out",
+            str(out),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    header = out.read_text().splitlines()[0].split(",")
+    assert "left_plate_deflection_y[m]" in header
+    assert "left_pru_front_rod_N_station0[N]" in header
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    traj = Trajectory.carving(20.0)
+    ref = problems.leg("left").inverse_dynamics(
+        traj, load=Load.carving_skier(traj), reaction_split="compliant"
+    )
+    col = header.index("left_plate_deflection_y[m]")
+    np.testing.assert_allclose(
+        data[:, col], ref.plate_deflection[:, 1], rtol=1e-9, atol=1e-15
+    )

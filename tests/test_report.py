@@ -38,6 +38,7 @@ def test_validate_writes_every_file(quick_report):
             assert f"{motion}_{side}_forces.csv" in names
     for motion in ("paper_s0.01", "carving_skier"):
         assert f"{motion}_tracking.png" in names
+        assert f"{motion}_deflection.png" in names
     assert {"summary.json", "report.md", "paper_s0.01_replay.html"} <= names
 
 
@@ -58,6 +59,17 @@ def test_summary_holds_agreement_ablation_tracking_and_seed_figures(quick_report
     assert fs["pinocchio_rk4"]["max_closure_drift_m"] < 1e-6
     assert "softness_part_m" in fs["mujoco_error_split"]
     assert "9.25%" in s["seed_claims"]["conventional_newton_euler_moment_deviation"]
+    cp = leg["compliance"]
+    assert set(cp["plate_deflection_peak"]) == {
+        "x_mm",
+        "y_mm",
+        "z_mm",
+        "rx_mrad",
+        "ry_mrad",
+        "rz_mrad",
+    }
+    assert cp["geometric_correction"]["iterations"] >= 1
+    assert "Fy[N]" in cp["redundant_reactions"]["closure_rear_u"]
     report = (out / "report.md").read_text()
     assert "| carving_skier | right |" in report and "![paper_s1_forces.png]" in report
 
@@ -76,6 +88,8 @@ def test_figures_have_unit_labels_and_content(quick_report):
     assert any(a["xlabel"] == "time [s]" for a in axes)
     members = s["figures"]["carving_skier_members.png"]
     assert [a["ylabel"] for a in members] == ["axial force [N] (+ = compression)"] * 2
+    defl = s["figures"]["carving_skier_deflection.png"]
+    assert [a["ylabel"] for a in defl] == ["deflection [mm]", "rotation [mrad]"]
     import matplotlib.image as mpimg
 
     img = mpimg.imread(out / "carving_skier_forces.png")

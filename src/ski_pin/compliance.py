@@ -73,7 +73,9 @@ class Stiffness:
     @classmethod
     def of(cls, section: MemberSection, E: float, G: float) -> Stiffness:
         """Stiffnesses of a circular (tube or solid) section [SI]."""
-        return cls(E * section.area, E * section.second_moment, G * section.polar_moment)
+        return cls(
+            E * section.area, E * section.second_moment, G * section.polar_moment
+        )
 
     @property
     def compliance(self) -> NDArray[np.float64]:
@@ -136,10 +138,14 @@ def _ez_cross(v: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def internal_forces(seg: Segment, wrench: NDArray[np.float64], z_wrench: float,
-                    stations: NDArray[np.float64],
-                    load0: NDArray[np.float64] | None = None,
-                    load1: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+def internal_forces(
+    seg: Segment,
+    wrench: NDArray[np.float64],
+    z_wrench: float,
+    stations: NDArray[np.float64],
+    load0: NDArray[np.float64] | None = None,
+    load1: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
     """Internal forces (N, Vx, Vy, Mx, My, T) at ``stations``.
 
     Parameters
@@ -305,22 +311,57 @@ def leg_segments(leg, q: NDArray[np.float64]) -> list[tuple[Segment, str]]:
     out = []
     for rod in ("pru_front_rod", "pru_rear_rod"):
         mass = p.body(rod).mass
-        out.append((Segment(rod, 0.0, c, rod_k, "start", 0.0, c, mass / c),
-                    rod.replace("_rod", "_hinge")))
+        out.append(
+            (
+                Segment(rod, 0.0, c, rod_k, "start", 0.0, c, mass / c),
+                rod.replace("_rod", "_hinge"),
+            )
+        )
     # Barrel mass spread uniformly over [0, 2 z_com] so that its resultant
     # and CoM are exact.
     zb = 2.0 * b_body.com[2]
-    out.append((Segment("cylinder_barrel", 0.0, barrel_len, Stiffness.of(barrel, E, G),
-                        "start", 0.0, zb, b_body.mass / zb), "prpr_base_hinge"))
+    out.append(
+        (
+            Segment(
+                "cylinder_barrel",
+                0.0,
+                barrel_len,
+                Stiffness.of(barrel, E, G),
+                "start",
+                0.0,
+                zb,
+                b_body.mass / zb,
+            ),
+            "prpr_base_hinge",
+        )
+    )
     zr = 2.0 * r_body.com[2]  # negative: the rod hangs below C2
-    out.append((Segment("piston_rod", -free, 0.0, Stiffness.of(piston, E, G), "end",
-                        zr, 0.0, r_body.mass / -zr), "L2"))
+    out.append(
+        (
+            Segment(
+                "piston_rod",
+                -free,
+                0.0,
+                Stiffness.of(piston, E, G),
+                "end",
+                zr,
+                0.0,
+                r_body.mass / -zr,
+            ),
+            "L2",
+        )
+    )
     return out
 
 
-def _segment_wrench(leg, reactions_joint: dict[str, NDArray[np.float64]],
-                    seg: Segment, joint: str, data: pin.Data,
-                    i: int) -> NDArray[np.float64]:
+def _segment_wrench(
+    leg,
+    reactions_joint: dict[str, NDArray[np.float64]],
+    seg: Segment,
+    joint: str,
+    data: pin.Data,
+    i: int,
+) -> NDArray[np.float64]:
     """The known-end wrench on the member, in its body frame, at its end point."""
     if seg.known_end == "start":
         return reactions_joint[joint][i]
@@ -339,10 +380,15 @@ def _null_basis(J: NDArray[np.float64], tol: float = 1e-9) -> NDArray[np.float64
     return U[:, rank:]
 
 
-def compliant_inverse_dynamics(leg, state, plate_poses, load: Load | None = None,
-                               terms: Terms = FULL, n_stations: int = 11,
-                               rigid: InverseDynamicsResult | None = None
-                               ) -> InverseDynamicsResult:
+def compliant_inverse_dynamics(
+    leg,
+    state,
+    plate_poses,
+    load: Load | None = None,
+    terms: Terms = FULL,
+    n_stations: int = 11,
+    rigid: InverseDynamicsResult | None = None,
+) -> InverseDynamicsResult:
     """Inverse dynamics with the compatible (compliant) reaction split.
 
     Returns the rigid result with ``reaction_split = "compliant"``, the
@@ -360,16 +406,28 @@ def compliant_inverse_dynamics(leg, state, plate_poses, load: Load | None = None
     sdata = static_model.createData()
     n = state.q.shape[0]
     plate_joint = leg.frame(leg.plate_frame).parentJoint
-    v_dyn = state.v if (terms.velocity_products and terms.inertia) else np.zeros_like(state.v)
+    v_dyn = (
+        state.v
+        if (terms.velocity_products and terms.inertia)
+        else np.zeros_like(state.v)
+    )
     a_dyn = state.a if terms.inertia else np.zeros_like(state.a)
     lam = rigid.multipliers.copy()
     J = state.closure_jacobians
     if J is None:
         J = np.array([leg.closure_jacobian(q) for q in state.q])
     # Unit plate wrenches (world axes) for the deflection, all samples at once.
-    unit_local = np.array([plate_load_local(leg, leg.plate_frame, plate_poses,
-                                            Load(np.eye(6)[k, :3], np.eye(6)[k, 3:]))
-                           for k in range(6)])  # (6, N, 6)
+    unit_local = np.array(
+        [
+            plate_load_local(
+                leg,
+                leg.plate_frame,
+                plate_poses,
+                Load(np.eye(6)[k, :3], np.eye(6)[k, 3:]),
+            )
+            for k in range(6)
+        ]
+    )  # (6, N, 6)
     S_act = leg.selection
     zero = np.zeros(model.nv)
     fext = pin.StdVec_Force()
@@ -385,8 +443,14 @@ def compliant_inverse_dynamics(leg, state, plate_poses, load: Load | None = None
     for k in range(6):
         tau_k = np.zeros((n, model.nv))
         for i in range(n):
-            tau_k[i] = pin.rnea(static_model, sdata, state.q[i], zero, zero,
-                                _plate_force(static_model, plate_joint, unit_local[k, i]))
+            tau_k[i] = pin.rnea(
+                static_model,
+                sdata,
+                state.q[i],
+                zero,
+                zero,
+                _plate_force(static_model, plate_joint, unit_local[k, i]),
+            )
         unit_lam[k] = solve_actuation(S_act, J, tau_k, state.independent_rows)[1]
     members: dict[str, list] = {}
     coeffs = []
@@ -446,42 +510,60 @@ def compliant_inverse_dynamics(leg, state, plate_poses, load: Load | None = None
         g = np.zeros(k_null)
         for seg, F, *_ in gauss:
             wc = seg.weights[:, None] * seg.stiffness.compliance
-            D = F[1:1 + k_null]
+            D = F[1 : 1 + k_null]
             H += np.einsum("isc,jsc->ij", D * wc, D)
             g += np.einsum("isc,sc->i", D * wc, F[0])
         c = -np.linalg.pinv(H, rcond=1e-12) @ g
         coeffs.append(c)
         lam[i] = rigid.multipliers[i] + N @ c
         for seg, F, W, z_known, load0, load1 in gauss:
-            true = F[0] + np.tensordot(c, F[1:1 + k_null], axes=1)
+            true = F[0] + np.tensordot(c, F[1 : 1 + k_null], axes=1)
             wc = seg.weights[:, None] * seg.stiffness.compliance
-            deflection[i] += np.einsum("ksc,sc->k", F[1 + k_null:] * wc, true)
-            W_true = W[0] + c @ W[1:1 + k_null]
-            diag = internal_forces(seg, W_true, z_known, seg.stations(n_stations),
-                                   load0, load1)
+            deflection[i] += np.einsum("ksc,sc->k", F[1 + k_null :] * wc, true)
+            W_true = W[0] + c @ W[1 : 1 + k_null]
+            diag = internal_forces(
+                seg, W_true, z_known, seg.stations(n_stations), load0, load1
+            )
             entry = members.setdefault(seg.name, [seg.stations(n_stations), [], []])
             entry[1].append(diag)
             entry[2].append(end_deformation(seg, true))
-    reactions = _reactions(leg, var, state, v_dyn, a_dyn,
-                           plate_load_local(leg, leg.plate_frame, plate_poses, load),
-                           plate_joint, lam)
-    member_results = {name: MemberResult(name, st, np.array(f), np.array(d))
-                      for name, (st, f, d) in members.items()}
-    return replace(rigid, reactions=reactions, multipliers=lam,
-                   reaction_split="compliant", members=member_results,
-                   plate_deflection=deflection,
-                   split_coefficients=np.array(coeffs))
+    reactions = _reactions(
+        leg,
+        var,
+        state,
+        v_dyn,
+        a_dyn,
+        plate_load_local(leg, leg.plate_frame, plate_poses, load),
+        plate_joint,
+        lam,
+    )
+    member_results = {
+        name: MemberResult(name, st, np.array(f), np.array(d))
+        for name, (st, f, d) in members.items()
+    }
+    return replace(
+        rigid,
+        reactions=reactions,
+        multipliers=lam,
+        reaction_split="compliant",
+        members=member_results,
+        plate_deflection=deflection,
+        split_coefficients=np.array(coeffs),
+    )
 
 
-def _plate_force(model, plate_joint: int, f_local: NDArray[np.float64]) -> pin.StdVec_Force:
+def _plate_force(
+    model, plate_joint: int, f_local: NDArray[np.float64]
+) -> pin.StdVec_Force:
     fext = pin.StdVec_Force()
     for k in range(model.njoints):
         fext.append(pin.Force(f_local) if k == plate_joint else pin.Force.Zero())
     return fext
 
 
-def deflected_poses(poses: NDArray[np.float64],
-                    deflection: NDArray[np.float64]) -> NDArray[np.float64]:
+def deflected_poses(
+    poses: NDArray[np.float64], deflection: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """Poses moved by small plate displacements (translation, world rotation)."""
     from scipy.spatial.transform import Rotation
 
@@ -490,9 +572,15 @@ def deflected_poses(poses: NDArray[np.float64],
     return np.hstack([poses[:, :3] + deflection[:, :3], R_new.as_euler("XYZ")])
 
 
-def geometric_iteration(leg, trajectory, load: Load | None, terms: Terms,
-                        first: InverseDynamicsResult, tol: float = 1e-9,
-                        max_iter: int = 20) -> InverseDynamicsResult:
+def geometric_iteration(
+    leg,
+    trajectory,
+    load: Load | None,
+    terms: Terms,
+    first: InverseDynamicsResult,
+    tol: float = 1e-9,
+    max_iter: int = 20,
+) -> InverseDynamicsResult:
     """Re-solve at the deflected configuration until the forces settle.
 
     A fixed-point loop (the seed's Fig. 10): the plate pose is moved by the
@@ -510,14 +598,23 @@ def geometric_iteration(leg, trajectory, load: Load | None, terms: Terms,
     current, change = first, np.inf
     for it in range(1, max_iter + 1):
         poses = deflected_poses(trajectory.pose, current.plate_deflection)
-        moved = Trajectory(trajectory.time, poses, trajectory.twist, trajectory.accel,
-                           name=trajectory.name)
+        moved = Trajectory(
+            trajectory.time,
+            poses,
+            trajectory.twist,
+            trajectory.accel,
+            name=trajectory.name,
+        )
         state = leg.kinematic_state(moved)
         rigid = inverse_dynamics(leg, state, leg.plate_frame, poses, load, terms)
         nxt = compliant_inverse_dynamics(leg, state, poses, load, terms, rigid=rigid)
-        change = float(np.max(np.abs(nxt.actuator_forces - current.actuator_forces) / scale))
+        change = float(
+            np.max(np.abs(nxt.actuator_forces - current.actuator_forces) / scale)
+        )
         current = nxt
         if change < tol:
             correction = np.max(np.abs(current.actuator_forces - u0), axis=0) / scale
-            return replace(current, geometric_iterations=it, force_correction=correction)
+            return replace(
+                current, geometric_iterations=it, force_correction=correction
+            )
     raise ConvergenceError("geometric correction", max_iter, change, tol)

@@ -27,24 +27,44 @@ from ski_pin.compliance import Stiffness
 from ski_pin.mechanism import Mechanism
 from ski_pin.parameters import BodyParameters
 from ski_pin.trajectory import Load
-from ski_pin.urdf import JointSpec, LinkSpec, TreeSpec, side_spec, sidecar_text, urdf_text
+from ski_pin.urdf import (
+    JointSpec,
+    LinkSpec,
+    TreeSpec,
+    side_spec,
+    sidecar_text,
+    urdf_text,
+)
 
-_FLEX_AXES = (("ax", "prismatic", (0.0, 0.0, 1.0)), ("bx", "revolute", (1.0, 0.0, 0.0)),
-              ("by", "revolute", (0.0, 1.0, 0.0)), ("tz", "revolute", (0.0, 0.0, 1.0)))
+_FLEX_AXES = (
+    ("ax", "prismatic", (0.0, 0.0, 1.0)),
+    ("bx", "revolute", (1.0, 0.0, 0.0)),
+    ("by", "revolute", (0.0, 1.0, 0.0)),
+    ("tz", "revolute", (0.0, 0.0, 1.0)),
+)
 
 
-def _piece(name: str, mass: float, z0: float, z1: float, od: float, idia: float,
-           extra: LinkSpec | None = None) -> LinkSpec:
+def _piece(
+    name: str,
+    mass: float,
+    z0: float,
+    z1: float,
+    od: float,
+    idia: float,
+    extra: LinkSpec | None = None,
+) -> LinkSpec:
     """A rigid piece of a bar spanning [z0, z1] in its own frame."""
     length = z1 - z0
     if mass <= 0.0 or length <= 0.0:
         return LinkSpec(name)
     if idia > 0:
-        bp = BodyParameters(name, mass, (0.0, 0.0, 0.5 * (z0 + z1)), "tube",
-                            (od, idia, length))
+        bp = BodyParameters(
+            name, mass, (0.0, 0.0, 0.5 * (z0 + z1)), "tube", (od, idia, length)
+        )
     else:
-        bp = BodyParameters(name, mass, (0.0, 0.0, 0.5 * (z0 + z1)), "cylinder",
-                            (od / 2, length))
+        bp = BodyParameters(
+            name, mass, (0.0, 0.0, 0.5 * (z0 + z1)), "cylinder", (od / 2, length)
+        )
     return LinkSpec(name, mass, bp.com, tuple(bp.inertia().ravel()))
 
 
@@ -64,8 +84,9 @@ class _Bar:
     stiffness: Stiffness
 
 
-def _chain(bar: _Bar, n: int, stiff: dict[str, float]
-           ) -> tuple[list[LinkSpec], list[JointSpec], str, float]:
+def _chain(
+    bar: _Bar, n: int, stiff: dict[str, float]
+) -> tuple[list[LinkSpec], list[JointSpec], str, float]:
     """Rigid pieces and elastic joints of one bar.
 
     Piece 0 keeps the bar's link name and frame; piece k >= 1 has its frame
@@ -86,10 +107,15 @@ def _chain(bar: _Bar, n: int, stiff: dict[str, float]
     for k in range(n + 1):
         lo, hi = max(starts[k], bar.mass_z0), min(ends[k], bar.mass_z1)
         m = mu * max(hi - lo, 0.0)
-        links.append(_piece(name(k), m, lo - frame_z[k], hi - frame_z[k], bar.od,
-                            bar.idia))
-    el = {"ax": bar.stiffness.EA, "bx": bar.stiffness.EI, "by": bar.stiffness.EI,
-          "tz": bar.stiffness.GJ}
+        links.append(
+            _piece(name(k), m, lo - frame_z[k], hi - frame_z[k], bar.od, bar.idia)
+        )
+    el = {
+        "ax": bar.stiffness.EA,
+        "bx": bar.stiffness.EI,
+        "by": bar.stiffness.EI,
+        "tz": bar.stiffness.GJ,
+    }
     for k in range(n):
         parent = name(k)
         for a, (tag, kind, axis) in enumerate(_FLEX_AXES):
@@ -116,24 +142,57 @@ def flexible_spec(leg, q: NDArray[np.float64], n: int) -> tuple[TreeSpec, dict]:
     p = leg.params
     E, G = p.material.youngs_modulus, p.material.shear_modulus
     c = p.geometry.rod_length
-    rod, barrel, piston = (p.member("pru_rod"), p.member("cylinder_barrel"),
-                           p.member("piston_rod"))
+    rod, barrel, piston = (
+        p.member("pru_rod"),
+        p.member("cylinder_barrel"),
+        p.member("piston_rod"),
+    )
     blen = barrel.length if barrel.length is not None else 0.45
     free = float(q[leg.q_index("L2")]) - blen
     bb, rb = p.body("cylinder_barrel"), p.body("cylinder_rod")
     rod_len = -2.0 * rb.com[2]
     bars = [
-        _Bar(r, r, 0.0, c, 0.0, c, p.body(r).mass, rod.outer_diameter,
-             rod.inner_diameter, Stiffness.of(rod, E, G))
+        _Bar(
+            r,
+            r,
+            0.0,
+            c,
+            0.0,
+            c,
+            p.body(r).mass,
+            rod.outer_diameter,
+            rod.inner_diameter,
+            Stiffness.of(rod, E, G),
+        )
         for r in ("pru_front_rod", "pru_rear_rod")
     ] + [
         # barrel mass uniform over [0, 2 z_com] (as in the compliance module)
-        _Bar("cylinder_barrel", "cylinder_barrel", 0.0, blen, 0.0, 2 * bb.com[2], bb.mass,
-             barrel.outer_diameter, barrel.inner_diameter, Stiffness.of(barrel, E, G)),
+        _Bar(
+            "cylinder_barrel",
+            "cylinder_barrel",
+            0.0,
+            blen,
+            0.0,
+            2 * bb.com[2],
+            bb.mass,
+            barrel.outer_diameter,
+            barrel.inner_diameter,
+            Stiffness.of(barrel, E, G),
+        ),
         # piston rod: frame at the barrel top, free part [0, free] flexes; its
         # inner part [-(rod_len - free), 0] rides rigidly with the first piece
-        _Bar("piston_rod", "cylinder_rod", 0.0, free, free - rod_len, free, rb.mass,
-             piston.outer_diameter, 0.0, Stiffness.of(piston, E, G)),
+        _Bar(
+            "piston_rod",
+            "cylinder_rod",
+            0.0,
+            free,
+            free - rod_len,
+            free,
+            rb.mass,
+            piston.outer_diameter,
+            0.0,
+            Stiffness.of(piston, E, G),
+        ),
     ]
     spec = side_spec(p, "left")
     stiff: dict[str, float] = {}
@@ -158,8 +217,9 @@ def flexible_spec(leg, q: NDArray[np.float64], n: int) -> tuple[TreeSpec, dict]:
             x, y, z = j.xyz
             j = replace(j, parent=tail, xyz=(x, y, z - z_tail))
         joints.append(j)
-    return replace(spec, name="left_leg_flexible", links=tuple(links),
-                   joints=tuple(joints)), stiff
+    return replace(
+        spec, name="left_leg_flexible", links=tuple(links), joints=tuple(joints)
+    ), stiff
 
 
 @dataclass(frozen=True)
@@ -186,8 +246,14 @@ class FlexibleEquilibrium:
     mechanism: Mechanism
 
 
-def static_equilibrium(leg, pose: NDArray[np.float64], load: Load | None, n: int,
-                       tol: float = 1e-9, max_iter: int = 30) -> FlexibleEquilibrium:
+def static_equilibrium(
+    leg,
+    pose: NDArray[np.float64],
+    load: Load | None,
+    n: int,
+    tol: float = 1e-9,
+    max_iter: int = 30,
+) -> FlexibleEquilibrium:
     """Static equilibrium of the ``n``-element flexible leg at a pose, actuators locked.
 
     Newton on the KKT system in (free coordinates, closure multipliers):
@@ -197,8 +263,12 @@ def static_equilibrium(leg, pose: NDArray[np.float64], load: Load | None, n: int
     """
     q_rigid = leg.closed_configuration(pose)
     spec, stiff = flexible_spec(leg, q_rigid, n)
-    mech = Mechanism(urdf_text(spec), json.loads(sidecar_text(spec, spec.name)),
-                     gravity=leg.params.gravity, source=f"flexible leg n={n}")
+    mech = Mechanism(
+        urdf_text(spec),
+        json.loads(sidecar_text(spec, spec.name)),
+        gravity=leg.params.gravity,
+        source=f"flexible leg n={n}",
+    )
     model = mech.model
     data = model.createData()
     q = np.zeros(model.nq)
@@ -239,13 +309,15 @@ def static_equilibrium(leg, pose: NDArray[np.float64], load: Load | None, n: int
         for col, idx in enumerate(free):
             e = np.zeros(model.nv)
             e[idx] = h
-            A[:, col] = ((tau(q + e) - mech.closure_jacobian(q + e).T @ lam)
-                         - (tau(q - e) - mech.closure_jacobian(q - e).T @ lam))[free] / (2 * h)
+            A[:, col] = (
+                (tau(q + e) - mech.closure_jacobian(q + e).T @ lam)
+                - (tau(q - e) - mech.closure_jacobian(q - e).T @ lam)
+            )[free] / (2 * h)
         Jf = J[:, free]
         KKT = np.block([[A, -Jf.T], [Jf, np.zeros((nl, nl))]])
         step = np.linalg.solve(KKT, -F)
-        q[free] += step[:free.size]
-        lam += step[free.size:]
+        q[free] += step[: free.size]
+        lam += step[free.size :]
     pose_flex = mech.frame_placement(q, leg.plate_frame)
     pose_rigid = leg.frame_placement(q_rigid, leg.plate_frame)
     dpos = pose_flex.translation - pose_rigid.translation

@@ -150,3 +150,36 @@ def member_forces_plot(
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return labels
+
+
+def deflection_plot(
+    path: Path,
+    title: str,
+    time: NDArray[np.float64],
+    deflection: Mapping[str, NDArray[np.float64]],
+) -> list[dict[str, str]]:
+    """Ski-plate deflection over time: translation [mm] and rotation [mrad].
+
+    ``deflection`` maps a leg name to ``(N, 6)`` (translation [m], rotation
+    [rad], world axes).
+    """
+    plt = _pyplot()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4))
+    for leg, d in deflection.items():
+        for k, axis in enumerate("xyz"):
+            a1.plot(time, d[:, k] * 1e3, label=f"{leg} {axis}")
+            a2.plot(time, d[:, 3 + k] * 1e3, label=f"{leg} about {axis}")
+    a1.set_title("plate translation")
+    a1.set_ylabel("deflection [mm]")
+    a2.set_title("plate rotation")
+    a2.set_ylabel("rotation [mrad]")
+    for a in (a1, a2):
+        a.set_xlabel("time [s]")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7, ncol=2)
+    fig.suptitle(title)
+    fig.tight_layout()
+    labels = figure_labels(fig)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return labels

@@ -18,6 +18,7 @@ from typing import Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from ski_pin.compliance import compliant_inverse_dynamics
 from ski_pin.crosscheck import (
     TIGHT_SOLIMP,
     TIGHT_SOLREF,
@@ -36,7 +37,12 @@ from ski_pin.dynamics import (
 )
 from ski_pin.leg import Leg
 from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
-from ski_pin.plots import engine_comparison, member_forces_plot, tracking_plot
+from ski_pin.plots import (
+    deflection_plot,
+    engine_comparison,
+    member_forces_plot,
+    tracking_plot,
+)
 from ski_pin.trajectory import Load, Trajectory
 
 #: The seed's claims (MECHANISM.md section 7), quoted beside our figures.
@@ -79,6 +85,7 @@ class Motion:
     kd: float = 100.0
     note: str = ""
     title: str = ""
+    compliance: bool = False
 
     @property
     def label(self) -> str:
@@ -116,6 +123,7 @@ def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
             "paper_s0.01",
             shorten(lambda side: Trajectory.paper(0.01, rate, side=side)),
             simulate=True,
+            compliance=True,
             kp=2000.0,
             kd=100.0,
             note="dynamic (periods 2 s and 1.2 s); light PD 2000 / 100",
@@ -126,6 +134,7 @@ def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
             shorten(lambda side: Trajectory.carving(rate, side=side)),
             load=lambda traj: Load.carving_skier(traj, gravity),
             simulate=True,
+            compliance=True,
             kp=2.0e4,
             kd=300.0,
             note="skier load; PD 2e4 / 300 (the light 2000 / 100 PD is unstable "
@@ -218,6 +227,7 @@ def run_validation(
     )
     series: dict[str, dict[str, tuple]] = {}
     results: dict[str, dict[str, tuple]] = {}
+    compliant: dict[str, dict[str, tuple]] = {}
     labels = {m.name: m.label for m in motions}
     tracks: dict[str, dict[str, tuple]] = {}
     for motion, side in tasks:
@@ -287,6 +297,12 @@ def run_validation(
         )
         series.setdefault(motion.name, {})[side] = (traj.time, u, v)
         results.setdefault(motion.name, {})[side] = (traj, ours)
+        if motion.compliance:
+            bar.set_postfix_str(f"{motion.name} {side}: compliance")
+            comp = compliant_inverse_dynamics(leg, state, traj.pose, load, rigid=ours)
+            leg_entry["compliance"] = _compliance_summary(leg, traj, load, ours, comp)
+            compliant.setdefault(motion.name, {})[side] = (traj, comp)
+            bar.update()
         if motion.simulate:
             bar.set_postfix_str(f"{motion.name} {side}: co-simulation")
             leg_entry["forward_simulation"] = _cosimulate(
@@ -317,11 +333,29 @@ def run_validation(
     for name, by_side in results.items():
         png = out / f"{name}_members.png"
         t = next(iter(by_side.values()))[0].time
+        if name in compliant:  # compression positive, at each member's known end
+            forces = {
+                side: {
+                    m: -r.members[m].axial_force[:, 0 if m != "piston_rod" else -1]
+                    for m in r.members
+                }
+                for side, (_, r) in compliant[name].items()
+            }
+            what = "compliant split"
+        else:
+            forces = {side: member_axial_forces(r) for side, (_, r) in by_side.items()}
+            what = "rigid model, min-norm split"
         col.figures[png.name] = member_forces_plot(
+            png, f"{labels[name]}: member axial forces ({what})", t, forces
+        )
+    for name, by_side in compliant.items():
+        png = out / f"{name}_deflection.png"
+        t = next(iter(by_side.values()))[0].time
+        col.figures[png.name] = deflection_plot(
             png,
-            f"{labels[name]}: member axial forces (rigid model, min-norm split)",
+            f"{labels[name]}: ski-plate deflection (compliant bars)",
             t,
-            {side: member_axial_forces(r) for side, (_, r) in by_side.items()},
+            {side: r.plate_deflection for side, (_, r) in by_side.items()},
         )
     for name, runs in tracks.items():
         png = out / f"{name}_tracking.png"
@@ -341,6 +375,65 @@ def run_validation(
     (out / "summary.json").write_text(json.dumps(col.summary, indent=2) + "\n")
     (out / "report.md").write_text(_report_md(col.summary))
     return col.summary
+
+
+def _compliance_summary(leg, traj, load, rigid, comp) -> dict:
+    """Redundant reactions (min-norm vs compliant), deflection, geometric iteration."""
+    from ski_pin.compliance import geometric_iteration
+
+    comps = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+    units = ("N", "N", "N", "N*m", "N*m", "N*m")
+    react = {}
+    for c in leg.closures:
+        a, b = rigid.reaction(c.name).joint, comp.reaction(c.name).joint
+        react[c.name] = {
+            f"{k}[{u}]": {
+                "min_norm_peak": float(np.abs(a[:, i]).max()),
+                "compliant_peak": float(np.abs(b[:, i]).max()),
+                "max_change": float(np.abs(a[:, i] - b[:, i]).max()),
+            }
+            for i, (k, u) in enumerate(zip(comps, units))
+        }
+    d = comp.plate_deflection
+    # The geometric iteration on at most ~250 samples of the motion (cost).
+    stride = max(1, len(traj) // 250)
+    sub = Trajectory(
+        traj.time[::stride],
+        traj.pose[::stride],
+        traj.twist[::stride],
+        traj.accel[::stride],
+        name=traj.name,
+    )
+    sub_load = None
+    if load is not None:
+        f, m = load.samples(len(traj))
+        sub_load = Load(f[::stride], m[::stride])
+    geo = leg.inverse_dynamics(
+        sub, load=sub_load, reaction_split="compliant", geometric_correction=True
+    )
+    del geometric_iteration
+    return {
+        "redundant_reactions": react,
+        "plate_deflection_peak": {
+            "x_mm": float(np.abs(d[:, 0]).max() * 1e3),
+            "y_mm": float(np.abs(d[:, 1]).max() * 1e3),
+            "z_mm": float(np.abs(d[:, 2]).max() * 1e3),
+            "rx_mrad": float(np.abs(d[:, 3]).max() * 1e3),
+            "ry_mrad": float(np.abs(d[:, 4]).max() * 1e3),
+            "rz_mrad": float(np.abs(d[:, 5]).max() * 1e3),
+        },
+        "member_peak_axial_force_N": {
+            m: float(np.abs(r.axial_force).max()) for m, r in comp.members.items()
+        },
+        "geometric_correction": {
+            "samples": len(sub),
+            "iterations": geo.geometric_iterations,
+            "force_correction_peak_normalised": dict(
+                zip(ACTUATOR_NAMES, geo.force_correction.tolist())
+            ),
+            "seed_claim": "9.61% (conventional) -> 0.98% (after compensation)",
+        },
+    }
 
 
 def _cosimulate(leg, traj, load, ours, motion, mj_tight, mj_soft, out, side, runs):
@@ -558,6 +651,48 @@ def _report_md(s: dict) -> str:
                 f"ratio {d['soft_to_tight_error_ratio']:.3g} (leak ratio "
                 f"{d['soft_to_tight_leak_ratio']:.3g}) | |"
             )
+    lines += [
+        "",
+        "## Compliance: the compatible split of the redundant reactions",
+        "",
+        "The rigid model leaves 3 closure reactions per leg free (min-norm split). "
+        "The elastic bars (PRU rods, cylinder barrel and piston rod, "
+        "Euler-Bernoulli) fix them by compatibility.",
+        "",
+    ]
+    for name, m in s["motions"].items():
+        for side, leg in m["legs"].items():
+            cp = leg.get("compliance")
+            if not cp:
+                continue
+            d = cp["plate_deflection_peak"]
+            lines += [
+                f"### {name}, {side} leg",
+                "",
+                f"Peak plate deflection: x {d['x_mm']:.3g} mm, y {d['y_mm']:.3g} mm, "
+                f"z {d['z_mm']:.3g} mm; rotations {d['rx_mrad']:.3g}, "
+                f"{d['ry_mrad']:.3g}, {d['rz_mrad']:.3g} mrad.",
+                "",
+                "| weld | component | min-norm peak | compliant peak | max change |",
+                "|---|---|---|---|---|",
+            ]
+            for weld, comps in cp["redundant_reactions"].items():
+                for k, v in comps.items():
+                    if v["max_change"] > 1e-9 * max(1.0, v["min_norm_peak"]):
+                        lines.append(
+                            f"| {weld} | {k} | {v['min_norm_peak']:.4g} | "
+                            f"{v['compliant_peak']:.4g} | {v['max_change']:.4g} |"
+                        )
+            g = cp["geometric_correction"]
+            fc = g["force_correction_peak_normalised"]
+            lines += [
+                "",
+                f"Geometric iteration ({g['samples']} samples, "
+                f"{g['iterations']} iterations): actuator-force correction "
+                + ", ".join(f"{k} {_fmt(v)}" for k, v in fc.items())
+                + f". Seed: {g['seed_claim']}.",
+                "",
+            ]
     lines += ["", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in s["figures"]]
     if s.get("replay"):

@@ -28,6 +28,17 @@ def figure_labels(fig) -> list[dict[str, str]]:
     ]
 
 
+def _save(fig, path: Path, title: str) -> list[dict[str, str]]:
+    """Title, lay out, write and close a figure; return its axes labels."""
+    plt = _pyplot()
+    fig.suptitle(title)
+    fig.tight_layout()
+    labels = figure_labels(fig)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return labels
+
+
 def engine_comparison(
     path: Path,
     title: str,
@@ -82,12 +93,7 @@ def engine_comparison(
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    labels = figure_labels(fig)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return labels
+    return _save(fig, path, title)
 
 
 def tracking_plot(
@@ -114,12 +120,7 @@ def tracking_plot(
         a.set_xlabel("time [s]")
         a.grid(alpha=0.3, which="both")
         a.legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    labels = figure_labels(fig)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return labels
+    return _save(fig, path, title)
 
 
 def member_forces_plot(
@@ -144,12 +145,7 @@ def member_forces_plot(
         ax.set_ylabel("axial force [N] (+ = compression)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    labels = figure_labels(fig)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return labels
+    return _save(fig, path, title)
 
 
 def deflection_plot(
@@ -177,9 +173,4 @@ def deflection_plot(
         a.set_xlabel("time [s]")
         a.grid(alpha=0.3)
         a.legend(fontsize=7, ncol=2)
-    fig.suptitle(title)
-    fig.tight_layout()
-    labels = figure_labels(fig)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return labels
+    return _save(fig, path, title)

@@ -39,7 +39,14 @@ def test_validate_writes_every_file(quick_report):
     for motion in ("paper_s0.01", "carving_skier"):
         assert f"{motion}_tracking.png" in names
         assert f"{motion}_deflection.png" in names
-    assert {"summary.json", "report.md", "paper_s0.01_replay.html"} <= names
+    assert {
+        "summary.json",
+        "report.md",
+        "paper_s0.01_replay.html",
+        "workspace_xz_alpha0.png",
+        "workspace_xz_alpha20.png",
+        "workspace_xz_alpha20.csv",
+    } <= names
 
 
 def test_summary_holds_agreement_ablation_tracking_and_seed_figures(quick_report):
@@ -59,6 +66,8 @@ def test_summary_holds_agreement_ablation_tracking_and_seed_figures(quick_report
     assert fs["pinocchio_rk4"]["max_closure_drift_m"] < 1e-6
     assert "softness_part_m" in fs["mujoco_error_split"]
     assert "9.25%" in s["seed_claims"]["conventional_newton_euler_moment_deviation"]
+    assert s["workspace"]["alpha_20deg"]["reachable_fraction"] > 0.3
+    assert s["sizing"]["carving_skier left"]["pitch"]["motor_torque_peak"] > 0
     cp = leg["compliance"]
     assert set(cp["plate_deflection_peak"]) == {
         "x_mm",

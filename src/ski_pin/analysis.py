@@ -206,3 +206,454 @@ def random_reachable_poses(
                 if len(out) == n:
                     break
     return np.array(out)
+
+
+# ------------------------------------------------------------- conditioning
+#: Characteristic length that makes angles commensurate with lengths in the
+#: actuation Jacobian [m]: rotations are scaled by it (the PRU rod length).
+CHARACTERISTIC_LENGTH = 0.8
+#: A pose is near-singular when the scaled actuation Jacobian's condition
+#: number exceeds this, or a transmission angle comes within
+#: NEAR_SINGULAR_ANGLE of its singular value.
+NEAR_SINGULAR_CONDITION = 1.0e3
+NEAR_SINGULAR_ANGLE = np.radians(5.0)
+
+
+@dataclass(frozen=True)
+class Conditioning:
+    """Kinematic conditioning of one pose.
+
+    Attributes
+    ----------
+    status
+        ``"regular"``, ``"near_singular"`` or ``"unreachable"``.
+    reason
+        Why it is not regular (the chain or limit), else ``""``.
+    singular_values
+        ``(6,)`` of the scaled actuation Jacobian d q_act / d pose (rotations
+        times :data:`CHARACTERISTIC_LENGTH`), descending [dimensionless].
+    condition_number
+        Their ratio (``inf`` when unreachable).
+    closure_sigma_min
+        Smallest non-zero singular value of the closure Jacobian.
+    stroke_margin
+        ``(6,)`` distance to the nearer stroke end per actuator [m or rad]
+        (negative when outside).
+    rod_tilt
+        ``(2,)`` front and rear PRU rod angle from vertical [rad].
+    cylinder_arm_angle
+        Angle between the cylinder (D -> C2) and the platform arm (P -> C2)
+        [rad]; pi/2 transmits best, 0 or pi is singular.
+    """
+
+    status: str
+    reason: str
+    singular_values: NDArray[np.float64]
+    condition_number: float
+    closure_sigma_min: float
+    stroke_margin: NDArray[np.float64]
+    rod_tilt: NDArray[np.float64]
+    cylinder_arm_angle: float
+
+
+def actuation_jacobian(leg, pose: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``d q_act / d pose`` ``(6, 6)`` at a pose, exact (closed-loop velocity solve)."""
+    from ski_pin.kinematics import euler_rate_matrix, solve_state
+
+    pose = np.asarray(pose, dtype=float)
+    q = np.repeat(leg.closed_configuration(pose, check_limits=False)[None], 6, axis=0)
+    E = euler_rate_matrix(pose[None, 3:])[0]
+    vel = np.zeros((6, 6))
+    vel[:3, :3] = np.eye(3)
+    vel[3:, 3:] = E  # pose-rate unit vectors -> plate twists
+    st = solve_state(leg, q, leg.plate_frame, vel.T.copy(), np.zeros((6, 6)))
+    return st.actuator_velocities.T
+
+
+def conditioning(leg, pose) -> Conditioning:
+    """Conditioning, stroke margins and transmission angles of a pose."""
+    from ski_pin.exceptions import SkiPinError
+
+    pose = np.asarray(pose, dtype=float)
+    lo, hi = leg.params.strokes.lower, leg.params.strokes.upper
+    nan6 = np.full(6, np.nan)
+    try:
+        act = leg.inverse_kinematics(pose, check_limits=False)
+    except SkiPinError as exc:
+        return Conditioning(
+            "unreachable",
+            str(exc),
+            nan6,
+            np.inf,
+            np.nan,
+            nan6,
+            np.full(2, np.nan),
+            np.nan,
+        )
+    margin = np.minimum(act - lo, hi - act)
+    q = leg.closed_configuration(pose, check_limits=False)
+    tilt = np.abs(
+        np.array([q[leg.q_index("pru_front_hinge")], q[leg.q_index("pru_rear_hinge")]])
+    )
+    # Cylinder against the platform arm, both in the carriage y-z plane.
+    phi = q[leg.q_index("prpr_base_hinge")]
+    alpha = pose[3] if leg.side == "left" else -pose[3]
+    cyl = np.array([-np.sin(phi), np.cos(phi)])
+    arm = np.array([np.cos(alpha), np.sin(alpha)])
+    arm_angle = float(np.arccos(np.clip(cyl @ arm, -1.0, 1.0)))
+    Lc = CHARACTERISTIC_LENGTH
+    G = actuation_jacobian(leg, pose)
+    Dp = np.diag([1, 1, 1, Lc, Lc, Lc])
+    Da = np.diag([1, 1, 1, 1, Lc, Lc])
+    s = np.linalg.svd(Da @ G @ np.linalg.inv(Dp), compute_uv=False)
+    kappa = float(s[0] / s[-1]) if s[-1] > 0 else np.inf
+    sc = np.linalg.svd(leg.closure_jacobian(q), compute_uv=False)
+    rank = int(np.sum(sc > RANK_TOL * sc[0]))
+    status, reason = "regular", ""
+    if np.any(margin < 0):
+        k = int(np.argmin(margin))
+        status, reason = (
+            "unreachable",
+            (
+                f"actuator {leg.actuator_names[k]} outside its "
+                f"stroke by {-margin[k]:.4g}"
+            ),
+        )
+    elif kappa > NEAR_SINGULAR_CONDITION:
+        status, reason = "near_singular", f"condition number {kappa:.3g}"
+    elif np.any(tilt < NEAR_SINGULAR_ANGLE) or np.any(
+        tilt > np.pi / 2 - NEAR_SINGULAR_ANGLE
+    ):
+        status, reason = (
+            "near_singular",
+            (
+                f"PRU rod tilt {np.degrees(tilt).round(2)} deg "
+                "near vertical or horizontal"
+            ),
+        )
+    elif min(arm_angle, np.pi - arm_angle) < NEAR_SINGULAR_ANGLE:
+        status, reason = (
+            "near_singular",
+            (f"cylinder-arm angle {np.degrees(arm_angle):.2f} deg"),
+        )
+    return Conditioning(
+        status, reason, s, kappa, float(sc[rank - 1]), margin, tilt, arm_angle
+    )
+
+
+# ------------------------------------------------------------ workspace map
+POSE_AXES: tuple[str, ...] = ("x", "y", "z", "alpha", "beta", "gamma")
+
+
+@dataclass(frozen=True)
+class WorkspaceMap:
+    """A sweep of the workspace over 2 or 3 pose coordinates.
+
+    Attributes
+    ----------
+    axes
+        Swept coordinate names (from :data:`POSE_AXES`).
+    values
+        The grid values per axis [m or rad].
+    fixed
+        The full nominal pose the others are held at.
+    reachable
+        Bool array of the grid shape (IK inside every stroke and workspace).
+    condition_number
+        Of the scaled actuation Jacobian (``nan`` where unreachable).
+    peak_force
+        Largest |u| over L1-L4 for the static skier load [N] (``nan`` where
+        unreachable).
+    limiting
+        Name of the limiting constraint: the violated stroke or chain where
+        unreachable, else the actuator nearest its stroke end.
+    """
+
+    axes: tuple[str, ...]
+    values: tuple[NDArray[np.float64], ...]
+    fixed: NDArray[np.float64]
+    reachable: NDArray[np.bool_]
+    condition_number: NDArray[np.float64]
+    peak_force: NDArray[np.float64]
+    limiting: NDArray[np.object_]
+
+    def poses(self) -> NDArray[np.float64]:
+        """All grid poses ``(*shape, 6)``."""
+        mesh = np.meshgrid(*self.values, indexing="ij")
+        out = np.broadcast_to(self.fixed, mesh[0].shape + (6,)).copy()
+        for name, m in zip(self.axes, mesh):
+            out[..., POSE_AXES.index(name)] = m
+        return out
+
+
+def workspace_map(
+    leg,
+    grid: dict[str, NDArray[np.float64]],
+    fixed: NDArray[np.float64] | None = None,
+    skier_force: float = 392.4,
+) -> WorkspaceMap:
+    """Sweep a grid of poses: reachability, conditioning, static skier force.
+
+    Parameters
+    ----------
+    leg
+        The leg.
+    grid
+        2 or 3 pose coordinates (``"x"``, ``"z"``, ``"alpha"``, ...) -> values.
+    fixed
+        The pose the other coordinates take (default: the MECHANISM.md
+        self-check pose, mirrored for a right leg).
+    skier_force
+        Static vertical plate load [N] for the force map (default 40 kg g).
+    """
+    from ski_pin.dynamics import inverse_dynamics
+    from ski_pin.exceptions import SkiPinError, StrokeLimitError, UnreachablePoseError
+    from ski_pin.trajectory import Load, as_trajectory
+
+    if not 2 <= len(grid) <= 3 or any(a not in POSE_AXES for a in grid):
+        raise ValueError(f"grid needs 2 or 3 of {POSE_AXES}, got {list(grid)}")
+    if fixed is None:
+        fixed = np.array([0.0, 0.32 if leg.side == "left" else -0.32, 0.92, 0, 0, 0])
+    axes = tuple(grid)
+    values = tuple(np.asarray(grid[a], dtype=float) for a in axes)
+    wm = WorkspaceMap(
+        axes,
+        values,
+        np.asarray(fixed, float),
+        np.zeros(0, bool),
+        np.zeros(0),
+        np.zeros(0),
+        np.zeros(0, object),
+    )
+    poses = wm.poses()
+    shape = poses.shape[:-1]
+    flat = poses.reshape(-1, 6)
+    n = flat.shape[0]
+    reach = np.zeros(n, bool)
+    kappa = np.full(n, np.nan)
+    force = np.full(n, np.nan)
+    limiting = np.empty(n, dtype=object)
+    # Vectorised IK for everything, then per-pose limits (for the names).
+    lo, hi = leg.params.strokes.lower, leg.params.strokes.upper
+    ok_idx = []
+    for i, p in enumerate(flat):
+        try:
+            act = leg.inverse_kinematics(p)
+        except StrokeLimitError as exc:
+            limiting[i] = f"stroke {exc.actuator}"
+            continue
+        except UnreachablePoseError as exc:
+            limiting[i] = exc.chain
+            continue
+        except SkiPinError as exc:  # pragma: no cover - any other refusal
+            limiting[i] = type(exc).__name__
+            continue
+        margin = np.minimum(act - lo, hi - act) / (hi - lo)
+        limiting[i] = f"nearest stroke {leg.actuator_names[int(np.argmin(margin))]}"
+        reach[i] = True
+        ok_idx.append(i)
+    if ok_idx:
+        idx = np.array(ok_idx)
+        traj = as_trajectory(flat[idx])
+        state = leg.kinematic_state(flat[idx])
+        res = inverse_dynamics(
+            leg,
+            state,
+            leg.plate_frame,
+            traj.pose,
+            Load(np.array([0.0, 0.0, -skier_force])),
+        )
+        force[idx] = np.max(np.abs(res.actuator_forces[:, :4]), axis=1)
+        for i in idx:
+            kappa[i] = conditioning(leg, flat[i]).condition_number
+    return WorkspaceMap(
+        axes,
+        values,
+        wm.fixed,
+        reach.reshape(shape),
+        kappa.reshape(shape),
+        force.reshape(shape),
+        limiting.reshape(shape),
+    )
+
+
+# ----------------------------------------------------------- actuator sizing
+@dataclass(frozen=True)
+class ActuatorSizing:
+    """Sizing figures of one actuator over a motion.
+
+    Forces are N (L1-L4) or N m (pitch, steer); speeds m/s or rad/s; power W;
+    energy J.
+    """
+
+    actuator: str
+    peak_force: float
+    rms_force: float
+    peak_speed: float
+    peak_power: float
+    positive_work: float
+    net_work: float
+    motor_torque_peak: float | None = None  #: motor side, pitch only [N m]
+    motor_speed_peak: float | None = None  #: motor side, pitch only [rad/s]
+    force_margin: float | None = None  #: rated / peak (>= 1 is within)
+    speed_margin: float | None = None
+    power_margin: float | None = None
+
+
+@dataclass(frozen=True)
+class SizingReport:
+    """Per-actuator sizing of a motion, and how fast it could be played.
+
+    Attributes
+    ----------
+    actuators
+        One :class:`ActuatorSizing` per actuator, in order.
+    fastest_time_scale
+        Smallest time-scale factor s (t -> s t; s < 1 is faster) at which the
+        motion stays within every rating, or ``None`` without ratings.
+    active_limit
+        The rating that becomes active at ``fastest_time_scale``.
+    """
+
+    actuators: tuple[ActuatorSizing, ...]
+    fastest_time_scale: float | None = None
+    active_limit: str | None = None
+
+    def table(self) -> str:
+        """Plain-text table."""
+        head = (
+            f"{'actuator':<8}{'peak F':>12}{'rms F':>12}{'peak v':>10}"
+            f"{'peak P':>10}{'W+ [J]':>10}{'margin F/v/P':>22}"
+        )
+        rows = [head]
+        for a in self.actuators:
+            m = (
+                ""
+                if a.force_margin is None
+                else f"{a.force_margin:.2f}/{a.speed_margin:.2f}/{a.power_margin:.2f}"
+            )
+            rows.append(
+                f"{a.actuator:<8}{a.peak_force:>12.4g}{a.rms_force:>12.4g}"
+                f"{a.peak_speed:>10.4g}{a.peak_power:>10.4g}"
+                f"{a.positive_work:>10.4g}{m:>22}"
+            )
+            if a.motor_torque_peak is not None:
+                rows.append(
+                    f"{'  motor':<8}{a.motor_torque_peak:>12.4g}{'':>12}"
+                    f"{a.motor_speed_peak:>10.4g}   (pitch motor side, reducer)"
+                )
+        if self.fastest_time_scale is not None:
+            rows.append(
+                f"fastest playable time scale s = {self.fastest_time_scale:.4g} "
+                f"(x{1 / self.fastest_time_scale:.3g} speed), limited by "
+                f"{self.active_limit}"
+            )
+        return "\n".join(rows)
+
+
+def _sizing_rows(result, ratio: float, ratings) -> tuple[ActuatorSizing, ...]:
+    u = result.actuator_forces
+    v = result.state.actuator_velocities
+    t = result.time if result.time is not None else np.arange(u.shape[0], dtype=float)
+    P = u * v
+    rows = []
+    for k, name in enumerate(result.actuator_names):
+        base = name.split("_")[-1]
+        pf, pv = float(np.abs(u[:, k]).max()), float(np.abs(v[:, k]).max())
+        pp = float(np.abs(P[:, k]).max())
+        extra: dict = {}
+        if base == "pitch":
+            extra = {"motor_torque_peak": pf / ratio, "motor_speed_peak": pv * ratio}
+        if ratings is not None:
+            r = ratings[k]
+            extra.update(
+                force_margin=r.force / pf if pf > 0 else np.inf,
+                speed_margin=r.speed / pv if pv > 0 else np.inf,
+                power_margin=r.power / pp if pp > 0 else np.inf,
+            )
+        rows.append(
+            ActuatorSizing(
+                name,
+                pf,
+                float(np.sqrt(np.mean(u[:, k] ** 2))),
+                pv,
+                pp,
+                float(np.trapezoid(np.maximum(P[:, k], 0.0), t)),
+                float(np.trapezoid(P[:, k], t)),
+                **extra,
+            )
+        )
+    return tuple(rows)
+
+
+def time_scaled(trajectory, s: float):
+    """The same path played with time scale ``s`` (t -> t0 + s (t - t0))."""
+    from ski_pin.trajectory import Trajectory
+
+    t0 = trajectory.time[0]
+    return Trajectory(
+        t0 + s * (trajectory.time - t0),
+        trajectory.pose,
+        trajectory.twist / s,
+        trajectory.accel / s**2,
+        name=f"{trajectory.name} x{s:g}",
+    )
+
+
+def actuator_report(
+    result,
+    limits=None,
+    *,
+    leg=None,
+    trajectory=None,
+    load=None,
+    gear_ratio: float | None = None,
+    rtol: float = 1e-6,
+) -> SizingReport:
+    """Peak and RMS force, peak speed and power, work per cycle, margins.
+
+    Parameters
+    ----------
+    result
+        An :class:`~ski_pin.dynamics.InverseDynamicsResult` over one cycle.
+    limits
+        Ratings per actuator (``MechanismParameters.ratings``), or ``None``.
+    leg, trajectory, load
+        With ``limits``: the bisection on the time-scale factor re-solves the
+        motion played faster or slower (the load is kept per sample).
+    gear_ratio
+        Pitch reducer ratio; default ``leg.params.pitch_gear_ratio`` or 500.
+    rtol
+        Relative tolerance of the bisection on ``s``.
+    """
+    from ski_pin.dynamics import inverse_dynamics
+
+    ratio = gear_ratio or (leg.params.pitch_gear_ratio if leg is not None else 500.0)
+    rows = _sizing_rows(result, ratio, limits)
+    if limits is None or leg is None or trajectory is None:
+        return SizingReport(rows)
+
+    def worst(s: float) -> tuple[float, str]:
+        traj = time_scaled(trajectory, s)
+        res = inverse_dynamics(
+            leg, leg.kinematic_state(traj), leg.plate_frame, traj.pose, load
+        )
+        ratios = []
+        for a in _sizing_rows(res, ratio, limits):
+            for kind in ("force", "speed", "power"):
+                m = getattr(a, f"{kind}_margin")
+                ratios.append((1.0 / m if m > 0 else np.inf, f"{a.actuator} {kind}"))
+        return max(ratios)
+
+    lo, hi = 1e-3, 1e3  # bracket s: fails at lo, passes at hi
+    if worst(hi)[0] > 1.0:
+        return SizingReport(rows, None, "not within the ratings at any time scale")
+    if worst(lo)[0] <= 1.0:
+        return SizingReport(rows, lo, "none up to s = 1e-3")
+    while hi / lo > 1.0 + rtol:
+        mid = np.sqrt(lo * hi)
+        if worst(mid)[0] <= 1.0:
+            hi = mid
+        else:
+            lo = mid
+    return SizingReport(rows, float(hi), worst(hi)[1])

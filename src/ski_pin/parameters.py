@@ -266,6 +266,30 @@ class MemberSection:
 
 
 @dataclass(frozen=True)
+class Rating:
+    """Rated capacity of one actuator (for sizing margins).
+
+    Attributes
+    ----------
+    force
+        Rated force [N] (L1-L4) or torque [N m] (pitch, steer) at the joint.
+    speed
+        Rated speed [m/s or rad/s] at the joint.
+    power
+        Rated mechanical power [W].
+    """
+
+    actuator: str
+    force: float
+    speed: float
+    power: float
+
+    def __post_init__(self) -> None:
+        for name in ("force", "speed", "power"):
+            _positive(f"ratings.{self.actuator}.{name}", getattr(self, name))
+
+
+@dataclass(frozen=True)
 class MechanismParameters:
     """Everything that defines one leg of the machine (the right leg mirrors it).
 
@@ -278,6 +302,10 @@ class MechanismParameters:
     gravity: float  #: [m/s^2] along -z
     bodies: tuple[BodyParameters, ...]
     members: tuple[MemberSection, ...]
+    #: Pitch motor reducer ratio (motor turns per joint turn), 500 in the seed.
+    pitch_gear_ratio: float = 500.0
+    #: Optional actuator ratings (``[ratings.<actuator>]`` tables), or ``None``.
+    ratings: tuple[Rating, ...] | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.gravity) and self.gravity >= 0.0):
@@ -391,7 +419,16 @@ class MechanismParameters:
 
 
 # ---------------------------------------------------------------------- parsing
-_TOP_KEYS = {"geometry", "strokes", "material", "environment", "bodies", "members"}
+_TOP_KEYS = {
+    "geometry",
+    "strokes",
+    "material",
+    "environment",
+    "bodies",
+    "members",
+    "drives",
+    "ratings",
+}
 _SHAPE_KEYS = {
     "box": ("size",),
     "tube": ("outer_diameter", "inner_diameter", "length"),
@@ -446,7 +483,7 @@ def _numbers(
 
 
 def _from_mapping(data: Mapping[str, Any]) -> MechanismParameters:
-    _check_keys(data, _TOP_KEYS, "file")
+    _check_keys(data, _TOP_KEYS, "file", required=_TOP_KEYS - {"drives", "ratings"})
     geo_t = _table(data, "geometry", "")
     geo_keys = {f.name for f in fields(Geometry)}
     _check_keys(geo_t, geo_keys, "geometry")
@@ -524,6 +561,37 @@ def _from_mapping(data: Mapping[str, Any]) -> MechanismParameters:
                 length,
             )
         )
+    ratio = 500.0
+    if "drives" in data:
+        drives = _table(data, "drives", "")
+        _check_keys(drives, {"pitch_gear_ratio"}, "drives")
+        ratio = _number(drives, "pitch_gear_ratio", "drives")
+        _positive("drives.pitch_gear_ratio", ratio)
+    ratings = None
+    if "ratings" in data:
+        rt = _table(data, "ratings", "")
+        _check_keys(rt, set(ACTUATOR_NAMES), "ratings")
+        ratings = []
+        for name in ACTUATOR_NAMES:
+            entry = _table(rt, name, "ratings.")
+            _check_keys(entry, {"force", "speed", "power"}, f"ratings.{name}")
+            ratings.append(
+                Rating(
+                    name,
+                    *(
+                        _number(entry, k, f"ratings.{name}")
+                        for k in ("force", "speed", "power")
+                    ),
+                )
+            )
+        ratings = tuple(ratings)
     return MechanismParameters(
-        geometry, strokes, material, gravity, tuple(bodies), tuple(members)
+        geometry,
+        strokes,
+        material,
+        gravity,
+        tuple(bodies),
+        tuple(members),
+        ratio,
+        ratings,
     )

@@ -174,3 +174,47 @@ def deflection_plot(
         a.grid(alpha=0.3)
         a.legend(fontsize=7, ncol=2)
     return _save(fig, path, title)
+
+
+_AXIS_UNITS = {
+    "x": "x [m]",
+    "y": "y [m]",
+    "z": "z [m]",
+    "alpha": "alpha [deg]",
+    "beta": "beta [deg]",
+    "gamma": "gamma [deg]",
+}
+
+
+def workspace_plot(path: Path, title: str, wm) -> list[dict[str, str]]:
+    """Heatmaps of a 2-D workspace map: condition number and static skier force.
+
+    Unreachable cells are blank; contour lines are drawn on both maps.
+    """
+    plt = _pyplot()
+    if len(wm.axes) != 2:
+        raise ValueError("workspace_plot draws 2-D maps; fix a third axis")
+    ax_vals = [
+        np.degrees(v) if a in ("alpha", "beta", "gamma") else v
+        for a, v in zip(wm.axes, wm.values)
+    ]
+    X, Y = np.meshgrid(ax_vals[0], ax_vals[1], indexing="ij")
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    for ax, data, label in (
+        (
+            axes[0],
+            np.log10(wm.condition_number),
+            "log10 condition number (scaled actuation Jacobian)",
+        ),
+        (axes[1], wm.peak_force, "peak |u| of L1-L4 under the static skier load [N]"),
+    ):
+        masked = np.ma.masked_invalid(data)
+        mesh = ax.pcolormesh(X, Y, masked, shading="auto", cmap="viridis")
+        if np.ma.count(masked) > 3:
+            cs = ax.contour(X, Y, masked, colors="white", linewidths=0.7)
+            ax.clabel(cs, fontsize=7)
+        fig.colorbar(mesh, ax=ax, label=label)
+        ax.set_xlabel(_AXIS_UNITS[wm.axes[0]])
+        ax.set_ylabel(_AXIS_UNITS[wm.axes[1]])
+        ax.set_title(label.split(" (")[0].split(" under")[0])
+    return _save(fig, path, title)

@@ -368,6 +368,13 @@ def run_validation(
                 for label, r in by.items()
             },
         )
+    col.summary["workspace"] = _workspace_section(out, legs, col.figures)
+    col.summary["sizing"] = {
+        f"{name} {side}": _sizing_entry(legs[side], r, params)
+        for name, by_side in results.items()
+        if name.startswith("carving")
+        for side, (_, r) in by_side.items()
+    }
     col.summary["headline"] = _headline(col.summary)
     col.summary["figures"] = col.figures
     col.summary["replay"] = _replay(out, params, results, sides)
@@ -375,6 +382,60 @@ def run_validation(
     (out / "summary.json").write_text(json.dumps(col.summary, indent=2) + "\n")
     (out / "report.md").write_text(_report_md(col.summary))
     return col.summary
+
+
+def _workspace_section(out: Path, legs, figures) -> dict:
+    """x-z maps at alpha = 0 and 20 deg (first leg): reachability, conditioning."""
+    from ski_pin.analysis import workspace_map
+    from ski_pin.plots import workspace_plot
+
+    leg = next(iter(legs.values()))
+    y = 0.32 if leg.side == "left" else -0.32
+    entry = {}
+    for deg in (0, 20):
+        alpha = np.radians(deg) * (1 if leg.side == "left" else -1)
+        wm = workspace_map(
+            leg,
+            {"x": np.linspace(-0.4, 0.4, 33), "z": np.linspace(0.55, 1.15, 31)},
+            np.array([0.0, y, 0.92, alpha, 0.0, 0.0]),
+        )
+        png = out / f"workspace_xz_alpha{deg}.png"
+        figures[png.name] = workspace_plot(
+            png,
+            f"{leg.side} leg workspace, x-z at alpha = {deg} deg "
+            "(beta = gamma = 0); static skier load 392 N",
+            wm,
+        )
+        poses = wm.poses().reshape(-1, 6)
+        _write_csv(
+            out / f"workspace_xz_alpha{deg}.csv",
+            ["x[m]", "z[m]", "reachable", "condition_number", "peak_force[N]"],
+            np.column_stack(
+                [
+                    poses[:, 0],
+                    poses[:, 2],
+                    wm.reachable.ravel(),
+                    wm.condition_number.ravel(),
+                    wm.peak_force.ravel(),
+                ]
+            ),
+        )
+        entry[f"alpha_{deg}deg"] = {
+            "reachable_fraction": float(wm.reachable.mean()),
+            "max_condition_number": float(np.nanmax(wm.condition_number)),
+            "max_static_force_N": float(np.nanmax(wm.peak_force)),
+        }
+    return entry
+
+
+def _sizing_entry(leg, result, params) -> dict:
+    from ski_pin.analysis import actuator_report
+
+    rep = actuator_report(result, params.ratings, leg=leg)
+    return {
+        a.actuator: {k: v for k, v in a.__dict__.items() if v is not None}
+        for a in rep.actuators
+    }
 
 
 def _compliance_summary(leg, traj, load, rigid, comp) -> dict:
@@ -693,6 +754,37 @@ def _report_md(s: dict) -> str:
                 + f". Seed: {g['seed_claim']}.",
                 "",
             ]
+    lines += ["", "## Workspace (x-z maps, first leg)", ""]
+    for key, w in s.get("workspace", {}).items():
+        lines.append(
+            f"- {key}: {100 * w['reachable_fraction']:.0f}% of the grid reachable, "
+            f"max condition number {w['max_condition_number']:.3g}, max static "
+            f"actuator force {w['max_static_force_N']:.4g} N"
+        )
+    if s.get("sizing"):
+        lines += [
+            "",
+            "## Actuator sizing (carving with skier load)",
+            "",
+            "| motion | actuator | peak F | RMS F | peak speed | peak power [W] "
+            "| positive work [J] |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for key, rows in s["sizing"].items():
+            for name, a in rows.items():
+                unit = "N*m" if name in ("pitch", "steer") else "N"
+                vunit = "rad/s" if name in ("pitch", "steer") else "m/s"
+                lines.append(
+                    f"| {key} | {name} | {a['peak_force']:.4g} {unit} | "
+                    f"{a['rms_force']:.4g} {unit} | {a['peak_speed']:.3g} {vunit} | "
+                    f"{a['peak_power']:.3g} | {a['positive_work']:.3g} |"
+                )
+                if "motor_torque_peak" in a:
+                    lines.append(
+                        f"| {key} | pitch motor (500:1) | "
+                        f"{a['motor_torque_peak']:.3g} N*m | | "
+                        f"{a['motor_speed_peak']:.3g} rad/s | | |"
+                    )
     lines += ["", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in s["figures"]]
     if s.get("replay"):

@@ -35,11 +35,11 @@ from ski_pin.dynamics import (
     FULL,
     InverseDynamicsResult,
     Terms,
-    _reactions,
     _variant,
     closure_forces,
     inverse_dynamics,
     plate_load_local,
+    reactions_from,
     solve_actuation,
 )
 from ski_pin.parameters import MemberSection
@@ -527,16 +527,7 @@ def compliant_inverse_dynamics(
             entry = members.setdefault(seg.name, [seg.stations(n_stations), [], []])
             entry[1].append(diag)
             entry[2].append(end_deformation(seg, true))
-    reactions = _reactions(
-        leg,
-        var,
-        state,
-        v_dyn,
-        a_dyn,
-        plate_load_local(leg, leg.plate_frame, plate_poses, load),
-        plate_joint,
-        lam,
-    )
+    reactions = reactions_from(leg, rigid.tree_wrenches, rigid.joint_placements, lam)
     member_results = {
         name: MemberResult(name, st, np.array(f), np.array(d))
         for name, (st, f, d) in members.items()

@@ -146,6 +146,10 @@ class InverseDynamicsResult:
     force_correction
         With ``geometric_correction``: ``(6,)`` peak-normalised change of the
         actuator forces from the rigid ones.
+    tree_wrenches, joint_placements
+        RNEA's joint wrenches without the closures ``(N, nj, 6)`` and the
+        joints' world placements ``(N, nj, 4, 4)``, from which
+        :func:`reactions_from` rebuilds the reactions for any split.
     """
 
     actuator_forces: NDArray[np.float64]
@@ -164,6 +168,8 @@ class InverseDynamicsResult:
     split_coefficients: NDArray[np.float64] | None = field(default=None, repr=False)
     geometric_iterations: int | None = None
     force_correction: NDArray[np.float64] | None = None
+    tree_wrenches: NDArray[np.float64] | None = field(default=None, repr=False)
+    joint_placements: NDArray[np.float64] | None = field(default=None, repr=False)
 
     def reaction(self, name: str) -> JointReaction:
         """The reaction of joint (or closure) ``name``."""
@@ -268,15 +274,22 @@ def inverse_dynamics(
     )
     a_dyn = state.a if terms.inertia else np.zeros_like(state.a)
     tau = np.zeros((n, nv))
+    nj = model.njoints - 1
+    f0 = np.zeros((n, nj, 6))
+    placements = np.zeros((n, nj, 4, 4))
     for i in range(n):
         if f_load is not None:
             fext[plate_joint] = pin.Force(f_load[i])
         tau[i] = pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
+        pin.updateGlobalPlacements(model, data)  # rnea fills liMi, not oMi
+        # Joint wrenches of the tree without the closures, and the placements.
+        f0[i] = [f.vector for f in data.f[1:]]
+        placements[i] = [M.homogeneous for M in data.oMi[1:]]
     J = state.closure_jacobians
     if J is None:
         J = np.array([mech.closure_jacobian(q) for q in state.q])
     u, lam, residual = solve_actuation(mech.selection, J, tau, state.independent_rows)
-    reactions = _reactions(mech, var, state, v_dyn, a_dyn, f_load, plate_joint, lam)
+    reactions = reactions_from(mech, f0, placements, lam)
     return InverseDynamicsResult(
         u,
         mech.actuator_names,
@@ -289,7 +302,85 @@ def inverse_dynamics(
         state.time,
         terms,
         state,
+        tree_wrenches=f0,
+        joint_placements=placements,
     )
+
+
+def reactions_from(
+    mech: Mechanism,
+    tree_wrenches: NDArray[np.float64],
+    placements: NDArray[np.float64],
+    lam: NDArray[np.float64],
+) -> dict[str, JointReaction]:
+    """Joint and weld reactions for closure multipliers ``lam``, batched.
+
+    ``tree_wrenches (N, nj, 6)`` are RNEA's joint wrenches of the tree with the
+    external load but without the closures, ``placements (N, nj, 4, 4)`` the
+    joints' world placements. RNEA is linear in the external forces, so the
+    welds' wrenches (``+lambda`` on the child side, ``-lambda`` on the parent
+    side) add to every joint whose subtree holds that side.
+    """
+    n, nj = tree_wrenches.shape[:2]
+    R, p = placements[..., :3, :3], placements[..., :3, 3]
+    sub = _subtree_masks(mech)  # (nj, n_closures, 2): child / parent in subtree(j)
+    nclo = len(mech.closures)
+    lam6 = lam.reshape(n, nclo, 6)
+    delta_w = np.zeros((n, nj, 6))  # at the world origin, world axes
+    R_clo = np.zeros((n, nclo, 3, 3))
+    for k, c in enumerate(mech.closures):
+        X1 = c.parent_placement
+        Rc = R[:, c.parent_joint - 1] @ X1.rotation
+        pc = p[:, c.parent_joint - 1] + R[:, c.parent_joint - 1] @ X1.translation
+        R_clo[:, k] = Rc
+        fw = np.einsum("nij,nj->ni", Rc, lam6[:, k, :3])
+        mw = np.einsum("nij,nj->ni", Rc, lam6[:, k, 3:]) + np.cross(pc, fw)
+        w = np.concatenate([fw, mw], axis=1)
+        sign = sub[:, k, 1].astype(float) - sub[:, k, 0].astype(float)  # (nj,)
+        delta_w += sign[None, :, None] * w[:, None, :]
+    # world-origin wrench -> each joint frame: f = R^T f_w, m = R^T (m_w - p x f_w)
+    Rt = np.swapaxes(R, -1, -2)
+    f_loc = np.einsum("nkij,nkj->nki", Rt, delta_w[..., :3])
+    m_loc = np.einsum(
+        "nkij,nkj->nki", Rt, delta_w[..., 3:] - np.cross(p, delta_w[..., :3])
+    )
+    joint_w = tree_wrenches + np.concatenate([f_loc, m_loc], axis=2)
+    world_w = np.concatenate(
+        [
+            np.einsum("nkij,nkj->nki", R, joint_w[..., :3]),
+            np.einsum("nkij,nkj->nki", R, joint_w[..., 3:]),
+        ],
+        axis=2,
+    )
+    out = {
+        name: JointReaction(name, joint_w[:, k], world_w[:, k])
+        for k, name in enumerate(mech.joint_names)
+    }
+    clo_w = np.concatenate(
+        [
+            np.einsum("nkij,nkj->nki", R_clo, lam6[..., :3]),
+            np.einsum("nkij,nkj->nki", R_clo, lam6[..., 3:]),
+        ],
+        axis=2,
+    )
+    for k, c in enumerate(mech.closures):
+        out[c.name] = JointReaction(c.name, lam6[:, k].copy(), clo_w[:, k])
+    return out
+
+
+def _subtree_masks(mech: Mechanism) -> NDArray[np.bool_]:
+    """``(nj, n_closures, 2)``: is the closure's child / parent joint in subtree(j)."""
+    cache = mech.__dict__.get("_subtree_masks")
+    if cache is None:
+        model = mech.model
+        nj = model.njoints - 1
+        cache = np.zeros((nj, len(mech.closures), 2), dtype=bool)
+        for j in range(1, model.njoints):
+            members = set(model.subtrees[j])
+            for k, c in enumerate(mech.closures):
+                cache[j - 1, k] = (c.child_joint in members, c.parent_joint in members)
+        mech.__dict__["_subtree_masks"] = cache
+    return cache
 
 
 def solve_actuation(
@@ -365,72 +456,6 @@ def closure_forces(
         f_child = c.child_placement.act(o1.actInv(o2).actInv(f_c1))
         f_parent = -c.parent_placement.act(f_c1)
         out.append((c.child_joint, f_child, c.parent_joint, f_parent))
-    return out
-
-
-def _reactions(
-    mech: Mechanism,
-    var: _Variant,
-    state: KinematicState,
-    v_dyn: NDArray[np.float64],
-    a_dyn: NDArray[np.float64],
-    f_load: NDArray[np.float64] | None,
-    plate_joint: int,
-    lam: NDArray[np.float64],
-) -> dict[str, JointReaction]:
-    model, data = var.model, var.data
-    n = state.q.shape[0]
-    names = mech.joint_names
-    nj = len(names)
-    joint_w = np.zeros((n, nj, 6))
-    R_joint = np.zeros((n, nj, 3, 3))
-    nclo = len(mech.closures)
-    R_clo = np.zeros((n, nclo, 3, 3))
-    fext = pin.StdVec_Force()
-    for _ in range(model.njoints):
-        fext.append(pin.Force.Zero())
-    touched = (
-        {plate_joint}
-        | {c.parent_joint for c in mech.closures}
-        | {c.child_joint for c in mech.closures}
-    )
-    for i in range(n):
-        pin.forwardKinematics(model, data, state.q[i])
-        for k in touched:
-            fext[k] = pin.Force.Zero()
-        if f_load is not None:
-            fext[plate_joint] = pin.Force(f_load[i])
-        for cj, fc, pj, fp in closure_forces(mech, data, lam[i]):
-            fext[cj] = fext[cj] + fc
-            fext[pj] = fext[pj] + fp
-        for k, c in enumerate(mech.closures):
-            R_clo[i, k] = (
-                data.oMi[c.parent_joint].rotation @ c.parent_placement.rotation
-            )
-        pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
-        joint_w[i] = [f.vector for f in data.f[1:]]
-        R_joint[i] = [M.rotation for M in data.oMi[1:]]
-    world_w = np.concatenate(
-        [
-            np.einsum("nkij,nkj->nki", R_joint, joint_w[..., :3]),
-            np.einsum("nkij,nkj->nki", R_joint, joint_w[..., 3:]),
-        ],
-        axis=2,
-    )
-    out = {
-        name: JointReaction(name, joint_w[:, k], world_w[:, k])
-        for k, name in enumerate(names)
-    }
-    lam6 = lam.reshape(n, nclo, 6)
-    clo_w = np.concatenate(
-        [
-            np.einsum("nkij,nkj->nki", R_clo, lam6[..., :3]),
-            np.einsum("nkij,nkj->nki", R_clo, lam6[..., 3:]),
-        ],
-        axis=2,
-    )
-    for k, c in enumerate(mech.closures):
-        out[c.name] = JointReaction(c.name, lam6[:, k].copy(), clo_w[:, k])
     return out
 
 

@@ -1,116 +1,107 @@
-"""Benchmarks of ski_pin, as JSON on stdout.
+"""Benchmarks of ski_pin: JSON plus a readable table.
 
-Each figure comes with a baseline timed in the same run, and their ratio,
-because the machines are shared and noisy:
+Every figure is the median of repeated runs after a warm-up, and comes with
+the baselines timed in the same process, because the machines are shared and
+noisy:
 
-- ``ik_paper_both_legs``: closed-form IK of the 20,001-sample ``paper``
-  trajectory, both legs (target <= 5 ms). Baseline: one ``numpy.sin`` over
-  the same (20001, 6) array.
-- ``kinematic_state_per_leg_sample``: ``Leg.kinematic_state`` per sample
-  (target <= 30 us). Baseline: one ``pinocchio.rnea`` call on the same leg.
+- the floor: the bare Pinocchio calls one sample needs (``rnea``,
+  ``computeJointJacobians`` and the constraint Jacobians) on the 12-DOF model;
+- the peer: the same inverse dynamics done by MuJoCo (``mj_fullM``,
+  ``qfrc_bias``, ``efc_J`` and the projection), and ``mj_step``.
 
-Usage: ``python scripts/bench.py [--repeat N] [--out FILE]``.
+Usage::
+
+    python scripts/bench.py [--quick] [--repeat N] [--json PATH] [--memory]
+
+``--quick`` runs every benchmark on a few samples (CI checks the figures are
+positive and finite; timings are never asserted). ``--memory`` also measures
+the peak RSS of ``ski-pin validate`` on the defaults (about a minute).
 """
+
+from __future__ import annotations
 
 import argparse
 import json
 import platform
+import statistics
+import subprocess
 import sys
 import time
+import tracemalloc
 
 import numpy as np
 import pinocchio as pin
 
-from ski_pin import Leg
-from ski_pin.trajectory import Trajectory
+from ski_pin import Load, SkiSimulator, Trajectory
+from ski_pin.compliance import compliant_inverse_dynamics
+from ski_pin.crosscheck import build_mujoco_model, mujoco_inverse_dynamics
+from ski_pin.dynamics import tracking_controller
+
+TARGETS = {
+    "ik_paper_both_legs_s": 5e-3,
+    "kinematic_state_per_leg_sample_s": 30e-6,
+    "rigid_id_machine_single_call_s": 60e-6,
+    "rigid_id_machine_batch_per_sample_s": 25e-6,
+    "rigid_batch_over_floor": 2.5,
+    "rigid_batch_over_mujoco": 1.0,
+    "compliant_id_machine_per_sample_s": 500e-6,
+    "compliant_geometric_machine_per_sample_s": 5e-3,
+    "forward_simulation_real_time_factor": 10.0,
+}
 
 
-def best_of(fn, repeat):
+def median_time(fn, repeat: int, warmup: int = 1) -> float:
+    for _ in range(warmup):
+        fn()
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return min(times)
+    return statistics.median(times)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--repeat", type=int, default=7)
-    ap.add_argument("--out", default=None, help="also write the JSON here")
-    args = ap.parse_args(argv)
-    left, right = Leg("left"), Leg("right")
-    tl, tr = Trajectory.paper(), Trajectory.paper(side="right")
-    results = {}
+def head(traj: Trajectory, n: int) -> Trajectory:
+    return Trajectory(traj.time[:n], traj.pose[:n], traj.twist[:n], traj.accel[:n],
+                      name=traj.name)
 
-    t_ik = best_of(
-        lambda: (left.inverse_kinematics(tl.pose), right.inverse_kinematics(tr.pose)),
-        args.repeat,
-    )
-    t_sin = best_of(lambda: np.sin(tl.pose), args.repeat)
-    results["ik_paper_both_legs"] = {
-        "seconds": t_ik,
-        "target_seconds": 5e-3,
-        "baseline": "numpy.sin on (20001, 6)",
-        "baseline_seconds": t_sin,
-        "ratio_to_baseline": t_ik / t_sin,
-        "meets_target": t_ik <= 5e-3,
-    }
 
-    fast = Trajectory.paper(0.01, 1000.0)
-    n = 500
-    sub = Trajectory(fast.time[:n], fast.pose[:n], fast.twist[:n], fast.accel[:n])
-    t_state = best_of(lambda: left.kinematic_state(sub), max(1, args.repeat // 2)) / n
-    q = left.closed_configuration(fast.pose[0])
-    v = np.zeros(left.model.nv)
-    data = left.model.createData()
-    reps = 2000
-    t_rnea = (
-        best_of(
-            lambda: [pin.rnea(left.model, data, q, v, v) for _ in range(reps)],
-            args.repeat,
-        )
-        / reps
-    )
-    results["kinematic_state_per_leg_sample"] = {
-        "seconds": t_state,
-        "target_seconds": 30e-6,
-        "baseline": "pinocchio.rnea, one leg",
-        "baseline_seconds": t_rnea,
-        "ratio_to_baseline": t_state / t_rnea,
-        "meets_target": t_state <= 30e-6,
-    }
-
-    # Inverse dynamics of the 12-DOF machine (both legs, forces + all reactions).
-    from ski_pin import SkiSimulator
-    from ski_pin.dynamics import tracking_controller
-
+def run(quick: bool, repeat: int, memory: bool) -> dict:
     sim = SkiSimulator()
-    fl, fr = (
-        Trajectory.paper(0.01, 1000.0),
-        Trajectory.paper(0.01, 1000.0, side="right"),
-    )
-    m = 200
-    bl = Trajectory(fl.time[:m], fl.pose[:m], fl.twist[:m], fl.accel[:m])
-    br = Trajectory(fr.time[:m], fr.pose[:m], fr.twist[:m], fr.accel[:m])
-    t_batch = (
-        best_of(lambda: sim.inverse_dynamics(bl, br), max(1, args.repeat // 2)) / m
-    )
-    one_l = fl.pose[0], fl.twist[0], fl.accel[0]
-    one_r = fr.pose[0], fr.twist[0], fr.accel[0]
-    t_single = (
-        best_of(
-            lambda: [
-                (sim.left.inverse_dynamics(*one_l), sim.right.inverse_dynamics(*one_r))
-                for _ in range(20)
-            ],
-            args.repeat,
-        )
-        / 20
-    )
+    left, right = sim.left, sim.right
+    n_batch = 40 if quick else 2001
+    n_comp = 5 if quick else 100
+    n_sim = 20 if quick else 501
+    paper_l, paper_r = Trajectory.paper(), Trajectory.paper(side="right")
+    if quick:
+        paper_l, paper_r = head(paper_l, 200), head(paper_r, 200)
+    fast_l = Trajectory.paper(0.01, 1000.0)
+    fast_r = Trajectory.paper(0.01, 1000.0, side="right")
+    r = {}
+
+    # Closed-form IK, both legs, the whole paper trajectory.
+    r["ik_paper_both_legs_s"] = median_time(
+        lambda: (left.inverse_kinematics(paper_l.pose),
+                 right.inverse_kinematics(paper_r.pose)), repeat)
+    r["ik_samples"] = len(paper_l)
+
+    # Kinematic state per leg-sample.
+    bl, br = head(fast_l, n_batch), head(fast_r, n_batch)
+    r["kinematic_state_per_leg_sample_s"] = median_time(
+        lambda: left.kinematic_state(bl), max(1, repeat // 2)) / n_batch
+
+    # Rigid inverse dynamics of the machine: single call and batch.
+    one_l = (fast_l.pose[0], fast_l.twist[0], fast_l.accel[0])
+    one_r = (fast_r.pose[0], fast_r.twist[0], fast_r.accel[0])
+    r["rigid_id_machine_single_call_s"] = median_time(
+        lambda: (left.inverse_dynamics(*one_l), right.inverse_dynamics(*one_r)), repeat)
+    r["rigid_id_machine_batch_per_sample_s"] = median_time(
+        lambda: sim.inverse_dynamics(bl, br), max(1, repeat // 2)) / n_batch
+
+    # The floor: bare Pinocchio calls of one 12-DOF sample.
     comb = sim.combined()
     cdata = comb.model.createData()
-    qc = sim.closed_configuration(fl.pose[0], fr.pose[0])
+    qc = sim.closed_configuration(fast_l.pose[0], fast_r.pose[0])
     vc = np.zeros(comb.model.nv)
     cms = comb.constraint_models
     cds = [cm.createData() for cm in cms]
@@ -122,51 +113,112 @@ def main(argv=None):
             cm.calc(comb.model, cdata, cd)
             pin.getConstraintJacobian(comb.model, cdata, cm, cd)
 
-    t_floor = best_of(lambda: [floor() for _ in range(reps)], args.repeat) / reps
-    for key, t, target in (
-        ("inverse_dynamics_machine_single_call", t_single, 60e-6),
-        ("inverse_dynamics_machine_batch_per_sample", t_batch, 25e-6),
-    ):
-        results[key] = {
-            "seconds": t,
-            "target_seconds": target,
-            "baseline": "pin rnea + computeJointJacobians + constraint Jacobians",
-            "baseline_seconds": t_floor,
-            "ratio_to_baseline": t / t_floor,
-            "target_ratio": 2.5,
-            "meets_target": t <= target,
-        }
+    reps = 200 if quick else 2000
+    r["floor_per_sample_s"] = median_time(lambda: [floor() for _ in range(reps)],
+                                          repeat) / reps
 
-    # Forward simulation, both legs, 1 kHz, 0.5 s of the dynamic paper motion.
-    k = 501
-    sl = Trajectory(fl.time[:k], fl.pose[:k], fl.twist[:k], fl.accel[:k])
-    sr = Trajectory(fr.time[:k], fr.pose[:k], fr.twist[:k], fr.accel[:k])
+    # The peer: MuJoCo's projected inverse dynamics of both legs, and mj_step.
+    import mujoco
+
+    mj_l, mj_r = build_mujoco_model(side="left"), build_mujoco_model(side="right")
+    st_l, st_r = left.kinematic_state(bl), right.kinematic_state(br)
+
+    def peer():
+        mujoco_inverse_dynamics(mj_l, bl, leg=left, state=st_l)
+        mujoco_inverse_dynamics(mj_r, br, leg=right, state=st_r)
+
+    r["mujoco_id_machine_per_sample_s"] = median_time(peer, max(1, repeat // 2)) / n_batch
+    both = build_mujoco_model(side="both")
+    d = mujoco.MjData(both)
+    steps = 200 if quick else 2000
+    r["mujoco_step_machine_s"] = median_time(
+        lambda: [mujoco.mj_step(both, d) for _ in range(steps)], repeat) / steps
+
+    # Compliant inverse dynamics per machine sample, with and without iteration.
+    cl = Trajectory.carving(1000.0)
+    cr = Trajectory.carving(1000.0, side="right")
+    cl, cr = head(cl, n_comp), head(cr, n_comp)
+    loads = (Load.carving_skier(cl), Load.carving_skier(cr))
+    r["compliant_id_machine_per_sample_s"] = median_time(
+        lambda: [leg.inverse_dynamics(t, load=ld, reaction_split="compliant")
+                 for leg, t, ld in zip(sim.legs, (cl, cr), loads)], 1) / n_comp
+    r["compliant_geometric_machine_per_sample_s"] = median_time(
+        lambda: [leg.inverse_dynamics(t, load=ld, reaction_split="compliant",
+                                      geometric_correction=True)
+                 for leg, t, ld in zip(sim.legs, (cl, cr), loads)], 1) / n_comp
+
+    # Forward simulation of the machine at 1 kHz.
+    sl, sr = head(fast_l, n_sim), head(fast_r, n_sim)
     refs = sim.inverse_dynamics(sl, sr)
 
-    def run_sim():
-        for leg, tr in ((sim.left, sl), (sim.right, sr)):
+    def simulate():
+        for leg, tr in ((left, sl), (right, sr)):
             leg.simulate(tr, tracking_controller(leg, refs[leg.side]))
 
-    t_sim = best_of(run_sim, 1)
-    results["forward_simulation_machine_1khz"] = {
-        "seconds": t_sim,
-        "simulated_seconds": sl.duration,
-        "real_time_factor": sl.duration / t_sim,
-        "target_real_time_factor": 10.0,
-        "meets_target": sl.duration / t_sim >= 10.0,
-    }
+    t_sim = median_time(simulate, 1, warmup=0)
+    r["forward_simulation_real_time_factor"] = sl.duration / t_sim
 
-    doc = {
-        "python": sys.version.split()[0],
-        "pinocchio": pin.__version__,
-        "numpy": np.__version__,
-        "machine": platform.machine(),
-        "results": results,
-    }
+    # Ratios.
+    r["rigid_batch_over_floor"] = (r["rigid_id_machine_batch_per_sample_s"]
+                                   / r["floor_per_sample_s"])
+    r["rigid_batch_over_mujoco"] = (r["rigid_id_machine_batch_per_sample_s"]
+                                    / r["mujoco_id_machine_per_sample_s"])
+    r["rigid_single_over_floor"] = (r["rigid_id_machine_single_call_s"]
+                                    / r["floor_per_sample_s"])
+
+    # Memory of the batch path: bytes per sample (tracemalloc peak / samples).
+    tracemalloc.start()
+    sim.inverse_dynamics(bl, br)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    r["rigid_batch_bytes_per_sample"] = peak / n_batch
+    if memory:
+        code = ("import resource, sys; from ski_pin.cli import main; "
+                "main(['validate', '--no-progress', '--out', 'out/bench_validation']); "
+                "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             check=True)
+        r["validate_peak_rss_bytes"] = int(out.stdout.strip().splitlines()[-1]) * 1024
+    return r
+
+
+def table(r: dict) -> str:
+    lines = [f"{'measurement':<46}{'value':>14}{'target':>14}  met"]
+    for key, value in r.items():
+        target = TARGETS.get(key)
+        if key.endswith("_s"):
+            val = f"{value * 1e6:.1f} us"
+            tgt = "" if target is None else f"{target * 1e6:.0f} us"
+            met = "" if target is None else ("yes" if value <= target else "no")
+        else:
+            val = f"{value:.4g}"
+            tgt = "" if target is None else (f">= {target:g}" if "factor" in key
+                                             else f"<= {target:g}")
+            met = "" if target is None else (
+                "yes" if (value >= target if "factor" in key else value <= target) else "no")
+        lines.append(f"{key:<46}{val:>14}{tgt:>14}  {met}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="a few samples (CI smoke run)")
+    ap.add_argument("--repeat", type=int, default=7, help="runs per median")
+    ap.add_argument("--json", default=None, help="also write the JSON to this file")
+    ap.add_argument("--memory", action="store_true",
+                    help="also measure the peak RSS of ski-pin validate")
+    args = ap.parse_args(argv)
+    results = run(args.quick, 3 if args.quick else args.repeat, args.memory)
+    doc = {"date": time.strftime("%Y-%m-%d"), "python": sys.version.split()[0],
+           "pinocchio": pin.__version__, "numpy": np.__version__,
+           "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}",
+           "quick": args.quick, "results": results, "targets": TARGETS}
     text = json.dumps(doc, indent=2)
     print(text)
-    if args.out:
-        with open(args.out, "w") as f:
+    print(table(results), file=sys.stderr)
+    if args.json:
+        with open(args.json, "w") as f:
             f.write(text + "\n")
     return 0
 

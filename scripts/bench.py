@@ -33,7 +33,6 @@ import numpy as np
 import pinocchio as pin
 
 from ski_pin import Load, SkiSimulator, Trajectory
-from ski_pin.compliance import compliant_inverse_dynamics
 from ski_pin.crosscheck import build_mujoco_model, mujoco_inverse_dynamics
 from ski_pin.dynamics import tracking_controller
 
@@ -62,8 +61,9 @@ def median_time(fn, repeat: int, warmup: int = 1) -> float:
 
 
 def head(traj: Trajectory, n: int) -> Trajectory:
-    return Trajectory(traj.time[:n], traj.pose[:n], traj.twist[:n], traj.accel[:n],
-                      name=traj.name)
+    return Trajectory(
+        traj.time[:n], traj.pose[:n], traj.twist[:n], traj.accel[:n], name=traj.name
+    )
 
 
 def run(quick: bool, repeat: int, memory: bool) -> dict:
@@ -81,22 +81,29 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
 
     # Closed-form IK, both legs, the whole paper trajectory.
     r["ik_paper_both_legs_s"] = median_time(
-        lambda: (left.inverse_kinematics(paper_l.pose),
-                 right.inverse_kinematics(paper_r.pose)), repeat)
+        lambda: (
+            left.inverse_kinematics(paper_l.pose),
+            right.inverse_kinematics(paper_r.pose),
+        ),
+        repeat,
+    )
     r["ik_samples"] = len(paper_l)
 
     # Kinematic state per leg-sample.
     bl, br = head(fast_l, n_batch), head(fast_r, n_batch)
-    r["kinematic_state_per_leg_sample_s"] = median_time(
-        lambda: left.kinematic_state(bl), max(1, repeat // 2)) / n_batch
+    r["kinematic_state_per_leg_sample_s"] = (
+        median_time(lambda: left.kinematic_state(bl), max(1, repeat // 2)) / n_batch
+    )
 
     # Rigid inverse dynamics of the machine: single call and batch.
     one_l = (fast_l.pose[0], fast_l.twist[0], fast_l.accel[0])
     one_r = (fast_r.pose[0], fast_r.twist[0], fast_r.accel[0])
     r["rigid_id_machine_single_call_s"] = median_time(
-        lambda: (left.inverse_dynamics(*one_l), right.inverse_dynamics(*one_r)), repeat)
-    r["rigid_id_machine_batch_per_sample_s"] = median_time(
-        lambda: sim.inverse_dynamics(bl, br), max(1, repeat // 2)) / n_batch
+        lambda: (left.inverse_dynamics(*one_l), right.inverse_dynamics(*one_r)), repeat
+    )
+    r["rigid_id_machine_batch_per_sample_s"] = (
+        median_time(lambda: sim.inverse_dynamics(bl, br), max(1, repeat // 2)) / n_batch
+    )
 
     # The floor: bare Pinocchio calls of one 12-DOF sample.
     comb = sim.combined()
@@ -114,8 +121,9 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
             pin.getConstraintJacobian(comb.model, cdata, cm, cd)
 
     reps = 200 if quick else 2000
-    r["floor_per_sample_s"] = median_time(lambda: [floor() for _ in range(reps)],
-                                          repeat) / reps
+    r["floor_per_sample_s"] = (
+        median_time(lambda: [floor() for _ in range(reps)], repeat) / reps
+    )
 
     # The peer: MuJoCo's projected inverse dynamics of both legs, and mj_step.
     import mujoco
@@ -127,25 +135,44 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
         mujoco_inverse_dynamics(mj_l, bl, leg=left, state=st_l)
         mujoco_inverse_dynamics(mj_r, br, leg=right, state=st_r)
 
-    r["mujoco_id_machine_per_sample_s"] = median_time(peer, max(1, repeat // 2)) / n_batch
+    r["mujoco_id_machine_per_sample_s"] = (
+        median_time(peer, max(1, repeat // 2)) / n_batch
+    )
     both = build_mujoco_model(side="both")
     d = mujoco.MjData(both)
     steps = 200 if quick else 2000
-    r["mujoco_step_machine_s"] = median_time(
-        lambda: [mujoco.mj_step(both, d) for _ in range(steps)], repeat) / steps
+    r["mujoco_step_machine_s"] = (
+        median_time(lambda: [mujoco.mj_step(both, d) for _ in range(steps)], repeat)
+        / steps
+    )
 
     # Compliant inverse dynamics per machine sample, with and without iteration.
     cl = Trajectory.carving(1000.0)
     cr = Trajectory.carving(1000.0, side="right")
     cl, cr = head(cl, n_comp), head(cr, n_comp)
     loads = (Load.carving_skier(cl), Load.carving_skier(cr))
-    r["compliant_id_machine_per_sample_s"] = median_time(
-        lambda: [leg.inverse_dynamics(t, load=ld, reaction_split="compliant")
-                 for leg, t, ld in zip(sim.legs, (cl, cr), loads)], 1) / n_comp
-    r["compliant_geometric_machine_per_sample_s"] = median_time(
-        lambda: [leg.inverse_dynamics(t, load=ld, reaction_split="compliant",
-                                      geometric_correction=True)
-                 for leg, t, ld in zip(sim.legs, (cl, cr), loads)], 1) / n_comp
+    r["compliant_id_machine_per_sample_s"] = (
+        median_time(
+            lambda: [
+                leg.inverse_dynamics(t, load=ld, reaction_split="compliant")
+                for leg, t, ld in zip(sim.legs, (cl, cr), loads)
+            ],
+            1,
+        )
+        / n_comp
+    )
+    r["compliant_geometric_machine_per_sample_s"] = (
+        median_time(
+            lambda: [
+                leg.inverse_dynamics(
+                    t, load=ld, reaction_split="compliant", geometric_correction=True
+                )
+                for leg, t, ld in zip(sim.legs, (cl, cr), loads)
+            ],
+            1,
+        )
+        / n_comp
+    )
 
     # Forward simulation of the machine at 1 kHz.
     sl, sr = head(fast_l, n_sim), head(fast_r, n_sim)
@@ -159,12 +186,15 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     r["forward_simulation_real_time_factor"] = sl.duration / t_sim
 
     # Ratios.
-    r["rigid_batch_over_floor"] = (r["rigid_id_machine_batch_per_sample_s"]
-                                   / r["floor_per_sample_s"])
-    r["rigid_batch_over_mujoco"] = (r["rigid_id_machine_batch_per_sample_s"]
-                                    / r["mujoco_id_machine_per_sample_s"])
-    r["rigid_single_over_floor"] = (r["rigid_id_machine_single_call_s"]
-                                    / r["floor_per_sample_s"])
+    r["rigid_batch_over_floor"] = (
+        r["rigid_id_machine_batch_per_sample_s"] / r["floor_per_sample_s"]
+    )
+    r["rigid_batch_over_mujoco"] = (
+        r["rigid_id_machine_batch_per_sample_s"] / r["mujoco_id_machine_per_sample_s"]
+    )
+    r["rigid_single_over_floor"] = (
+        r["rigid_id_machine_single_call_s"] / r["floor_per_sample_s"]
+    )
 
     # Memory of the batch path: bytes per sample (tracemalloc peak / samples).
     tracemalloc.start()
@@ -173,11 +203,14 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     tracemalloc.stop()
     r["rigid_batch_bytes_per_sample"] = peak / n_batch
     if memory:
-        code = ("import resource, sys; from ski_pin.cli import main; "
-                "main(['validate', '--no-progress', '--out', 'out/bench_validation']); "
-                "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                             check=True)
+        code = (
+            "import resource, sys; from ski_pin.cli import main; "
+            "main(['validate', '--no-progress', '--out', 'out/bench_validation']); "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+        )
+        out = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True
+        )
         r["validate_peak_rss_bytes"] = int(out.stdout.strip().splitlines()[-1]) * 1024
     return r
 
@@ -192,28 +225,48 @@ def table(r: dict) -> str:
             met = "" if target is None else ("yes" if value <= target else "no")
         else:
             val = f"{value:.4g}"
-            tgt = "" if target is None else (f">= {target:g}" if "factor" in key
-                                             else f"<= {target:g}")
-            met = "" if target is None else (
-                "yes" if (value >= target if "factor" in key else value <= target) else "no")
+            tgt = (
+                ""
+                if target is None
+                else (f">= {target:g}" if "factor" in key else f"<= {target:g}")
+            )
+            met = (
+                ""
+                if target is None
+                else (
+                    "yes"
+                    if (value >= target if "factor" in key else value <= target)
+                    else "no"
+                )
+            )
         lines.append(f"{key:<46}{val:>14}{tgt:>14}  {met}")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--quick", action="store_true", help="a few samples (CI smoke run)")
     ap.add_argument("--repeat", type=int, default=7, help="runs per median")
     ap.add_argument("--json", default=None, help="also write the JSON to this file")
-    ap.add_argument("--memory", action="store_true",
-                    help="also measure the peak RSS of ski-pin validate")
+    ap.add_argument(
+        "--memory",
+        action="store_true",
+        help="also measure the peak RSS of ski-pin validate",
+    )
     args = ap.parse_args(argv)
     results = run(args.quick, 3 if args.quick else args.repeat, args.memory)
-    doc = {"date": time.strftime("%Y-%m-%d"), "python": sys.version.split()[0],
-           "pinocchio": pin.__version__, "numpy": np.__version__,
-           "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}",
-           "quick": args.quick, "results": results, "targets": TARGETS}
+    doc = {
+        "date": time.strftime("%Y-%m-%d"),
+        "python": sys.version.split()[0],
+        "pinocchio": pin.__version__,
+        "numpy": np.__version__,
+        "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}",
+        "quick": args.quick,
+        "results": results,
+        "targets": TARGETS,
+    }
     text = json.dumps(doc, indent=2)
     print(text)
     print(table(results), file=sys.stderr)

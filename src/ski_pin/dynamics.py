@@ -334,7 +334,7 @@ def reactions_from(
         pc = p[:, c.parent_joint - 1] + R[:, c.parent_joint - 1] @ X1.translation
         R_clo[:, k] = Rc
         fw = np.einsum("nij,nj->ni", Rc, lam6[:, k, :3])
-        mw = np.einsum("nij,nj->ni", Rc, lam6[:, k, 3:]) + np.cross(pc, fw)
+        mw = np.einsum("nij,nj->ni", Rc, lam6[:, k, 3:]) + _cross(pc, fw)
         w = np.concatenate([fw, mw], axis=1)
         sign = sub[:, k, 1].astype(float) - sub[:, k, 0].astype(float)  # (nj,)
         delta_w += sign[None, :, None] * w[:, None, :]
@@ -342,7 +342,7 @@ def reactions_from(
     Rt = np.swapaxes(R, -1, -2)
     f_loc = np.einsum("nkij,nkj->nki", Rt, delta_w[..., :3])
     m_loc = np.einsum(
-        "nkij,nkj->nki", Rt, delta_w[..., 3:] - np.cross(p, delta_w[..., :3])
+        "nkij,nkj->nki", Rt, delta_w[..., 3:] - _cross(p, delta_w[..., :3])
     )
     joint_w = tree_wrenches + np.concatenate([f_loc, m_loc], axis=2)
     world_w = np.concatenate(
@@ -365,6 +365,15 @@ def reactions_from(
     )
     for k, c in enumerate(mech.closures):
         out[c.name] = JointReaction(c.name, lam6[:, k].copy(), clo_w[:, k])
+    return out
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Cross product along the last axis (cheaper than ``np.cross`` on small stacks)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     return out
 
 

@@ -144,7 +144,7 @@ def solve_state(
         A[i, :nc] = Jc
         A[i, nc:] = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
         pos_err[i] = max(np.max(np.abs(pin.log6(M).vector)) for M in rel)
-    rows = _independent_rows(A, nc)
+    rows = _independent_rows(mech, A, nc)
     rhs_v = np.zeros((n, nc + 6))
     rhs_v[:, nc:] = plate_vel
     v = _solve_rows(A, rhs_v, rows)
@@ -178,19 +178,26 @@ def solve_state(
     )
 
 
-def _independent_rows(A: NDArray[np.float64], nc: int) -> NDArray[np.intp]:
+def _independent_rows(
+    mech: Mechanism, A: NDArray[np.float64], nc: int
+) -> NDArray[np.intp]:
     """Closure rows independent at the first sample, plus the plate rows.
 
-    The redundancy of the closures is structural, so the same rows serve the
-    whole trajectory; :func:`_solve_rows` checks every sample and falls back
-    to the pseudo-inverse where they do not.
+    The redundancy of the closures is structural, so the selection is made
+    once per mechanism and reused; :func:`_solve_rows` checks every sample
+    and falls back to the pseudo-inverse where it does not hold.
     """
+    cached = mech.__dict__.get("_independent_rows")
+    if cached is not None and cached[-1] == A.shape[1] - 1:
+        return cached
     from scipy.linalg import qr
 
     _, R, piv = qr(A[0, :nc].T, pivoting=True, mode="economic")
     d = np.abs(np.diag(R))
     rank = int(np.sum(d > 1e-9 * d[0]))
-    return np.concatenate([np.sort(piv[:rank]), np.arange(nc, A.shape[1])])
+    rows = np.concatenate([np.sort(piv[:rank]), np.arange(nc, A.shape[1])])
+    mech.__dict__["_independent_rows"] = rows
+    return rows
 
 
 def _solve_rows(

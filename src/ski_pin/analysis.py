@@ -68,7 +68,7 @@ def numerical_rank(
     J: NDArray[np.float64], rank_tol: float = RANK_TOL
 ) -> tuple[int, NDArray[np.float64]]:
     """Rank of ``J`` with a relative singular-value threshold, and the values."""
-    s = np.linalg.svd(J, compute_uv=False)
+    s = np.linalg.svd(J, compute_uv=False).astype(np.float64)
     if s.size == 0 or s[0] == 0.0:
         return 0, s
     return int(np.sum(s > rank_tol * s[0])), s
@@ -144,7 +144,8 @@ def mobility(
     J = mech.closure_jacobian(q)
     rank, s = numerical_rank(J, rank_tol)
     rows = J.shape[0]
-    basis, labels = None, ()
+    basis: NDArray[np.float64] | None = None
+    labels: tuple[str, ...] = ()
     platform_frame = getattr(mech, "platform_frame", None)
     if platform and platform_frame is not None:
         basis, labels = free_twists(
@@ -337,7 +338,14 @@ def conditioning(leg, pose) -> Conditioning:
             (f"cylinder-arm angle {np.degrees(arm_angle):.2f} deg"),
         )
     return Conditioning(
-        status, reason, s, kappa, float(sc[rank - 1]), margin, tilt, arm_angle
+        status,
+        reason,
+        s.astype(np.float64),
+        kappa,
+        float(sc[rank - 1]),
+        margin,
+        tilt,
+        arm_angle,
     )
 
 

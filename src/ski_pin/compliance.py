@@ -527,6 +527,8 @@ def compliant_inverse_dynamics(
             entry = members.setdefault(seg.name, [seg.stations(n_stations), [], []])
             entry[1].append(diag)
             entry[2].append(end_deformation(seg, true))
+    if rigid.tree_wrenches is None or rigid.joint_placements is None:
+        raise ValueError("the rigid result carries no tree wrenches to re-split")
     reactions = reactions_from(leg, rigid.tree_wrenches, rigid.joint_placements, lam)
     member_results = {
         name: MemberResult(name, st, np.array(f), np.array(d))
@@ -588,6 +590,8 @@ def geometric_iteration(
     scale = np.maximum(np.abs(u0).max(axis=0), 1e-300)
     current, change = first, np.inf
     for it in range(1, max_iter + 1):
+        if current.plate_deflection is None:
+            raise ValueError("geometric_iteration needs a compliant result")
         poses = deflected_poses(trajectory.pose, current.plate_deflection)
         moved = Trajectory(
             trajectory.time,

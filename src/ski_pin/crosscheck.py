@@ -16,7 +16,7 @@ solves ``[S, J^T] [u; lambda] = tau``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -99,7 +99,7 @@ def _add_leg(
             return list(a)
         return [a[0], -a[1], a[2]] if kind == "slide" else [-a[0], a[1], -a[2]]
 
-    bodies = {None: spec.worldbody}
+    bodies: dict[str | None, Any] = {None: spec.worldbody}
     for joint, kind, ax, parent, p, child in _leg_table(params):
         body = bodies[parent].add_body(name=prefix + child, pos=pos(p))
         bp = params.body(child)
@@ -289,7 +289,8 @@ def mujoco_inverse_dynamics(
     n, nv = state.q.shape[0], model.nv
     site_e = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, prefix + "ski_plate_E")
     body_e = model.site_bodyid[site_e]
-    f, m = load.samples(n) if load is not None else (None, None)
+    f, m = load.samples(n) if load is not None else (np.zeros((n, 3)), np.zeros((n, 3)))
+    loaded = load is not None
     S = np.zeros((nv, 6))
     S[jm.actuated_dof, np.arange(6)] = 1.0
     # Only this leg's equality rows (the two-leg model has four welds).
@@ -311,7 +312,7 @@ def mujoco_inverse_dynamics(
         qacc = np.zeros(nv)
         qacc[jm.dof] = state.a[i, our_v]
         tau = M @ qacc + data.qfrc_bias
-        if f is not None:
+        if loaded:
             qfrc[:] = 0.0
             mujoco.mj_applyFT(
                 model, data, f[i], m[i], data.site_xpos[site_e], body_e, qfrc
@@ -392,7 +393,12 @@ def mujoco_tracking(
             ("platform_cylinder_top", "prpr_closure"),
         )
     ]
-    f, m = load.samples(len(trajectory)) if load is not None else (None, None)
+    loaded = load is not None
+    f, m = (
+        load.samples(len(trajectory))
+        if load is not None
+        else (np.zeros((len(trajectory), 3)), np.zeros((len(trajectory), 3)))
+    )
     dt = model.opt.timestep
     steps = int(round((t_ref[-1] - t_ref[0]) / dt))
     out_pos, out_ang, out_gap, out_t = [], [], [], []
@@ -431,7 +437,7 @@ def mujoco_tracking(
         )
         data.qfrc_applied[:] = 0.0
         data.qfrc_applied[jm.actuated_dof] = u
-        if f is not None:
+        if loaded:
             j = min(int(np.searchsorted(t_ref, t)), len(t_ref) - 1)
             mujoco.mj_applyFT(
                 model,

@@ -626,7 +626,7 @@ def simulate(
             raise FloatingPointError(
                 f"simulation diverged at step {k + 1} (t = {times[k + 1]:.6g} s)"
             )
-    return SimulationResult(times, Q, V, Acc, U, err)
+    return SimulationResult(times.astype(np.float64), Q, V, Acc, U, err)
 
 
 def tracking_controller(

@@ -215,7 +215,7 @@ def _solve_rows(
     ok = np.zeros(n, dtype=bool)
     if As.shape[1] == As.shape[2]:
         try:  # a singular sample fails the whole batch: then all go to pinv
-            x = np.linalg.solve(As, bs[..., None])[..., 0]
+            x = np.linalg.solve(As, bs[..., None])[..., 0].astype(np.float64)
             ok[:] = True
         except np.linalg.LinAlgError:
             pass

@@ -130,7 +130,10 @@ class Leg(Mechanism):
 
     # ------------------------------------------------------------ closed form
     def _closed_form(
-        self, poses: ArrayLike, times: Sequence[float] | None, check_limits: bool
+        self,
+        poses: ArrayLike,
+        times: Sequence[float] | NDArray[np.float64] | None,
+        check_limits: bool,
     ) -> tuple[NDArray[np.float64], ...]:
         P, _ = as_poses(poses)
         L = self.to_left_pose(P)
@@ -160,7 +163,10 @@ class Leg(Mechanism):
         return act, x_p, dz, w, al, dy2, dz2
 
     def _check_reach(
-        self, dz: NDArray[np.float64], c: float, times: Sequence[float] | None
+        self,
+        dz: NDArray[np.float64],
+        c: float,
+        times: Sequence[float] | NDArray[np.float64] | None,
     ) -> None:
         over = dz >= c
         under = dz <= 0.0
@@ -181,7 +187,9 @@ class Leg(Mechanism):
                 raise UnreachablePoseError("front PRU rod", i, t, detail)
 
     def check_strokes(
-        self, actuators: NDArray[np.float64], times: Sequence[float] | None = None
+        self,
+        actuators: NDArray[np.float64],
+        times: Sequence[float] | NDArray[np.float64] | None = None,
     ) -> None:
         """Raise :class:`StrokeLimitError` at the first sample leaving a stroke.
 
@@ -210,7 +218,7 @@ class Leg(Mechanism):
     def inverse_kinematics(
         self,
         poses: ArrayLike,
-        times: Sequence[float] | None = None,
+        times: Sequence[float] | NDArray[np.float64] | None = None,
         check_limits: bool = True,
     ) -> NDArray[np.float64]:
         """Closed-form inverse kinematics (MECHANISM.md section 4).
@@ -236,7 +244,7 @@ class Leg(Mechanism):
     def closed_configuration(
         self,
         poses: ArrayLike,
-        times: Sequence[float] | None = None,
+        times: Sequence[float] | NDArray[np.float64] | None = None,
         check_limits: bool = True,
     ) -> NDArray[np.float64]:
         """Full tree configuration ``q`` of a pose, every passive joint included.

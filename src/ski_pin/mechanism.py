@@ -397,10 +397,10 @@ def pose_from_placement(M: pin.SE3) -> NDArray[np.float64]:
     return np.concatenate([M.translation, angles])
 
 
-def placement_from_pose(pose: Sequence[float]) -> pin.SE3:
+def placement_from_pose(pose: Sequence[float] | NDArray[np.float64]) -> pin.SE3:
     """Placement of a pose ``[x, y, z, alpha, beta, gamma]``, R = Rx Ry Rz."""
     from scipy.spatial.transform import Rotation
 
-    pose = np.asarray(pose, dtype=float)
-    R = Rotation.from_euler("XYZ", pose[3:]).as_matrix()
-    return pin.SE3(R, pose[:3].copy())
+    p = np.asarray(pose, dtype=float)
+    R = Rotation.from_euler("XYZ", p[3:]).as_matrix()
+    return pin.SE3(R, p[:3].copy())

@@ -571,11 +571,11 @@ def _from_mapping(data: Mapping[str, Any]) -> MechanismParameters:
     if "ratings" in data:
         rt = _table(data, "ratings", "")
         _check_keys(rt, set(ACTUATOR_NAMES), "ratings")
-        ratings = []
+        rating_list = []
         for name in ACTUATOR_NAMES:
             entry = _table(rt, name, "ratings.")
             _check_keys(entry, {"force", "speed", "power"}, f"ratings.{name}")
-            ratings.append(
+            rating_list.append(
                 Rating(
                     name,
                     *(
@@ -584,7 +584,7 @@ def _from_mapping(data: Mapping[str, Any]) -> MechanismParameters:
                     ),
                 )
             )
-        ratings = tuple(ratings)
+        ratings = tuple(rating_list)
     return MechanismParameters(
         geometry,
         strokes,

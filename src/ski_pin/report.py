@@ -365,7 +365,7 @@ def run_validation(
             {
                 f"{side} {label}": r
                 for side, by in runs.items()
-                for label, r in by.items()
+                for label, r in dict(by).items()
             },
         )
     col.summary["workspace"] = _workspace_section(out, legs, col.figures)

@@ -165,7 +165,8 @@ class Trajectory:
             [(b0 * DEG, b1 * DEG, w1, ph1)],
             [(3.0 * DEG, 10.0 * DEG, w1, ph1)],
         ]
-        traj = cls(t, *_sinusoids(t, terms), name=f"paper(s={s:g})")
+        p, d1, d2 = _sinusoids(t, terms)
+        traj = cls(t, p, d1, d2, name=f"paper(s={s:g})")
         return traj.mirrored() if side == "right" else traj
 
     @classmethod
@@ -194,7 +195,8 @@ class Trajectory:
             [(0.0, 3.0 * DEG, w2, 0.0)],
             [(0.0, 15.0 * DEG, w, 0.0)],
         ]
-        return cls(t, *_sinusoids(t, terms), name=f"carving ({side})")
+        p, d1, d2 = _sinusoids(t, terms)
+        return cls(t, p, d1, d2, name=f"carving ({side})")
 
     def mirrored(self) -> Trajectory:
         """The mirror-image motion (y, alpha, gamma change sign), same times."""
@@ -263,7 +265,7 @@ class Trajectory:
                 None,
                 f"header must be {','.join(CSV_COLUMNS)}, got {','.join(header)}",
             )
-        values = []
+        values: list[list[float]] = []
         for lineno, row in enumerate(rows[1:], start=2):
             if not row or all(not c.strip() for c in row):
                 continue

@@ -415,7 +415,6 @@ def workspace_map(
         Static vertical plate load [N] for the force map (default 40 kg g).
     """
     from ski_pin.dynamics import inverse_dynamics
-    from ski_pin.exceptions import SkiPinError, StrokeLimitError, UnreachablePoseError
     from ski_pin.trajectory import Load, as_trajectory
 
     if not 2 <= len(grid) <= 3 or any(a not in POSE_AXES for a in grid):
@@ -437,29 +436,14 @@ def workspace_map(
     shape = poses.shape[:-1]
     flat = poses.reshape(-1, 6)
     n = flat.shape[0]
-    reach = np.zeros(n, bool)
     kappa = np.full(n, np.nan)
     force = np.full(n, np.nan)
-    limiting = np.empty(n, dtype=object)
-    # Vectorised IK for everything, then per-pose limits (for the names).
-    lo, hi = leg.params.strokes.lower, leg.params.strokes.upper
-    ok_idx = []
-    for i, p in enumerate(flat):
-        try:
-            act = leg.inverse_kinematics(p)
-        except StrokeLimitError as exc:
-            limiting[i] = f"stroke {exc.actuator}"
-            continue
-        except UnreachablePoseError as exc:
-            limiting[i] = exc.chain
-            continue
-        except SkiPinError as exc:  # pragma: no cover - any other refusal
-            limiting[i] = type(exc).__name__
-            continue
-        margin = np.minimum(act - lo, hi - act) / (hi - lo)
-        limiting[i] = f"nearest stroke {leg.actuator_names[int(np.argmin(margin))]}"
-        reach[i] = True
-        ok_idx.append(i)
+    # Vectorised closed form for reachability and the limiting constraint.
+    act, limiting = leg.reachability(flat)
+    reach = np.all(np.isfinite(act), axis=1) & np.char.startswith(
+        limiting.astype(str), "nearest"
+    )
+    ok_idx = list(np.flatnonzero(reach))
     if ok_idx:
         idx = np.array(ok_idx)
         traj = as_trajectory(flat[idx])

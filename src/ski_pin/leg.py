@@ -134,6 +134,7 @@ class Leg(Mechanism):
         poses: ArrayLike,
         times: Sequence[float] | NDArray[np.float64] | None,
         check_limits: bool,
+        strict: bool = True,
     ) -> tuple[NDArray[np.float64], ...]:
         P, _ = as_poses(poses)
         L = self.to_left_pose(P)
@@ -151,8 +152,9 @@ class Leg(Mechanism):
         y_p = y + h * sa * cb
         z_p = z - h * ca * cb
         dz = z_p - zr
-        self._check_reach(dz, c, times)
-        w = np.sqrt(c * c - dz * dz)
+        if strict:
+            self._check_reach(dz, c, times)
+        w = np.sqrt(np.clip(c * c - dz * dz, 0.0, None))
         dy2 = d2 * ca - g.cylinder_base_y
         dz2 = z_p + d2 * sa - g.cylinder_base_z
         act = np.column_stack(
@@ -185,6 +187,40 @@ class Leg(Mechanism):
                         "platform would sit at or below the PRU rails"
                     )
                 raise UnreachablePoseError("front PRU rod", i, t, detail)
+
+    def reachability(
+        self, poses: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.object_]]:
+        """Vectorised reachability of a batch of poses, without raising.
+
+        Returns
+        -------
+        actuators
+            ``(N, 6)`` closed-form actuator coordinates, NaN rows where a PRU
+            rod cannot reach.
+        limiting
+            ``(N,)`` the limiting constraint: ``"front PRU rod"`` where the
+            rods cannot reach, ``"stroke <actuator>"`` for the first stroke
+            left, else ``"nearest stroke <actuator>"`` (smallest margin
+            relative to the stroke).
+        """
+        act, _, dz, *_ = self._closed_form(poses, None, False, strict=False)
+        c = self._geometry.rod_length
+        unreachable = (dz >= c) | (dz <= 0.0)
+        act[unreachable] = np.nan
+        lo, hi = self.params.strokes.lower, self.params.strokes.upper
+        with np.errstate(invalid="ignore"):
+            bad = (act < lo) | (act > hi)
+            margin = np.minimum(act - lo, hi - act) / (hi - lo)
+        names = np.array(self.actuator_names, dtype=object)
+        limiting = np.where(
+            np.any(bad, axis=1),
+            "stroke " + names[np.argmax(bad, axis=1)],
+            "nearest stroke "
+            + names[np.argmin(np.nan_to_num(margin, nan=np.inf), axis=1)],
+        ).astype(object)
+        limiting[unreachable] = "front PRU rod"
+        return act, limiting
 
     def check_strokes(
         self,

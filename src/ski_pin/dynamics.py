@@ -26,15 +26,19 @@ Term ablation
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
 from ski_pin.kinematics import KinematicState, plate_spatial_targets
-from ski_pin.mechanism import WORLD_ALIGNED, Mechanism
 from ski_pin.trajectory import Load, Trajectory
+
+if TYPE_CHECKING:
+    from ski_pin.mechanism import Mechanism
+
+WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 #: Bodies of the seed's end-effector subsystem (ablation switch b).
 END_EFFECTOR_BODIES: tuple[str, ...] = ("platform", "pitch_yoke", "ski_plate")

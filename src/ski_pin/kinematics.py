@@ -17,12 +17,16 @@ solution is exact; the residuals are returned.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ski_pin.mechanism import WORLD_ALIGNED, Mechanism
+if TYPE_CHECKING:
+    from ski_pin.mechanism import Mechanism
+
+WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def euler_rate_matrix(angles: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -14,30 +14,14 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.dynamics import (
-    FULL,
-    ActuatorInput,
-    InverseDynamicsResult,
-    SimulationResult,
-    Terms,
-    inverse_dynamics,
-    simulate,
-)
 from ski_pin.exceptions import (
     SingularConfigurationError,
     StrokeLimitError,
     UnreachablePoseError,
 )
-from ski_pin.kinematics import (
-    BodyKinematics,
-    KinematicState,
-    body_kinematics,
-    plate_spatial_targets,
-    solve_state,
-)
 from ski_pin.mechanism import Mechanism, placement_from_pose, pose_from_placement
 from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
-from ski_pin.trajectory import MIRROR, Load, Trajectory, as_trajectory
+from ski_pin.trajectory import MIRROR
 from ski_pin.urdf import (
     PLATE_FRAME,
     PLATFORM_FRAME,
@@ -383,174 +367,6 @@ class Leg(Mechanism):
             ]
         )
         return self.to_left_pose(left)  # MIRROR is its own inverse
-
-    # ------------------------------------------------------------ kinematics
-    def kinematic_state(
-        self,
-        pose: ArrayLike | Trajectory,
-        twist: ArrayLike | None = None,
-        accel: ArrayLike | None = None,
-    ) -> KinematicState:
-        """Joint positions, velocities and accelerations of the whole tree.
-
-        Parameters
-        ----------
-        pose
-            ``(6,)`` or ``(N, 6)`` ski-plate pose, or a :class:`Trajectory`
-            (then ``twist`` and ``accel`` come from it).
-        twist, accel
-            First and second time derivatives of the pose vector
-            [m/s, rad/s; m/s^2, rad/s^2]; zero if omitted.
-
-        Returns
-        -------
-        KinematicState with ``J v = 0`` and ``J a + Jdot v = 0``.
-        """
-        traj = self._as_trajectory(pose, twist, accel)
-        times = traj.time if isinstance(pose, Trajectory) else None
-        q = np.atleast_2d(self.closed_configuration(traj.pose, times))
-        vel, acc = plate_spatial_targets(traj.pose, traj.twist, traj.accel)
-        return solve_state(self, q, self.plate_frame, vel, acc, times)
-
-    def body_kinematics(
-        self,
-        pose: ArrayLike | Trajectory | KinematicState,
-        twist: ArrayLike | None = None,
-        accel: ArrayLike | None = None,
-    ) -> dict[str, BodyKinematics]:
-        """World-frame CoM velocity and acceleration of every body, by name.
-
-        Accepts the same inputs as :meth:`kinematic_state`, or its result.
-        """
-        state = (
-            pose
-            if isinstance(pose, KinematicState)
-            else self.kinematic_state(pose, twist, accel)
-        )
-        return body_kinematics(self, state)
-
-    # -------------------------------------------------------------- dynamics
-    def inverse_dynamics(
-        self,
-        trajectory: Trajectory | ArrayLike,
-        twist: ArrayLike | None = None,
-        accel: ArrayLike | None = None,
-        load: Load | None = None,
-        terms: Terms = FULL,
-        reaction_split: str = "min_norm",
-        geometric_correction: bool = False,
-    ) -> InverseDynamicsResult:
-        """Actuator forces and every joint's reaction wrench.
-
-        Parameters
-        ----------
-        trajectory
-            A :class:`Trajectory`, or a pose ``(6,)``/``(N, 6)`` with
-            ``twist`` and ``accel`` (zero if omitted).
-        load
-            External load on the ski plate (frame E), or ``None``.
-        terms
-            Terms of the model to keep (see :class:`ski_pin.dynamics.Terms`).
-        reaction_split
-            ``"min_norm"`` (rigid model: minimum-norm closure multipliers) or
-            ``"compliant"`` (the compatible split of the elastic bars, with
-            member forces, deformations and the plate deflection; see
-            :mod:`ski_pin.compliance`).
-        geometric_correction
-            With ``"compliant"``: re-solve at the deflected plate pose until
-            the forces change by less than 1e-9 (the seed's Fig. 10).
-
-        Returns
-        -------
-        InverseDynamicsResult with ``actuator_forces (N, 6)`` [N, N m] and
-        ``reactions`` by joint name.
-        """
-        if reaction_split not in ("min_norm", "compliant"):
-            raise ValueError(
-                f"unknown reaction_split {reaction_split!r}; expected "
-                "'min_norm' or 'compliant'"
-            )
-        if geometric_correction and reaction_split != "compliant":
-            raise ValueError("geometric_correction needs reaction_split='compliant'")
-        traj = self._as_trajectory(trajectory, twist, accel)
-        state = self.kinematic_state(
-            trajectory if isinstance(trajectory, Trajectory) else traj
-        )
-        rigid = inverse_dynamics(self, state, self.plate_frame, traj.pose, load, terms)
-        if reaction_split == "min_norm":
-            return rigid
-        from ski_pin.compliance import compliant_inverse_dynamics, geometric_iteration
-
-        comp = compliant_inverse_dynamics(
-            self, state, traj.pose, load, terms, rigid=rigid
-        )
-        if geometric_correction:
-            return geometric_iteration(self, traj, load, terms, comp)
-        return comp
-
-    def simulate(
-        self,
-        trajectory: Trajectory,
-        actuator_input: ActuatorInput | NDArray[np.float64] | None = None,
-        load: Load | None = None,
-        **options,
-    ) -> SimulationResult:
-        """Forward-simulate the leg from the trajectory's first state.
-
-        Parameters
-        ----------
-        trajectory
-            Gives the initial state and the step: its samples must be evenly
-            spaced; the simulation runs over its whole duration.
-        actuator_input
-            ``(N, 6)`` force schedule, a callable ``u(t, q, v)``, or ``None``
-            for the trajectory's own inverse-dynamics forces (open loop).
-        load
-            Load on the plate, sampled at the trajectory's times (held within
-            a step).
-        **options
-            Passed to :func:`ski_pin.dynamics.simulate` (Baumgarte gains,
-            ``mu``, ``progress``).
-        """
-        dt = np.diff(trajectory.time)
-        if not np.allclose(dt, dt[0], rtol=1e-9, atol=0):
-            raise ValueError("simulate needs evenly spaced trajectory samples")
-        state0 = self.kinematic_state(
-            trajectory.pose[0], trajectory.twist[0], trajectory.accel[0]
-        )
-        if actuator_input is None:
-            actuator_input = self.inverse_dynamics(
-                trajectory, load=load
-            ).actuator_forces
-        load_fn = None
-        if load is not None:
-            f, m = load.samples(len(trajectory))
-            t0, h = trajectory.time[0], dt[0]
-
-            def load_fn(t, q):
-                k = min(int(round((t - t0) / h)), len(trajectory) - 1)
-                return np.concatenate([f[k], m[k]])
-
-        return simulate(
-            self,
-            state0.q[0],
-            state0.v[0],
-            actuator_input,
-            float(dt[0]),
-            len(trajectory) - 1,
-            plate_frame=self.plate_frame,
-            load_fn=load_fn,
-            t0=float(trajectory.time[0]),
-            **options,
-        )
-
-    @staticmethod
-    def _as_trajectory(pose, twist, accel) -> Trajectory:
-        if isinstance(pose, Trajectory):
-            if twist is not None or accel is not None:
-                raise ValueError("pass either a Trajectory or pose/twist/accel arrays")
-            return pose
-        return as_trajectory(pose, twist, accel)
 
     def plate_placement(self, pose: ArrayLike):
         """World placement (``pin.SE3``) of frame E for a pose."""

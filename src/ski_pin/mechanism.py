@@ -28,13 +28,30 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from ski_pin.dynamics import (
+    FULL,
+    ActuatorInput,
+    InverseDynamicsResult,
+    SimulationResult,
+    Terms,
+    inverse_dynamics,
+    simulate,
+)
 from ski_pin.exceptions import (
     ClosureFileError,
     ConvergenceError,
     SingularConfigurationError,
 )
+from ski_pin.kinematics import (
+    BodyKinematics,
+    KinematicState,
+    body_kinematics,
+    plate_spatial_targets,
+    solve_state,
+)
+from ski_pin.trajectory import Load, Trajectory, as_trajectory
 from ski_pin.urdf import SIDECAR_FORMAT
 
 LOCAL = pin.ReferenceFrame.LOCAL
@@ -130,6 +147,8 @@ class Mechanism:
         self.actuated_q = np.array([self.q_index(j) for j in self.actuated_joints])
         self.passive_v = np.array([self.v_index(j) for j in self.passive_joints])
         self.passive_q = np.array([self.q_index(j) for j in self.passive_joints])
+        #: Starting configuration of the numeric inverse kinematics.
+        self.q_guess: NDArray[np.float64] | None = None
         #: Selection matrix S (nv, n_actuators): tau = S u.
         self.selection = np.zeros((self.model.nv, len(self.actuated_joints)))
         self.selection[self.actuated_v, np.arange(len(self.actuated_joints))] = 1.0
@@ -242,13 +261,16 @@ class Mechanism:
                 J1 = pin.getFrameJacobian(model, data, c.parent_frame_id, LOCAL)
                 J2 = pin.getFrameJacobian(model, data, c.child_frame_id, LOCAL)
                 blocks.append(c1Mc2.toActionMatrix() @ J2 - J1)
+        if jacobian and not blocks:
+            return np.zeros((0, model.nv)), rel
         return (np.vstack(blocks) if jacobian else None), rel
 
     def closure_residual(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Stacked ``log6(c1Mc2)`` of every weld ``(6 n_closures,)`` [m, rad]."""
-        return np.concatenate(
-            [pin.log6(M).vector for M in self._closure_pass(q, False)[1]]
-        )
+        rel = self._closure_pass(q, False)[1]
+        if not rel:
+            return np.zeros(0)
+        return np.concatenate([pin.log6(M).vector for M in rel])
 
     def closure_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Velocity Jacobian of the relative twists ``(6 n_closures, nv)``.
@@ -376,6 +398,363 @@ class Mechanism:
                 f"has sigma_min/sigma_max = {s[-1] / s[0]:.2e} < {tol:.1e} "
                 f"(q = {np.array2string(q, precision=4)})"
             )
+
+    # ------------------------------------------------------ generic numeric IK
+    @classmethod
+    def from_urdf(
+        cls,
+        urdf: str | Path,
+        closures: str | Path | Mapping[str, Any],
+        actuated: Sequence[str] | None = None,
+        end_effector: str | None = None,
+        gravity: float = 9.81,
+    ) -> "Mechanism":
+        """Any closed-chain machine: a URDF tree plus a closure sidecar.
+
+        Parameters
+        ----------
+        urdf
+            URDF file or XML text.
+        closures
+            The sidecar (file or parsed mapping; format in the README).
+        actuated
+            Actuated joints, overriding the sidecar's.
+        end_effector
+            The frame whose pose is prescribed, overriding the sidecar's.
+        gravity
+            Along -z [m/s^2].
+        """
+        text = str(urdf)
+        source = "<urdf text>"
+        if not text.lstrip().startswith("<"):
+            source = text
+            text = Path(urdf).read_text()
+        if not isinstance(closures, Mapping):
+            try:
+                closures = json.loads(Path(closures).read_text())
+            except (OSError, json.JSONDecodeError) as exc:
+                raise ClosureFileError(f"{closures}: cannot be read: {exc}") from exc
+        sidecar = dict(closures)  # type: ignore[arg-type]
+        if actuated is not None:
+            sidecar["actuated_joints"] = list(actuated)
+            sidecar["actuator_names"] = list(actuated)
+        if end_effector is not None:
+            sidecar["end_effector_frames"] = [end_effector]
+        return cls(text, sidecar, gravity, source=source)
+
+    @property
+    def plate_frame(self) -> str:
+        """The end-effector frame whose pose trajectories prescribe."""
+        frame = self.__dict__.get("_plate_frame")
+        if frame is not None:
+            return frame
+        if not self.end_effector_frames:
+            raise ValueError(f"{self.source}: no end-effector frame in the sidecar")
+        return self.end_effector_frames[0]
+
+    @plate_frame.setter
+    def plate_frame(self, name: str) -> None:
+        self.__dict__["_plate_frame"] = name
+
+    def plate_pose(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """End-effector pose ``(6,)`` of the tree configuration ``q``."""
+        return pose_from_placement(self.frame_placement(q, self.plate_frame))
+
+    def solve_pose(
+        self,
+        pose: ArrayLike,
+        q_guess: NDArray[np.float64] | None = None,
+        tol: float = 1e-12,
+        max_iter: int = 50,
+    ) -> NDArray[np.float64]:
+        """Numeric inverse kinematics: the closed configuration with E at ``pose``.
+
+        Newton (least squares) on the closure residuals stacked with
+        ``log6(M_target^-1 M_E)``, over every joint.
+        """
+        model, data = self.model, self.data
+        target = placement_from_pose(np.asarray(pose, dtype=float))
+        q = self.neutral() if q_guess is None else np.array(q_guess, dtype=float)
+        fid = self.frame_id(self.plate_frame)
+        residual = np.inf
+        for _ in range(max_iter + 1):
+            Jv, rel = self._closure_pass(q)
+            rows = [pin.log6(M).vector for M in rel]
+            blocks = [
+                pin.Jlog6(M) @ M.toActionMatrixInverse() @ Jv[6 * k : 6 * k + 6]
+                for k, M in enumerate(rel)
+            ]
+            ME = pin.updateFramePlacement(model, data, fid)
+            err = target.actInv(ME)
+            rows.append(pin.log6(err).vector)
+            blocks.append(
+                pin.Jlog6(err) @ pin.getFrameJacobian(model, data, fid, LOCAL)
+            )
+            r = np.concatenate(rows)
+            residual = float(np.max(np.abs(r)))
+            if residual <= tol:
+                return q
+            dq, *_ = np.linalg.lstsq(np.vstack(blocks), -r, rcond=None)
+            step = np.max(np.abs(dq))
+            if step > 0.2:
+                dq *= 0.2 / step
+            q = pin.integrate(model, q, dq)
+        raise ConvergenceError("numeric inverse kinematics", max_iter, residual, tol)
+
+    def closed_configuration(
+        self, poses: ArrayLike, times=None, check_limits: bool = True
+    ) -> NDArray[np.float64]:
+        """Closed configurations of poses, by :meth:`solve_pose` with continuation.
+
+        Each sample starts from the previous solution, the first from
+        :attr:`q_guess` (set it to an assembled configuration near the first
+        pose; default: the neutral configuration). Returns ``(nq,)`` for a
+        pose, ``(N, nq)`` for a batch. ``check_limits`` checks the actuated
+        joints against the model's position limits.
+        """
+        P = np.atleast_2d(np.asarray(poses, dtype=float))
+        out = np.zeros((P.shape[0], self.model.nq))
+        q = self.q_guess
+        for i, pose in enumerate(P):
+            q = self.solve_pose(pose, q)
+            out[i] = q
+        if check_limits:
+            lo = self.model.lowerPositionLimit[self.actuated_q]
+            hi = self.model.upperPositionLimit[self.actuated_q]
+            act = out[:, self.actuated_q]
+            bad = (act < lo) | (act > hi)
+            if np.any(bad):
+                from ski_pin.exceptions import StrokeLimitError
+
+                i, k = np.argwhere(bad)[0]
+                t = None if times is None else float(times[i])
+                raise StrokeLimitError(
+                    self.actuator_names[k],
+                    int(i),
+                    t,
+                    float(act[i, k]),
+                    float(lo[k]),
+                    float(hi[k]),
+                )
+        return out[0] if np.ndim(poses) == 1 else out
+
+    def inverse_kinematics(
+        self, poses: ArrayLike, times=None, check_limits: bool = True
+    ) -> NDArray[np.float64]:
+        """Actuator coordinates of poses (numeric route; the Leg has a closed form)."""
+        q = np.atleast_2d(self.closed_configuration(poses, times, check_limits))
+        act = q[:, self.actuated_q]
+        return act[0] if np.ndim(poses) == 1 else act
+
+    def joint_inverse_dynamics(
+        self, q: ArrayLike, v: ArrayLike, a: ArrayLike, terms: Terms = FULL
+    ) -> InverseDynamicsResult:
+        """Inverse dynamics from joint trajectories ``(N, nv)`` (no pose needed).
+
+        For trees (no closures) with every joint actuated this is RNEA.
+        """
+        Q, V, A = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
+        n = Q.shape[0]
+        nc = self.n_closure_rows
+        J = np.array([self.closure_jacobian(qi) for qi in Q]).reshape(
+            n, nc, self.model.nv
+        )
+        err = np.zeros(n)
+        state = KinematicState(
+            Q,
+            V,
+            A,
+            Q[:, self.actuated_q],
+            V[:, self.actuated_v],
+            A[:, self.actuated_v],
+            err,
+            err,
+            err,
+            None,
+            J,
+            None,
+        )
+        return inverse_dynamics(
+            self,
+            state,
+            self.end_effector_frames[0] if self.end_effector_frames else "universe",
+            np.zeros((n, 6)),
+            None,
+            terms,
+        )
+
+    # ------------------------------------------------------------ kinematics
+    def kinematic_state(
+        self,
+        pose: ArrayLike | Trajectory,
+        twist: ArrayLike | None = None,
+        accel: ArrayLike | None = None,
+    ) -> KinematicState:
+        """Joint positions, velocities and accelerations of the whole tree.
+
+        Parameters
+        ----------
+        pose
+            ``(6,)`` or ``(N, 6)`` ski-plate pose, or a :class:`Trajectory`
+            (then ``twist`` and ``accel`` come from it).
+        twist, accel
+            First and second time derivatives of the pose vector
+            [m/s, rad/s; m/s^2, rad/s^2]; zero if omitted.
+
+        Returns
+        -------
+        KinematicState with ``J v = 0`` and ``J a + Jdot v = 0``.
+        """
+        traj = self._as_trajectory(pose, twist, accel)
+        times = traj.time if isinstance(pose, Trajectory) else None
+        q = np.atleast_2d(self.closed_configuration(traj.pose, times))
+        vel, acc = plate_spatial_targets(traj.pose, traj.twist, traj.accel)
+        return solve_state(self, q, self.plate_frame, vel, acc, times)
+
+    def body_kinematics(
+        self,
+        pose: ArrayLike | Trajectory | KinematicState,
+        twist: ArrayLike | None = None,
+        accel: ArrayLike | None = None,
+    ) -> dict[str, BodyKinematics]:
+        """World-frame CoM velocity and acceleration of every body, by name.
+
+        Accepts the same inputs as :meth:`kinematic_state`, or its result.
+        """
+        state = (
+            pose
+            if isinstance(pose, KinematicState)
+            else self.kinematic_state(pose, twist, accel)
+        )
+        return body_kinematics(self, state)
+
+    # -------------------------------------------------------------- dynamics
+    def inverse_dynamics(
+        self,
+        trajectory: Trajectory | ArrayLike,
+        twist: ArrayLike | None = None,
+        accel: ArrayLike | None = None,
+        load: Load | None = None,
+        terms: Terms = FULL,
+        reaction_split: str = "min_norm",
+        geometric_correction: bool = False,
+    ) -> InverseDynamicsResult:
+        """Actuator forces and every joint's reaction wrench.
+
+        Parameters
+        ----------
+        trajectory
+            A :class:`Trajectory`, or a pose ``(6,)``/``(N, 6)`` with
+            ``twist`` and ``accel`` (zero if omitted).
+        load
+            External load on the ski plate (frame E), or ``None``.
+        terms
+            Terms of the model to keep (see :class:`ski_pin.dynamics.Terms`).
+        reaction_split
+            ``"min_norm"`` (rigid model: minimum-norm closure multipliers) or
+            ``"compliant"`` (the compatible split of the elastic bars, with
+            member forces, deformations and the plate deflection; see
+            :mod:`ski_pin.compliance`).
+        geometric_correction
+            With ``"compliant"``: re-solve at the deflected plate pose until
+            the forces change by less than 1e-9 (the seed's Fig. 10).
+
+        Returns
+        -------
+        InverseDynamicsResult with ``actuator_forces (N, 6)`` [N, N m] and
+        ``reactions`` by joint name.
+        """
+        if reaction_split == "compliant" and not hasattr(self, "params"):
+            raise NotImplementedError(
+                "the compliant split needs the members' sections; only the ski "
+                "Leg defines them so far"
+            )
+        if reaction_split not in ("min_norm", "compliant"):
+            raise ValueError(
+                f"unknown reaction_split {reaction_split!r}; expected "
+                "'min_norm' or 'compliant'"
+            )
+        if geometric_correction and reaction_split != "compliant":
+            raise ValueError("geometric_correction needs reaction_split='compliant'")
+        traj = self._as_trajectory(trajectory, twist, accel)
+        state = self.kinematic_state(
+            trajectory if isinstance(trajectory, Trajectory) else traj
+        )
+        rigid = inverse_dynamics(self, state, self.plate_frame, traj.pose, load, terms)
+        if reaction_split == "min_norm":
+            return rigid
+        from ski_pin.compliance import compliant_inverse_dynamics, geometric_iteration
+
+        comp = compliant_inverse_dynamics(
+            self, state, traj.pose, load, terms, rigid=rigid
+        )
+        if geometric_correction:
+            return geometric_iteration(self, traj, load, terms, comp)
+        return comp
+
+    def simulate(
+        self,
+        trajectory: Trajectory,
+        actuator_input: ActuatorInput | NDArray[np.float64] | None = None,
+        load: Load | None = None,
+        **options,
+    ) -> SimulationResult:
+        """Forward-simulate from the trajectory's first state.
+
+        Parameters
+        ----------
+        trajectory
+            Gives the initial state and the step: its samples must be evenly
+            spaced; the simulation runs over its whole duration.
+        actuator_input
+            ``(N, 6)`` force schedule, a callable ``u(t, q, v)``, or ``None``
+            for the trajectory's own inverse-dynamics forces (open loop).
+        load
+            Load on the plate, sampled at the trajectory's times (held within
+            a step).
+        **options
+            Passed to :func:`ski_pin.dynamics.simulate` (Baumgarte gains,
+            ``mu``, ``progress``).
+        """
+        dt = np.diff(trajectory.time)
+        if not np.allclose(dt, dt[0], rtol=1e-9, atol=0):
+            raise ValueError("simulate needs evenly spaced trajectory samples")
+        state0 = self.kinematic_state(
+            trajectory.pose[0], trajectory.twist[0], trajectory.accel[0]
+        )
+        if actuator_input is None:
+            actuator_input = self.inverse_dynamics(
+                trajectory, load=load
+            ).actuator_forces
+        load_fn = None
+        if load is not None:
+            f, m = load.samples(len(trajectory))
+            t0, h = trajectory.time[0], dt[0]
+
+            def load_fn(t, q):
+                k = min(int(round((t - t0) / h)), len(trajectory) - 1)
+                return np.concatenate([f[k], m[k]])
+
+        return simulate(
+            self,
+            state0.q[0],
+            state0.v[0],
+            actuator_input,
+            float(dt[0]),
+            len(trajectory) - 1,
+            plate_frame=self.plate_frame,
+            load_fn=load_fn,
+            t0=float(trajectory.time[0]),
+            **options,
+        )
+
+    @staticmethod
+    def _as_trajectory(pose, twist, accel) -> Trajectory:
+        if isinstance(pose, Trajectory):
+            if twist is not None or accel is not None:
+                raise ValueError("pass either a Trajectory or pose/twist/accel arrays")
+            return pose
+        return as_trajectory(pose, twist, accel)
 
     # ------------------------------------------------------------ placements
     def frame_placement(self, q: NDArray[np.float64], frame: str) -> pin.SE3:

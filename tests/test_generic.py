@@ -1,0 +1,74 @@
+from importlib.metadata import files
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import problems
+from ski_pin import Mechanism
+from ski_pin.urdf import default_urdf_dir
+
+
+def _erd_urdf(name: str) -> str:
+    """A URDF shipped by the example-robot-data package (found via its metadata)."""
+    for f in files("example-robot-data"):
+        if f.name == name:
+            return str(f.locate())
+    raise FileNotFoundError(name)
+
+
+def test_generic_numeric_ik_equals_the_closed_form_on_the_ski_leg():
+    generic = Mechanism.from_urdf(
+        default_urdf_dir() / "left_leg.urdf",
+        default_urdf_dir() / "left_leg.closures.json",
+    )
+    leg = problems.leg("left")
+    poses = problems.poses("left", 20, seed=12)
+    q = leg.closed_configuration(poses[0]) + 0.02  # one rough guess, then continuation
+    for pose in poses:
+        q = generic.solve_pose(pose, q)
+        np.testing.assert_allclose(q, leg.closed_configuration(pose), atol=1e-10)
+    # From the neutral configuration Newton may find another assembly mode (a
+    # clear StrokeLimitError then); from a nearby guess it finds this one.
+    generic.q_guess = leg.closed_configuration(poses[3]) + 0.02
+    np.testing.assert_allclose(
+        generic.inverse_kinematics(poses[3]),
+        leg.inverse_kinematics(poses[3]),
+        atol=1e-10,
+    )
+
+
+def test_generic_code_paths_reproduce_the_legs_dynamics():
+    from ski_pin import Load, Trajectory
+
+    generic = Mechanism.from_files(default_urdf_dir() / "left_leg.urdf")
+    leg = problems.leg("left")
+    traj = Trajectory.carving(20.0)
+    load = Load.carving_skier(traj)
+    generic.q_guess = leg.closed_configuration(traj.pose[0]) + 0.01
+    ours = leg.inverse_dynamics(traj, load=load)
+    theirs = generic.inverse_dynamics(traj, load=load)
+    np.testing.assert_allclose(theirs.actuator_forces, ours.actuator_forces, atol=1e-8)
+    with pytest.raises(NotImplementedError, match="compliant split"):
+        generic.inverse_dynamics(traj, load=load, reaction_split="compliant")
+
+
+@pytest.mark.parametrize("urdf", ["double_pendulum.urdf", "ur5_robot.urdf"])
+def test_tree_inverse_dynamics_equals_rnea(urdf):
+    path = _erd_urdf(urdf)
+    model = pin.buildModelFromUrdf(path)
+    names = list(model.names)[1:]
+    sidecar = {"format": "ski_pin-closures/1", "closures": [], "actuated_joints": names}
+    mech = Mechanism.from_urdf(path, sidecar)
+    rng = np.random.default_rng(0)
+    n = 10
+    q = np.array([pin.randomConfiguration(mech.model) for _ in range(n)])
+    v = rng.normal(size=(n, mech.model.nv))
+    a = rng.normal(size=(n, mech.model.nv))
+    res = mech.joint_inverse_dynamics(q, v, a)
+    data = mech.model.createData()
+    for i in range(n):
+        tau = pin.rnea(mech.model, data, q[i], v[i], a[i])
+        np.testing.assert_allclose(
+            res.actuator_forces[i], tau[mech.actuated_v], atol=1e-12
+        )

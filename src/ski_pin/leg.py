@@ -123,13 +123,7 @@ class Leg(Mechanism):
         P, _ = as_poses(poses)
         L = self.to_left_pose(P)
         g = self._geometry
-        c, b, d2, zr, h = (
-            g.rod_length,
-            g.platform_half_size,
-            g.cylinder_top_offset,
-            g.rail_height,
-            g.plate_height,
-        )
+        c, b, d2, zr, h = g.symbols
         x, y, z, al, be, ga = L.T
         sa, ca, sb, cb = np.sin(al), np.cos(al), np.sin(be), np.cos(be)
         x_p = x - h * sb

@@ -78,6 +78,17 @@ class Geometry:
         for name in ("rail_height", "cylinder_base_y", "cylinder_base_z"):
             _finite(f"geometry.{name}", getattr(self, name))
 
+    @property
+    def symbols(self) -> tuple[float, float, float, float, float]:
+        """``(c, b, d2, z_r, h)`` in the notation of MECHANISM.md section 3."""
+        return (
+            self.rod_length,
+            self.platform_half_size,
+            self.cylinder_top_offset,
+            self.rail_height,
+            self.plate_height,
+        )
+
 
 @dataclass(frozen=True)
 class Stroke:

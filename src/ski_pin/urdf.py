@@ -124,13 +124,7 @@ def leg_spec(params: MechanismParameters) -> TreeSpec:
     steer, rear chain, PRPR chain) so every subtree's indices are contiguous.
     """
     g, s = params.geometry, params.strokes
-    c, b, d2, zr, h = (
-        g.rod_length,
-        g.platform_half_size,
-        g.cylinder_top_offset,
-        g.rail_height,
-        g.plate_height,
-    )
+    c, b, d2, zr, h = g.symbols
     stroke = {n: (getattr(s, n).lower, getattr(s, n).upper) for n in ACTUATOR_NAMES}
 
     def vbox(size: tuple[float, float, float], xyz=(0.0, 0.0, 0.0), color="frame"):

@@ -329,7 +329,10 @@ def reactions_from(
     R, p = placements[..., :3, :3], placements[..., :3, 3]
     sub = _subtree_masks(mech)  # (nj, n_closures, 2): child / parent in subtree(j)
     nclo = len(mech.closures)
-    lam6 = lam.reshape(n, nclo, 6)
+    # Every closure's multiplier as a 6D wrench (a point closure has no moment).
+    lam6 = np.zeros((n, nclo, 6))
+    for k, (c, sl) in enumerate(zip(mech.closures, mech.closure_slices)):
+        lam6[:, k, : c.rows] = lam[:, sl]
     delta_w = np.zeros((n, nj, 6))  # at the world origin, world axes
     R_clo = np.zeros((n, nclo, 3, 3))
     for k, c in enumerate(mech.closures):
@@ -464,7 +467,9 @@ def closure_forces(
     for k, c in enumerate(mech.closures):
         o1 = data.oMi[c.parent_joint] * c.parent_placement
         o2 = data.oMi[c.child_joint] * c.child_placement
-        f_c1 = pin.Force(lam[6 * k : 6 * k + 6])
+        w6 = np.zeros(6)
+        w6[: c.rows] = lam[mech.closure_slices[k]]
+        f_c1 = pin.Force(w6)
         # On the child: +lambda, moved from c1 to c2, then to the child joint.
         f_child = c.child_placement.act(o1.actInv(o2).actInv(f_c1))
         f_parent = -c.parent_placement.act(f_c1)

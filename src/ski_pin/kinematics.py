@@ -147,7 +147,8 @@ def solve_state(
         Jc, rel = mech._closure_pass(q[i])  # joint Jacobians are now in data
         A[i, :nc] = Jc
         A[i, nc:] = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
-        pos_err[i] = max(np.max(np.abs(pin.log6(M).vector)) for M in rel)
+        r = mech._residual(rel)
+        pos_err[i] = float(np.max(np.abs(r))) if r.size else 0.0
     rows = _independent_rows(mech, A, nc)
     rhs_v = np.zeros((n, nc + 6))
     rhs_v[:, nc:] = plate_vel
@@ -290,3 +291,71 @@ def body_kinematics(
             b[3, i] = R @ vj.angular
             b[4, i] = R @ aj.angular
     return {name: BodyKinematics(*b) for name, b in buf.items()}
+
+
+def actuated_state(
+    mech: Mechanism,
+    actuators: NDArray[np.float64],
+    rates: NDArray[np.float64],
+    accels: NDArray[np.float64],
+    q_guess: NDArray[np.float64],
+    time: NDArray[np.float64] | None = None,
+) -> KinematicState:
+    """Closed-loop state from actuator trajectories (any mechanism).
+
+    Each sample closes the loops with the actuators held (Newton, warm-started
+    from the previous sample, the first from ``q_guess``); ``v`` and ``a``
+    solve the closure rows stacked with the actuator rows.
+
+    Parameters
+    ----------
+    actuators, rates, accels
+        ``(N, n_act)`` actuator positions and their time derivatives.
+    q_guess
+        A configuration near the first sample's assembly.
+    """
+    model = mech.model
+    act = np.atleast_2d(np.asarray(actuators, dtype=float))
+    rates = np.atleast_2d(np.asarray(rates, dtype=float))
+    accels = np.atleast_2d(np.asarray(accels, dtype=float))
+    n, nv, na = act.shape[0], model.nv, len(mech.actuated_joints)
+    nc = mech.n_closure_rows
+    A = np.zeros((n, nc + na, nv))
+    A[:, nc:, :] = mech.selection.T
+    q = np.zeros((n, model.nq))
+    guess = np.asarray(q_guess, dtype=float)
+    pos_err = np.zeros(n)
+    for i in range(n):
+        q[i] = guess = mech.close_loops(guess, act[i])
+        Jc, rel = mech._closure_pass(q[i])
+        A[i, :nc] = Jc
+        r = mech._residual(rel)
+        pos_err[i] = float(np.max(np.abs(r))) if r.size else 0.0
+    rhs = np.zeros((n, nc + na))
+    rhs[:, nc:] = rates
+    v = np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), rhs)
+    drift = np.zeros((n, nc))
+    for i in range(n):
+        drift[i] = mech.closure_drift(q[i], v[i])
+    rhs[:, :nc] = -drift
+    rhs[:, nc:] = accels
+    a = np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), rhs)
+    Jc = A[:, :nc]
+    vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1, initial=0.0)
+    acc_err = np.max(
+        np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1, initial=0.0
+    )
+    return KinematicState(
+        q,
+        v,
+        a,
+        q[:, mech.actuated_q],
+        v[:, mech.actuated_v],
+        a[:, mech.actuated_v],
+        pos_err,
+        vel_err,
+        acc_err,
+        time,
+        Jc,
+        None,
+    )

@@ -85,6 +85,12 @@ class Closure:
     child_placement: pin.SE3
     parent_frame_id: int
     child_frame_id: int
+    kind: str = "weld_6d"
+
+    @property
+    def rows(self) -> int:
+        """Constraint rows: 6 for a weld, 3 for a point."""
+        return 6 if self.kind == "weld_6d" else 3
 
 
 class Mechanism:
@@ -131,7 +137,9 @@ class Mechanism:
         )
         self.constraint_models: list[pin.RigidConstraintModel] = [
             pin.RigidConstraintModel(
-                pin.ContactType.CONTACT_6D,
+                pin.ContactType.CONTACT_6D
+                if c.rows == 6
+                else pin.ContactType.CONTACT_3D,
                 self.model,
                 c.parent_joint,
                 c.parent_placement,
@@ -183,10 +191,10 @@ class Mechanism:
                 raise ClosureFileError(f"{self.source}: sidecar has no {key!r}")
 
     def _closure(self, entry: Mapping[str, Any]) -> Closure:
-        if entry.get("type") != "weld_6d":
+        if entry.get("type") not in ("weld_6d", "point_3d"):
             raise ClosureFileError(
                 f"{self.source}: closure {entry.get('name')!r} has type "
-                f"{entry.get('type')!r}; only 'weld_6d' is supported"
+                f"{entry.get('type')!r}; expected 'weld_6d' or 'point_3d'"
             )
         f1, f2 = (self.frame(entry["parent_frame"]), self.frame(entry["child_frame"]))
         return Closure(
@@ -199,6 +207,7 @@ class Mechanism:
             f2.placement.copy(),
             self.frame_id(entry["parent_frame"]),
             self.frame_id(entry["child_frame"]),
+            entry["type"],
         )
 
     # ------------------------------------------------------------------ naming
@@ -237,8 +246,17 @@ class Mechanism:
 
     @property
     def n_closure_rows(self) -> int:
-        """Number of closure equations (6 per weld)."""
-        return 6 * len(self.closures)
+        """Number of closure equations (6 per weld, 3 per point)."""
+        return sum(c.rows for c in self.closures)
+
+    @property
+    def closure_slices(self) -> list[slice]:
+        """Rows of each closure in the stacked residual, Jacobian and multipliers."""
+        out, start = [], 0
+        for c in self.closures:
+            out.append(slice(start, start + c.rows))
+            start += c.rows
+        return out
 
     # ----------------------------------------------------------------- closure
     def _closure_pass(self, q: NDArray[np.float64], jacobian: bool = True):
@@ -261,16 +279,39 @@ class Mechanism:
                 J1 = pin.getFrameJacobian(model, data, c.parent_frame_id, LOCAL)
                 J2 = pin.getFrameJacobian(model, data, c.child_frame_id, LOCAL)
                 blocks.append(c1Mc2.toActionMatrix() @ J2 - J1)
+        self._last_full_blocks = blocks
         if jacobian and not blocks:
             return np.zeros((0, model.nv)), rel
-        return (np.vstack(blocks) if jacobian else None), rel
+        if not jacobian:
+            return None, rel
+        # A point closure keeps the linear rows (the relative velocity of the
+        # point, valid where the points coincide).
+        return np.vstack([b[: c.rows] for b, c in zip(blocks, self.closures)]), rel
+
+    def _residual(self, rel: list[pin.SE3]) -> NDArray[np.float64]:
+        """Stacked residuals: ``log6`` for welds, ``c1 -> c2`` offset for points."""
+        if not rel:
+            return np.zeros(0)
+        return np.concatenate(
+            [
+                pin.log6(M).vector if c.rows == 6 else M.translation
+                for M, c in zip(rel, self.closures)
+            ]
+        )
+
+    def _residual_jacobian(self, rel: list[pin.SE3]) -> NDArray[np.float64]:
+        """Jacobian of :meth:`_residual` (needs the last :meth:`_closure_pass`)."""
+        out = []
+        for M, c, J6 in zip(rel, self.closures, self._last_full_blocks):
+            xi = M.toActionMatrixInverse() @ J6  # relative twist in c2 axes
+            out.append(pin.Jlog6(M) @ xi if c.rows == 6 else M.rotation @ xi[:3])
+        if not out:
+            return np.zeros((0, self.model.nv))
+        return np.vstack(out)
 
     def closure_residual(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Stacked ``log6(c1Mc2)`` of every weld ``(6 n_closures,)`` [m, rad]."""
-        rel = self._closure_pass(q, False)[1]
-        if not rel:
-            return np.zeros(0)
-        return np.concatenate([pin.log6(M).vector for M in rel])
+        return self._residual(self._closure_pass(q, False)[1])
 
     def closure_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Velocity Jacobian of the relative twists ``(6 n_closures, nv)``.
@@ -307,8 +348,13 @@ class Mechanism:
             # d/dt (c1Xc2 v2 - v1) = c1Xc2 (a2 + v_rel_c2 x v2) - a1,
             # with v_rel_c2 = v2 - c2Xc1 v1; v_rel_c2 x v2 = -(c2Xc1 v1) x v2.
             term = a2 - c1Mc2.actInv(v1).cross(v2)
-            out.append((c1Mc2.act(term) - a1).vector)
-        return np.concatenate(out)
+            drift = (c1Mc2.act(term) - a1).vector
+            if c.rows == 3:
+                # The point's acceleration: linear part plus w_rel x v_rel.
+                rel = (c1Mc2.act(v2) - v1).vector
+                drift = drift[:3] + np.cross(rel[3:], rel[:3])
+            out.append(drift)
+        return np.concatenate(out) if out else np.zeros(0)
 
     def close_loops(
         self,
@@ -357,15 +403,10 @@ class Mechanism:
         residual = np.inf
         worst_conditioning = np.inf
         for it in range(max_iter + 1):
-            Jv, rel = self._closure_pass(q)
-            r = np.concatenate([pin.log6(M).vector for M in rel])
+            _, rel = self._closure_pass(q)
+            r = self._residual(rel)
             residual = float(np.max(np.abs(r)))
-            # d log6(M) = Jlog6(M) * (twist of c2 relative to c1, in c2 axes)
-            blocks = []
-            for k, M in enumerate(rel):
-                Jk = Jv[6 * k : 6 * k + 6]
-                blocks.append(pin.Jlog6(M) @ M.toActionMatrixInverse() @ Jk)
-            Jr = np.vstack(blocks)[:, self.passive_v]
+            Jr = self._residual_jacobian(rel)[:, self.passive_v]
             if residual <= tol:
                 self._check_singular(Jr, singular_tol, q)
                 return q
@@ -478,12 +519,9 @@ class Mechanism:
         fid = self.frame_id(self.plate_frame)
         residual = np.inf
         for _ in range(max_iter + 1):
-            Jv, rel = self._closure_pass(q)
-            rows = [pin.log6(M).vector for M in rel]
-            blocks = [
-                pin.Jlog6(M) @ M.toActionMatrixInverse() @ Jv[6 * k : 6 * k + 6]
-                for k, M in enumerate(rel)
-            ]
+            _, rel = self._closure_pass(q)
+            rows = [self._residual(rel)]
+            blocks = [self._residual_jacobian(rel)]
             ME = pin.updateFramePlacement(model, data, fid)
             err = target.actInv(ME)
             rows.append(pin.log6(err).vector)
@@ -545,6 +583,38 @@ class Mechanism:
         q = np.atleast_2d(self.closed_configuration(poses, times, check_limits))
         act = q[:, self.actuated_q]
         return act[0] if np.ndim(poses) == 1 else act
+
+    def actuated_state(
+        self,
+        actuators: ArrayLike,
+        rates: ArrayLike,
+        accels: ArrayLike,
+        q_guess: ArrayLike | None = None,
+        time=None,
+    ) -> KinematicState:
+        """Closed-loop q, v, a from actuator trajectories ``(N, n_act)``."""
+        from ski_pin.kinematics import actuated_state
+
+        guess = self.q_guess if q_guess is None else np.asarray(q_guess, dtype=float)
+        if guess is None:
+            guess = self.neutral()
+        return actuated_state(
+            self,
+            np.asarray(actuators, dtype=float),
+            np.asarray(rates, dtype=float),
+            np.asarray(accels, dtype=float),
+            guess,
+            time,
+        )
+
+    def state_inverse_dynamics(
+        self, state: KinematicState, terms: Terms = FULL
+    ) -> InverseDynamicsResult:
+        """Inverse dynamics at a given kinematic state (no external load)."""
+        frame = self.end_effector_frames[0] if self.end_effector_frames else "universe"
+        return inverse_dynamics(
+            self, state, frame, np.zeros((state.q.shape[0], 6)), None, terms
+        )
 
     def joint_inverse_dynamics(
         self, q: ArrayLike, v: ArrayLike, a: ArrayLike, terms: Terms = FULL

@@ -1,0 +1,90 @@
+"""A planar four-bar closed by a 3D point closure: the generic engine on a new machine."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ski_pin import Mechanism
+from ski_pin.analysis import mobility
+
+# Crank-rocker (Grashof: 0.3 + 1.0 <= 1.0 + 0.8), hinges about y, links along
+# x, gravity in the plane of motion.
+A, B, C, D = 0.3, 1.0, 0.8, 1.0
+
+
+def _link(name, length, mass=1.0):
+    ixx = mass * (0.02**2 + 0.02**2) / 12
+    iyy = mass * (length**2 + 0.02**2) / 12
+    return f"""
+  <link name="{name}">
+    <inertial><origin xyz="{length / 2} 0 0"/><mass value="{mass}"/>
+      <inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{iyy}"/></inertial>
+  </link>"""
+
+
+URDF = f"""<?xml version="1.0"?>
+<robot name="fourbar">
+  <link name="ground"/>
+  <link name="ground_pivot"/>
+  <joint name="ground_pivot_mount" type="fixed"><parent link="ground"/>
+    <child link="ground_pivot"/><origin xyz="{D} 0 0"/></joint>
+  {_link("crank", A)}{_link("coupler", B)}{_link("rocker", C)}
+  <link name="rocker_tip"/>
+  <joint name="crank_joint" type="revolute"><parent link="ground"/><child link="crank"/>
+    <origin xyz="0 0 0"/><axis xyz="0 1 0"/><limit lower="-6.3" upper="6.3" effort="1" velocity="1"/></joint>
+  <joint name="coupler_joint" type="revolute"><parent link="crank"/><child link="coupler"/>
+    <origin xyz="{A} 0 0"/><axis xyz="0 1 0"/><limit lower="-6.3" upper="6.3" effort="1" velocity="1"/></joint>
+  <joint name="rocker_joint" type="revolute"><parent link="coupler"/><child link="rocker"/>
+    <origin xyz="{B} 0 0"/><axis xyz="0 1 0"/><limit lower="-6.3" upper="6.3" effort="1" velocity="1"/></joint>
+  <joint name="rocker_tip_mount" type="fixed"><parent link="rocker"/><child link="rocker_tip"/>
+    <origin xyz="{C} 0 0"/></joint>
+</robot>"""
+
+SIDECAR = {"format": "ski_pin-closures/1",
+           "closures": [{"name": "ground_pivot", "type": "point_3d",
+                         "parent_frame": "ground_pivot", "child_frame": "rocker_tip"}],
+           "actuated_joints": ["crank_joint"]}
+
+
+@pytest.fixture(scope="module")
+def fourbar():
+    mech = Mechanism.from_urdf(URDF, SIDECAR)
+    # An assembled configuration to start from: crank up, coupler and rocker
+    # found by Newton.
+    q0 = np.array([-0.6, 0.2, 1.6])
+    return mech, mech.close_loops(q0, np.array([-0.6]))
+
+
+def test_mobility_of_the_point_closed_fourbar(fourbar):
+    mech, q = fourbar
+    r = mobility(mech, q, platform=False)
+    # 3 point rows, 2 independent in the plane: 1 DOF, 1 redundant row.
+    assert (r.closure_rows, r.rank, r.dof, r.redundant) == (3, 2, 1, 1)
+
+
+def test_closure_is_met_and_the_tip_sits_on_the_pivot(fourbar):
+    mech, q = fourbar
+    tip = mech.frame_placement(q, "rocker_tip").translation
+    np.testing.assert_allclose(tip, [D, 0, 0], atol=1e-12)
+
+
+def test_power_balance_along_a_crank_motion(fourbar):
+    mech, q0 = fourbar
+    t = np.linspace(0.0, 1.0, 1001)
+    w = 2 * np.pi
+    th = -0.6 + 0.3 * np.sin(w * t)
+    state = mech.actuated_state(th[:, None], (0.3 * w * np.cos(w * t))[:, None],
+                                (-0.3 * w * w * np.sin(w * t))[:, None], q0, t)
+    assert state.max_closure_error < 1e-9
+    res = mech.state_inverse_dynamics(state)
+    data = mech.model.createData()
+    E = np.array([pin.computeKineticEnergy(mech.model, data, q, v)
+                  + pin.computePotentialEnergy(mech.model, data, q)
+                  for q, v in zip(state.q, state.v)])
+    h = t[1] - t[0]
+    dE = (E[:-4] - 8 * E[1:-3] + 8 * E[3:-1] - E[4:]) / (12 * h)
+    power = (res.actuator_forces[:, 0] * state.actuator_velocities[:, 0])[2:-2]
+    assert np.max(np.abs(power - dE)) / np.max(np.abs(dE)) < 1e-6
+    # The closure force balances: the tip reaction is a pure force.
+    assert res.reaction("ground_pivot").joint.shape == (len(t), 6)
+    assert np.allclose(res.reaction("ground_pivot").joint[:, 3:], 0.0)

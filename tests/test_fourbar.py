@@ -1,4 +1,4 @@
-"""A planar four-bar closed by a 3D point closure: the generic engine on a new machine."""
+"""A planar four-bar closed by a 3D point closure: the generic engine, new machine."""
 
 import numpy as np
 import pinocchio as pin
@@ -22,28 +22,47 @@ def _link(name, length, mass=1.0):
   </link>"""
 
 
+def _hinge(name, parent, child, x):
+    limit = '<limit lower="-6.3" upper="6.3" effort="1" velocity="1"/>'
+    return (
+        f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
+        f'<child link="{child}"/><origin xyz="{x} 0 0"/><axis xyz="0 1 0"/>'
+        f"{limit}</joint>"
+    )
+
+
+def _fixed(name, parent, child, x):
+    return (
+        f'<joint name="{name}" type="fixed"><parent link="{parent}"/>'
+        f'<child link="{child}"/><origin xyz="{x} 0 0"/></joint>'
+    )
+
+
 URDF = f"""<?xml version="1.0"?>
 <robot name="fourbar">
   <link name="ground"/>
   <link name="ground_pivot"/>
-  <joint name="ground_pivot_mount" type="fixed"><parent link="ground"/>
-    <child link="ground_pivot"/><origin xyz="{D} 0 0"/></joint>
-  {_link("crank", A)}{_link("coupler", B)}{_link("rocker", C)}
   <link name="rocker_tip"/>
-  <joint name="crank_joint" type="revolute"><parent link="ground"/><child link="crank"/>
-    <origin xyz="0 0 0"/><axis xyz="0 1 0"/><limit lower="-6.3" upper="6.3" effort="1" velocity="1"/></joint>
-  <joint name="coupler_joint" type="revolute"><parent link="crank"/><child link="coupler"/>
-    <origin xyz="{A} 0 0"/><axis xyz="0 1 0"/><limit lower="-6.3" upper="6.3" effort="1" velocity="1"/></joint>
-  <joint name="rocker_joint" type="revolute"><parent link="coupler"/><child link="rocker"/>
-    <origin xyz="{B} 0 0"/><axis xyz="0 1 0"/><limit lower="-6.3" upper="6.3" effort="1" velocity="1"/></joint>
-  <joint name="rocker_tip_mount" type="fixed"><parent link="rocker"/><child link="rocker_tip"/>
-    <origin xyz="{C} 0 0"/></joint>
+  {_link("crank", A)}{_link("coupler", B)}{_link("rocker", C)}
+  {_fixed("ground_pivot_mount", "ground", "ground_pivot", D)}
+  {_hinge("crank_joint", "ground", "crank", 0.0)}
+  {_hinge("coupler_joint", "crank", "coupler", A)}
+  {_hinge("rocker_joint", "coupler", "rocker", B)}
+  {_fixed("rocker_tip_mount", "rocker", "rocker_tip", C)}
 </robot>"""
 
-SIDECAR = {"format": "ski_pin-closures/1",
-           "closures": [{"name": "ground_pivot", "type": "point_3d",
-                         "parent_frame": "ground_pivot", "child_frame": "rocker_tip"}],
-           "actuated_joints": ["crank_joint"]}
+SIDECAR = {
+    "format": "ski_pin-closures/1",
+    "closures": [
+        {
+            "name": "ground_pivot",
+            "type": "point_3d",
+            "parent_frame": "ground_pivot",
+            "child_frame": "rocker_tip",
+        }
+    ],
+    "actuated_joints": ["crank_joint"],
+}
 
 
 @pytest.fixture(scope="module")
@@ -73,14 +92,23 @@ def test_power_balance_along_a_crank_motion(fourbar):
     t = np.linspace(0.0, 1.0, 1001)
     w = 2 * np.pi
     th = -0.6 + 0.3 * np.sin(w * t)
-    state = mech.actuated_state(th[:, None], (0.3 * w * np.cos(w * t))[:, None],
-                                (-0.3 * w * w * np.sin(w * t))[:, None], q0, t)
+    state = mech.actuated_state(
+        th[:, None],
+        (0.3 * w * np.cos(w * t))[:, None],
+        (-0.3 * w * w * np.sin(w * t))[:, None],
+        q0,
+        t,
+    )
     assert state.max_closure_error < 1e-9
     res = mech.state_inverse_dynamics(state)
     data = mech.model.createData()
-    E = np.array([pin.computeKineticEnergy(mech.model, data, q, v)
-                  + pin.computePotentialEnergy(mech.model, data, q)
-                  for q, v in zip(state.q, state.v)])
+    E = np.array(
+        [
+            pin.computeKineticEnergy(mech.model, data, q, v)
+            + pin.computePotentialEnergy(mech.model, data, q)
+            for q, v in zip(state.q, state.v)
+        ]
+    )
     h = t[1] - t[0]
     dE = (E[:-4] - 8 * E[1:-3] + 8 * E[3:-1] - E[4:]) / (12 * h)
     power = (res.actuator_forces[:, 0] * state.actuator_velocities[:, 0])[2:-2]

@@ -13,6 +13,7 @@ from ski_pin.leg import Leg
 from ski_pin.machine import SkiSimulator
 from ski_pin.mechanism import Mechanism
 from ski_pin.parameters import ACTUATOR_NAMES, MechanismParameters
+from ski_pin.stewart import StewartParameters, StewartPlatform
 from ski_pin.trajectory import Load, Trajectory
 
 __version__ = "0.1.0"
@@ -28,6 +29,8 @@ __all__ = [
     "SingularConfigurationError",
     "SkiPinError",
     "SkiSimulator",
+    "StewartParameters",
+    "StewartPlatform",
     "StrokeLimitError",
     "Trajectory",
     "TrajectoryFormatError",

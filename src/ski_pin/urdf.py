@@ -550,6 +550,12 @@ def generate(params: MechanismParameters | None = None) -> dict[str, str]:
         stem = FILE_STEMS[key]
         files[f"{stem}.urdf"] = urdf_text(spec)
         files[f"{stem}.closures.json"] = sidecar_text(spec, f"{stem}.urdf")
+    # The second machine, from its own default parameters.
+    from ski_pin.stewart import StewartParameters, stewart_sidecar, stewart_spec
+
+    spec = stewart_spec(StewartParameters.default())
+    files["stewart.urdf"] = urdf_text(spec)
+    files["stewart.closures.json"] = json.dumps(stewart_sidecar(spec), indent=2) + "\n"
     return files
 
 

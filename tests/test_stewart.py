@@ -1,0 +1,135 @@
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ski_pin import Load, Mechanism, StrokeLimitError, Trajectory
+from ski_pin.analysis import mobility
+from ski_pin.stewart import StewartParameters, StewartPlatform
+from ski_pin.urdf import default_urdf_dir
+
+
+@pytest.fixture(scope="module")
+def stewart():
+    return StewartPlatform()
+
+
+def _poses(n, seed=0):
+    rng = np.random.default_rng(seed)
+    box = np.array(
+        [
+            [-0.08, 0.08],
+            [-0.08, 0.08],
+            [0.93, 1.07],
+            [-0.08, 0.08],
+            [-0.08, 0.08],
+            [-0.15, 0.15],
+        ]
+    )
+    return box[:, 0] + (box[:, 1] - box[:, 0]) * rng.random((n, 6))
+
+
+def test_parameters_and_geometry():
+    p = StewartParameters.default()
+    assert (p.base_radius, p.platform_radius, p.stroke) == (1.2, 0.8, 0.4)
+    b = p.base_points()
+    np.testing.assert_allclose(np.linalg.norm(b[:, :2], axis=1), 1.2)
+    L = p.leg_lengths(p.neutral_pose)[0]
+    np.testing.assert_allclose(L, L[0])  # symmetric neutral pose
+
+
+def test_mobility_is_six_with_no_redundancy(stewart):
+    for pose in _poses(10):
+        r = mobility(stewart, stewart.closed_configuration(pose), platform=False)
+        assert (r.closure_rows, r.rank, r.dof, r.redundant) == (15, 15, 6, 0)
+
+
+def test_closed_form_matches_numeric_ik_and_fk(stewart):
+    generic = Mechanism.from_files(default_urdf_dir() / "stewart.urdf")
+    q_prev = stewart.closed_configuration(stewart.stewart.neutral_pose)
+    for pose in _poses(20, seed=1):
+        q = stewart.closed_configuration(pose)
+        assert np.max(np.abs(stewart.closure_residual(q))) < 1e-12
+        np.testing.assert_allclose(stewart.plate_pose(q), pose, atol=1e-12)
+        q_num = generic.solve_pose(pose, q_prev)
+        np.testing.assert_allclose(q_num, q, atol=1e-10)
+        np.testing.assert_allclose(
+            stewart.forward_kinematics(stewart.inverse_kinematics(pose)),
+            pose,
+            atol=1e-10,
+        )
+        q_prev = q_num
+
+
+def test_stroke_limits_are_refused(stewart):
+    with pytest.raises(StrokeLimitError, match="leg"):
+        stewart.inverse_kinematics([0, 0, 1.4, 0, 0, 0])
+
+
+def _heave_pitch(rate=500.0, T=2.0):
+    t = np.arange(int(T * rate) + 1) / rate
+    w = 2 * np.pi / T
+    pose = np.zeros((t.size, 6))
+    twist, accel = np.zeros_like(pose), np.zeros_like(pose)
+    pose[:, 2] = 1.0 + 0.05 * np.sin(w * t)
+    twist[:, 2] = 0.05 * w * np.cos(w * t)
+    accel[:, 2] = -0.05 * w * w * np.sin(w * t)
+    pose[:, 4] = 0.08 * np.sin(2 * w * t)
+    twist[:, 4] = 0.16 * w * np.cos(2 * w * t)
+    accel[:, 4] = -0.32 * w * w * np.sin(2 * w * t)
+    pose[:, 0] = 0.04 * np.sin(w * t)
+    twist[:, 0] = 0.04 * w * np.cos(w * t)
+    accel[:, 0] = -0.04 * w * w * np.sin(w * t)
+    return Trajectory(t, pose, twist, accel, name="heave+pitch")
+
+
+def test_power_balance(stewart):
+    traj = _heave_pitch()
+    load = Load(np.array([0.0, 300.0, -500.0]), np.array([20.0, 0.0, 5.0]))
+    res = stewart.inverse_dynamics(traj, load=load)
+    st = res.state
+    assert st.max_closure_error < 1e-9
+    data = stewart.model.createData()
+    E = np.array(
+        [
+            pin.computeKineticEnergy(stewart.model, data, q, v)
+            + pin.computePotentialEnergy(stewart.model, data, q)
+            for q, v in zip(st.q, st.v)
+        ]
+    )
+    h = traj.time[1] - traj.time[0]
+    dE = (E[:-4] - 8 * E[1:-3] + 8 * E[3:-1] - E[4:]) / (12 * h)
+    from ski_pin.dynamics import plate_velocity
+
+    power = (
+        np.sum(res.actuator_forces * st.actuator_velocities, axis=1)
+        + load.power(plate_velocity(traj))
+    )[2:-2]
+    assert np.max(np.abs(power - dE)) / np.max(np.abs(dE)) < 1e-6
+
+
+def test_virtual_work_at_static_poses(stewart):
+    data = stewart.model.createData()
+    h = 1e-6
+    for pose in _poses(10, seed=3):
+
+        def V(p):
+            return pin.computePotentialEnergy(
+                stewart.model, data, stewart.closed_configuration(p)
+            )
+
+        dV = np.array(
+            [(V(pose + h * e) - V(pose - h * e)) / (2 * h) for e in np.eye(6)]
+        )
+        G = np.array(
+            [
+                (
+                    stewart.inverse_kinematics(pose + h * e)
+                    - stewart.inverse_kinematics(pose - h * e)
+                )
+                / (2 * h)
+                for e in np.eye(6)
+            ]
+        ).T
+        u_vw = np.linalg.solve(G.T, dV)
+        u = stewart.inverse_dynamics(pose).actuator_forces[0]
+        assert np.max(np.abs(u - u_vw)) / np.max(np.abs(u)) < 1e-6

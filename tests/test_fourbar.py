@@ -116,3 +116,37 @@ def test_power_balance_along_a_crank_motion(fourbar):
     # The closure force balances: the tip reaction is a pure force.
     assert res.reaction("ground_pivot").joint.shape == (len(t), 6)
     assert np.allclose(res.reaction("ground_pivot").joint[:, 3:], 0.0)
+
+
+def test_fourbar_against_mujoco(fourbar):
+    from ski_pin.crosscheck import (
+        mujoco_model_from_mechanism,
+        projected_inverse_dynamics,
+    )
+    from ski_pin.dynamics import peak_normalised_error
+
+    mech, q0 = fourbar
+    t = np.linspace(0.0, 1.0, 201)
+    w = 2 * np.pi
+    state = mech.actuated_state(
+        (-0.6 + 0.3 * np.sin(w * t))[:, None],
+        (0.3 * w * np.cos(w * t))[:, None],
+        (-0.3 * w * w * np.sin(w * t))[:, None],
+        q0,
+        t,
+    )
+    ours = mech.state_inverse_dynamics(state)
+    model = mujoco_model_from_mechanism(mech)
+    theirs = projected_inverse_dynamics(
+        model,
+        mech,
+        state,
+        None,
+        joint_names=mech.joint_names,
+        actuated=mech.actuated_joints,
+        equalities=["ground_pivot"],
+        plate_site="",
+    )
+    assert (
+        peak_normalised_error(ours.actuator_forces, theirs.actuator_forces).max() < 1e-6
+    )

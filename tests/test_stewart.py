@@ -133,3 +133,42 @@ def test_virtual_work_at_static_poses(stewart):
         u_vw = np.linalg.solve(G.T, dV)
         u = stewart.inverse_dynamics(pose).actuator_forces[0]
         assert np.max(np.abs(u - u_vw)) / np.max(np.abs(u)) < 1e-6
+
+
+def test_mujoco_agreement_through_the_generic_converter(stewart):
+    import mujoco
+
+    from ski_pin.crosscheck import (
+        joint_map,
+        mass_matrix,
+        mujoco_model_from_mechanism,
+        projected_inverse_dynamics,
+    )
+    from ski_pin.dynamics import peak_normalised_error
+
+    model = mujoco_model_from_mechanism(stewart)
+    jm = joint_map(model, stewart.joint_names, stewart.actuated_joints)
+    data = mujoco.MjData(model)
+    for pose in _poses(5, seed=9):
+        q = stewart.closed_configuration(pose)
+        qpos = np.zeros(model.nq)
+        qpos[jm.qpos] = q
+        M = mass_matrix(model, data, qpos)[np.ix_(jm.dof, jm.dof)]
+        Mp = pin.crba(stewart.model, stewart.data, q)
+        np.testing.assert_allclose(M, np.triu(Mp) + np.triu(Mp, 1).T, atol=1e-10)
+    traj = _heave_pitch(200.0)
+    load = Load(np.array([0.0, 300.0, -500.0]), np.array([20.0, 0.0, 5.0]))
+    ours = stewart.inverse_dynamics(traj, load=load)
+    theirs = projected_inverse_dynamics(
+        model,
+        stewart,
+        ours.state,
+        load,
+        joint_names=stewart.joint_names,
+        actuated=stewart.actuated_joints,
+        equalities=[c.name for c in stewart.closures],
+        plate_site="site_platform_center",
+    )
+    assert (
+        peak_normalised_error(ours.actuator_forces, theirs.actuator_forces).max() < 1e-6
+    )

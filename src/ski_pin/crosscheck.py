@@ -281,24 +281,52 @@ def mujoco_inverse_dynamics(
             raise ValueError("pass leg= for a model that is not a single leg")
         leg = Leg(side)
     state = leg.kinematic_state(trajectory) if state is None else state
-    jm = joint_map(
-        model, [prefix + n for n in leg.joint_names], [prefix + n for n in MJ_ACTUATED]
+    return projected_inverse_dynamics(
+        model,
+        leg,
+        state,
+        load,
+        joint_names=[prefix + n for n in leg.joint_names],
+        actuated=[prefix + n for n in MJ_ACTUATED],
+        equalities=[prefix + nm for nm in ("closure_rear_u", "closure_cylinder_top")],
+        plate_site=prefix + "ski_plate_E",
     )
-    our_v = np.array([leg.v_index(n) for n in leg.joint_names])
-    our_q = np.array([leg.q_index(n) for n in leg.joint_names])
-    n, nv = state.q.shape[0], model.nv
-    site_e = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, prefix + "ski_plate_E")
-    body_e = model.site_bodyid[site_e]
-    f, m = load.samples(n) if load is not None else (np.zeros((n, 3)), np.zeros((n, 3)))
+
+
+def projected_inverse_dynamics(
+    model,
+    mech,
+    state,
+    load: Load | None,
+    *,
+    joint_names,
+    actuated,
+    equalities,
+    plate_site,
+) -> MujocoInverseDynamics:
+    """MuJoCo's projected inverse dynamics of ``mech``'s kinematic state.
+
+    ``tau = M qdd + qfrc_bias - qfrc(load)`` from MuJoCo, then
+    ``[S, J^T] [u; lambda] = tau`` with the rows of the named equalities.
+    ``joint_names`` are MuJoCo's names of ``mech.joint_names`` (same order).
+    """
+    mujoco = _mujoco()
+    data = mujoco.MjData(model)
+    jm = joint_map(model, list(joint_names), list(actuated))
+    our_v = np.array([mech.v_index(n) for n in mech.joint_names])
+    our_q = np.array([mech.q_index(n) for n in mech.joint_names])
+    n, nv, na = state.q.shape[0], model.nv, len(actuated)
     loaded = load is not None
-    S = np.zeros((nv, 6))
-    S[jm.actuated_dof, np.arange(6)] = 1.0
-    # Only this leg's equality rows (the two-leg model has four welds).
+    if load is not None:
+        f, m = load.samples(n)
+        site_e = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, plate_site)
+        body_e = model.site_bodyid[site_e]
+    S = np.zeros((nv, na))
+    S[jm.actuated_dof, np.arange(na)] = 1.0
     eq_ids = [
-        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, prefix + nm)
-        for nm in ("closure_rear_u", "closure_cylinder_top")
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, nm) for nm in equalities
     ]
-    u = np.zeros((n, 6))
+    u = np.zeros((n, na))
     res = np.zeros(n)
     M = np.zeros((nv, nv))
     qfrc = np.zeros(nv)
@@ -327,9 +355,80 @@ def mujoco_inverse_dynamics(
         J = data.efc_J.reshape(data.nefc, nv)[rows]
         A = np.hstack([S, J.T])[jm.dof]
         x, *_ = np.linalg.lstsq(A, tau[jm.dof], rcond=None)
-        u[i] = x[:6]
+        u[i] = x[:na]
         res[i] = np.linalg.norm(A @ x - tau[jm.dof])
     return MujocoInverseDynamics(u, res)
+
+
+def mujoco_model_from_mechanism(
+    mech,
+    solref: Sequence[float] = TIGHT_SOLREF,
+    solimp: Sequence[float] = TIGHT_SOLIMP,
+    timestep: float = 5e-4,
+):
+    """Convert any :class:`~ski_pin.mechanism.Mechanism` to MuJoCo.
+
+    MuJoCo reads the URDF tree itself (static links kept, not fused); sites
+    are added at every closure frame and at the end effector, and the
+    closures become ``weld`` (6D) or ``connect`` (3D point) equalities.
+    Joint names are kept.
+    """
+    import pinocchio as pin
+
+    mujoco = _mujoco()
+    urdf = mech.urdf_text
+    tag = '<mujoco><compiler fusestatic="false" discardvisual="true"/></mujoco>'
+    urdf = urdf.replace("</robot>", tag + "</robot>", 1)
+    spec = mujoco.MjSpec.from_string(urdf)
+    model_pin = mech.model
+
+    def add_site(frame_name: str) -> str:
+        f = mech.frame(frame_name)
+        # The body moved by the frame's joint is the link of that joint.
+        link = (
+            next(
+                fr.name
+                for fr in model_pin.frames
+                if fr.type == pin.FrameType.BODY
+                and fr.parentJoint == f.parentJoint
+                and model_pin.frames[fr.parentFrame].type == pin.FrameType.JOINT
+            )
+            if f.parentJoint > 0
+            else "world"
+        )
+        body = spec.worldbody if link == "world" else spec.body(link)
+        name = f"site_{frame_name}"
+        if spec.site(name) is None:
+            M = f.placement
+            quat = pin.Quaternion(M.rotation)
+            body.add_site(
+                name=name,
+                pos=list(M.translation),
+                quat=[quat.w, quat.x, quat.y, quat.z],
+            )
+        return name
+
+    for c in mech.closures:
+        s1, s2 = add_site(c.parent_frame), add_site(c.child_frame)
+        eq = spec.add_equality(name=c.name)
+        eq.type = mujoco.mjtEq.mjEQ_WELD if c.rows == 6 else mujoco.mjtEq.mjEQ_CONNECT
+        eq.objtype = mujoco.mjtObj.mjOBJ_SITE
+        eq.name1, eq.name2 = s1, s2
+        data = np.zeros(mujoco.mjNEQDATA)
+        if c.rows == 6:
+            data[10] = 1.0  # torquescale
+        eq.data = data
+        eq.solref = list(solref)
+        eq.solimp = list(solimp)
+    for frame in mech.end_effector_frames:
+        add_site(frame)
+    model = spec.compile()
+    model.opt.gravity[:] = np.asarray(mech.model.gravity.linear)
+    model.opt.timestep = timestep
+    model.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    return model
 
 
 @dataclass(frozen=True)

@@ -116,6 +116,8 @@ class Mechanism:
         source: str = "<urdf>",
     ) -> None:
         self.source = source
+        #: The URDF text of the spanning tree (for converters such as MuJoCo's).
+        self.urdf_text = urdf_text
         self.model: pin.Model = pin.buildModelFromXML(urdf_text)
         self.model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity]), np.zeros(3))
         self.data: pin.Data = self.model.createData()

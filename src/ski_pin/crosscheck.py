@@ -270,8 +270,7 @@ def mujoco_inverse_dynamics(
     state
         ``leg.kinematic_state(trajectory)`` if already computed.
     """
-    mujoco = _mujoco()
-    data = mujoco.MjData(model)
+    _mujoco()  # a clear ImportError early if mujoco is missing
     if leg is None:
         from ski_pin.leg import Leg
 

@@ -72,3 +72,63 @@ def test_tree_inverse_dynamics_equals_rnea(urdf):
         np.testing.assert_allclose(
             res.actuator_forces[i], tau[mech.actuated_v], atol=1e-12
         )
+
+
+def test_double_pendulum_closed_at_its_tip():
+    # example-robot-data's double pendulum (hinges about x, links along z),
+    # with a tip link added and the tip closed to a world anchor by a point
+    # closure: a planar triangle, so 0 DOF and one redundant (out-of-plane) row.
+    import mujoco
+
+    from ski_pin.analysis import mobility
+    from ski_pin.crosscheck import joint_map, mass_matrix, mujoco_model_from_mechanism
+
+    text = open(_erd_urdf("double_pendulum.urdf")).read()
+    base = Mechanism.from_urdf(
+        text,
+        {
+            "format": "ski_pin-closures/1",
+            "closures": [],
+            "actuated_joints": ["joint1", "joint2"],
+        },
+    )
+    q0 = np.array([0.4, -0.9])
+    tip_local = np.array([0.0, 0.0, 0.2])  # 0.2 m up link2
+    tip = base.frame_placement(q0, "link2").act(tip_local)
+    extra = (
+        f'<link name="tip"/><joint name="tip_mount" type="fixed"><parent link="link2"/>'
+        f'<child link="tip"/><origin xyz="0 0 0.2"/></joint>'
+        f'<link name="anchor"/><joint name="anchor_mount" type="fixed">'
+        f'<parent link="base_link"/><child link="anchor"/>'
+        f'<origin xyz="{tip[0]} {tip[1]} {tip[2]}"/></joint></robot>'
+    )
+    closed = Mechanism.from_urdf(
+        text.replace("</robot>", extra),
+        {
+            "format": "ski_pin-closures/1",
+            "closures": [
+                {
+                    "name": "tip",
+                    "type": "point_3d",
+                    "parent_frame": "anchor",
+                    "child_frame": "tip",
+                }
+            ],
+            "actuated_joints": ["joint1", "joint2"],
+        },
+    )
+    assert np.max(np.abs(closed.closure_residual(q0))) < 1e-12
+    r = mobility(closed, q0, platform=False)
+    assert (r.closure_rows, r.rank, r.dof, r.redundant) == (3, 2, 0, 1)
+    model = mujoco_model_from_mechanism(closed)
+    data = mujoco.MjData(model)
+    jm = joint_map(model, closed.joint_names, closed.actuated_joints)
+    qpos = np.zeros(model.nq)
+    qpos[jm.qpos] = q0
+    M = mass_matrix(model, data, qpos)[np.ix_(jm.dof, jm.dof)]
+    Mp = pin.crba(closed.model, closed.data, q0)
+    np.testing.assert_allclose(M, np.triu(Mp) + np.triu(Mp, 1).T, atol=1e-12)
+    # MuJoCo's connect rows span the same space as ours.
+    J_mj = data.efc_J.reshape(data.nefc, model.nv)[:, jm.dof]
+    J = closed.closure_jacobian(q0)
+    assert np.linalg.matrix_rank(np.vstack([J, J_mj]), tol=1e-9) == 2

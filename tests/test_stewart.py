@@ -172,3 +172,80 @@ def test_mujoco_agreement_through_the_generic_converter(stewart):
     assert (
         peak_normalised_error(ours.actuator_forces, theirs.actuator_forces).max() < 1e-6
     )
+
+
+def test_forward_simulation_tracks_the_test_motion(stewart):
+    from ski_pin.dynamics import tracking_controller
+    from ski_pin.stewart import surge_pitch_step
+
+    traj = surge_pitch_step(rate_hz=1000.0, duration=1.0)
+    ref = stewart.inverse_dynamics(traj)
+    # Light PD per leg (2e4 N/m, 500 N s/m) on a 200 kg platform.
+    sim = stewart.simulate(traj, tracking_controller(stewart, ref, kp=2e4, kd=500.0))
+    assert sim.closure_error.max() < 1e-6
+    poses = np.array([stewart.plate_pose(q) for q in sim.q])
+    assert np.max(np.abs(poses[:, :3] - traj.pose[:, :3])) < 1e-4
+    assert np.degrees(np.max(np.abs(poses[:, 3:] - traj.pose[:, 3:]))) < 0.01
+
+
+def test_validate_and_replay_the_stewart_platform(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "v"
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ski_pin.cli",
+            "validate",
+            "--machine",
+            "stewart",
+            "--quick",
+            "--no-progress",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "report:" in run.stdout
+    s = json.loads((out / "summary.json").read_text())
+    assert max(s["pinocchio_vs_mujoco"]["peak_normalised_error"].values()) < 1e-6
+    assert s["power_balance_relative_error"] < 1e-5
+    assert {
+        "report.md",
+        "stewart_forces.png",
+        "stewart_forces.csv",
+        "stewart_replay.html",
+    } <= {p.name for p in out.iterdir()}
+    html = tmp_path / "r.html"
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ski_pin.cli",
+            "replay",
+            "--machine",
+            "stewart",
+            "--out",
+            str(html),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    assert html.stat().st_size > 800_000
+
+
+def test_generic_conditioning(stewart):
+    from ski_pin.analysis import conditioning
+
+    c = conditioning(stewart, stewart.stewart.neutral_pose)
+    assert c.status == "regular" and 1 <= c.condition_number < 100
+    np.testing.assert_allclose(c.stroke_margin, stewart.stewart.stroke / 2, rtol=1e-9)
+    # Independent: at the neutral pose every leg is at mid-stroke, and the
+    # actuation Jacobian's rows are the legs' unit vectors (u . v + ...).
+    far = conditioning(stewart, [0, 0, 1.35, 0, 0, 0])
+    assert far.status == "unreachable" and "leg" in far.reason

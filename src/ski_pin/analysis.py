@@ -274,9 +274,15 @@ def actuation_jacobian(leg, pose: NDArray[np.float64]) -> NDArray[np.float64]:
 def conditioning(leg, pose) -> Conditioning:
     """Conditioning, stroke margins and transmission angles of a pose."""
     from ski_pin.exceptions import SkiPinError
+    from ski_pin.leg import Leg
 
     pose = np.asarray(pose, dtype=float)
-    lo, hi = leg.params.strokes.lower, leg.params.strokes.upper
+    is_leg = isinstance(leg, Leg)
+    if is_leg:
+        lo, hi = leg.params.strokes.lower, leg.params.strokes.upper
+    else:  # any mechanism: its actuated joints' position limits
+        lo = leg.model.lowerPositionLimit[leg.actuated_q]
+        hi = leg.model.upperPositionLimit[leg.actuated_q]
     nan6 = np.full(6, np.nan)
     try:
         act = leg.inverse_kinematics(pose, check_limits=False)
@@ -293,6 +299,8 @@ def conditioning(leg, pose) -> Conditioning:
         )
     margin = np.minimum(act - lo, hi - act)
     q = leg.closed_configuration(pose, check_limits=False)
+    if not is_leg:
+        return _generic_conditioning(leg, pose, q, margin)
     tilt = np.abs(
         np.array([q[leg.q_index("pru_front_hinge")], q[leg.q_index("pru_rear_hinge")]])
     )
@@ -346,6 +354,39 @@ def conditioning(leg, pose) -> Conditioning:
         margin,
         tilt,
         arm_angle,
+    )
+
+
+def _generic_conditioning(mech, pose, q, margin) -> Conditioning:
+    """Conditioning of any mechanism: Jacobians and margins, no transmission angles."""
+    G = actuation_jacobian(mech, pose)
+    Lc = CHARACTERISTIC_LENGTH
+    Dp = np.diag([1, 1, 1, Lc, Lc, Lc])
+    s = np.linalg.svd(G @ np.linalg.inv(Dp), compute_uv=False).astype(np.float64)
+    kappa = float(s[0] / s[-1]) if s[-1] > 0 else np.inf
+    sc = np.linalg.svd(mech.closure_jacobian(q), compute_uv=False)
+    rank = int(np.sum(sc > RANK_TOL * sc[0])) if sc.size else 0
+    status, reason = "regular", ""
+    if np.any(margin < 0):
+        k = int(np.argmin(margin))
+        status, reason = (
+            "unreachable",
+            (
+                f"actuator {mech.actuator_names[k]} outside its "
+                f"stroke by {-margin[k]:.4g}"
+            ),
+        )
+    elif kappa > NEAR_SINGULAR_CONDITION:
+        status, reason = "near_singular", f"condition number {kappa:.3g}"
+    return Conditioning(
+        status,
+        reason,
+        s,
+        kappa,
+        float(sc[rank - 1]) if rank else np.nan,
+        margin,
+        np.full(0, np.nan),
+        np.nan,
     )
 
 

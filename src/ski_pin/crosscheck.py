@@ -375,9 +375,18 @@ def mujoco_model_from_mechanism(
     import pinocchio as pin
 
     mujoco = _mujoco()
-    urdf = mech.urdf_text
-    tag = '<mujoco><compiler fusestatic="false" discardvisual="true"/></mujoco>'
-    urdf = urdf.replace("</robot>", tag + "</robot>", 1)
+    from lxml import etree
+
+    # Dynamics only: drop visuals and collisions (meshes need not exist here).
+    root = etree.fromstring(mech.urdf_text.encode())
+    for el in root.xpath("//visual | //collision"):
+        el.getparent().remove(el)
+    root.append(
+        etree.fromstring(
+            '<mujoco><compiler fusestatic="false" discardvisual="true"/></mujoco>'
+        )
+    )
+    urdf = etree.tostring(root).decode()
     spec = mujoco.MjSpec.from_string(urdf)
     model_pin = mech.model
 

@@ -45,6 +45,7 @@ def engine_comparison(
     time: NDArray[np.float64],
     series: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
     actuator_names: Sequence[str],
+    units: Mapping[str, str] | None = None,
 ) -> list[dict[str, str]]:
     """Actuator forces of two engines and their difference, per leg and actuator.
 
@@ -77,7 +78,7 @@ def engine_comparison(
     for r, leg in enumerate(legs):
         ours, theirs = series[leg]
         for c, name in enumerate(actuator_names):
-            unit = UNITS.get(name, "")
+            unit = (units or UNITS).get(name, "N")
             ax = axes[2 * r, c]
             ax.plot(time, ours[:, c], lw=1.6, label="Pinocchio (ski_pin)")
             ax.plot(time, theirs[:, c], "--", lw=1.2, label="MuJoCo")

@@ -14,6 +14,7 @@ yourdfpy; link poses come from the closed-loop configurations.
 from __future__ import annotations
 
 import base64
+import io
 import math
 from pathlib import Path
 from typing import Any
@@ -162,9 +163,14 @@ def _visual_objects(robot) -> list[tuple[str, Any, NDArray[np.float64], int]]:
 
 
 def _legs_of(sim_or_leg, trajectory, right_trajectory):
-    """[(leg, trajectory, prefix)] for a Leg or a SkiSimulator."""
+    """[(mechanism, trajectory, prefix)] for a Leg, a SkiSimulator or a Mechanism."""
     from ski_pin.leg import Leg
+    from ski_pin.mechanism import Mechanism
 
+    if isinstance(sim_or_leg, Mechanism) and not isinstance(sim_or_leg, Leg):
+        if right_trajectory is not None:
+            raise ValueError("right_trajectory needs a SkiSimulator")
+        return [(sim_or_leg, trajectory, "machine")]
     if isinstance(sim_or_leg, Leg):
         if right_trajectory is not None:
             raise ValueError("right_trajectory needs a SkiSimulator, not a single Leg")
@@ -218,8 +224,10 @@ def record_html(
     """
     import meshcat
     import meshcat.geometry as g
+    import yourdfpy
     from meshcat.animation import Animation
 
+    from ski_pin.leg import Leg
     from ski_pin.urdf import side_spec, to_urdf
 
     path = Path(path)
@@ -234,9 +242,7 @@ def record_html(
     # Frames: subsample to fps, then to the size cap.
     duration = max(tr.duration for _, tr, _ in legs)
     n_frames = max(2, int(math.floor(duration * fps)) + 1)
-    animated = sum(
-        len(leg.params.bodies) + 6 * (forces is not None) for leg, _, _ in legs
-    )
+    animated = sum(leg.model.nbodies + 6 * (forces is not None) for leg, _, _ in legs)
     per_frame = 90 * animated  # bytes per frame: position + quaternion tracks, base64
     budget = max(2, int((max_bytes - 1_200_000) // max(per_frame, 1)))
     if n_frames > budget:
@@ -245,15 +251,21 @@ def record_html(
     times = trajectory.time[0] + np.arange(n_frames) / frame_rate
     anim = Animation(default_framerate=frame_rate)
     for leg, traj, prefix in legs:
-        spec = side_spec(leg.params, leg.side)
-        robot = to_urdf(spec)
+        if isinstance(leg, Leg):
+            robot = to_urdf(side_spec(leg.params, leg.side))
+        else:  # any mechanism: read the visuals of its own URDF
+            robot = yourdfpy.URDF.load(
+                io.BytesIO(leg.urdf_text.encode()),
+                load_meshes=False,
+                build_scene_graph=False,
+            )
         node = root[prefix]
         moving = set()
         for k, (link, obj, origin, color) in enumerate(_visual_objects(robot)):
             mat = g.MeshLambertMaterial(color=color)
             node[link][f"visual_{k}"].set_object(obj, mat)
             node[link][f"visual_{k}"].set_transform(origin)
-            if link != "base":
+            if link != robot.base_link:
                 moving.add(link)
         idx = np.clip(np.searchsorted(traj.time, times), 0, len(traj) - 1)
         q = np.atleast_2d(leg.closed_configuration(traj.pose[idx], traj.time[idx]))
@@ -267,9 +279,9 @@ def record_html(
         )
         leg_forces = forces
         if isinstance(forces, dict):
-            leg_forces = forces.get(leg.side)
+            leg_forces = forces.get(getattr(leg, "side", ""))
         u_scaled = None
-        if leg_forces is not None:
+        if leg_forces is not None and isinstance(leg, Leg):
             u = np.asarray(leg_forces.actuator_forces)
             if u.shape[0] != len(traj):
                 raise ValueError(

@@ -378,3 +378,34 @@ class StewartPlatform(Mechanism):
         )
         q = self.close_loops(q0, np.asarray(lengths, dtype=float))
         return self.plate_pose(q)
+
+
+def surge_pitch_step(
+    params: StewartParameters | None = None,
+    rate_hz: float = 1000.0,
+    duration: float = 4.0,
+    surge: float = 0.08,
+    pitch: float = math.radians(4.0),
+    bandwidth_hz: float = 0.8,
+):
+    """A washout-style test motion: surge and pitch steps, filtered.
+
+    Each step passes a critically damped second-order filter
+    ``s(t) = 1 - (1 + w t) exp(-w t)`` (w = 2 pi bandwidth), the shape a
+    classical washout gives a sustained cue, with analytic derivatives. Sized
+    to stay inside the default strokes.
+    """
+    from ski_pin.trajectory import Trajectory
+
+    p = StewartParameters.default() if params is None else params
+    t = np.arange(int(round(duration * rate_hz)) + 1) / rate_hz
+    w = 2 * math.pi * bandwidth_hz
+    e = np.exp(-w * t)
+    s, ds, dds = 1 - (1 + w * t) * e, w * w * t * e, w * w * e * (1 - w * t)
+    pose = np.tile(p.neutral_pose, (t.size, 1))
+    twist, accel = np.zeros_like(pose), np.zeros_like(pose)
+    for k, amp in ((0, surge), (4, pitch)):
+        pose[:, k] += amp * s
+        twist[:, k] = amp * ds
+        accel[:, k] = amp * dds
+    return Trajectory(t, pose, twist, accel, name="surge+pitch step")

@@ -32,6 +32,11 @@ def test_generic_numeric_ik_equals_the_closed_form_on_the_ski_leg():
     # clear StrokeLimitError then); from a nearby guess it finds this one.
     generic.q_guess = leg.closed_configuration(poses[3]) + 0.02
     np.testing.assert_allclose(
+        generic.forward_kinematics(leg.inverse_kinematics(poses[3])),
+        poses[3],
+        atol=1e-10,
+    )
+    np.testing.assert_allclose(
         generic.inverse_kinematics(poses[3]),
         leg.inverse_kinematics(poses[3]),
         atol=1e-10,

@@ -586,6 +586,19 @@ class Mechanism:
         act = q[:, self.actuated_q]
         return act[0] if np.ndim(poses) == 1 else act
 
+    def forward_kinematics(
+        self, actuators: ArrayLike, q_guess: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """End-effector pose for actuator coordinates, by Newton on the closures.
+
+        Starts from ``q_guess`` (default :attr:`q_guess`, else neutral): the
+        assembly mode found is the one nearest the guess.
+        """
+        guess = q_guess if q_guess is not None else self.q_guess
+        q0 = self.neutral() if guess is None else np.asarray(guess, dtype=float)
+        q = self.close_loops(q0, np.asarray(actuators, dtype=float))
+        return self.plate_pose(q)
+
     def actuated_state(
         self,
         actuators: ArrayLike,

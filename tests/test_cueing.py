@@ -1,0 +1,92 @@
+import math
+
+import numpy as np
+import pytest
+
+import problems
+from ski_pin.cueing import (
+    SimulatedMotion,
+    WashoutParameters,
+    cue,
+    rotational_washout,
+    tilt_coordination,
+    translational_washout,
+)
+
+
+def test_translational_washout_step_response_closed_form():
+    # With zeta = 1 and wb = wn the denominator is (s + w)^3: a step of
+    # acceleration a gives x(t) = a t^2 exp(-w t) / 2 (inverse Laplace).
+    w, a = 2.0, 0.7
+    t = np.linspace(0.0, 10.0, 5001)
+    x, v, acc = translational_washout(np.full_like(t, a), t, w, 1.0, w)
+    np.testing.assert_allclose(x, a * t**2 * np.exp(-w * t) / 2, atol=1e-6)
+    np.testing.assert_allclose(v, a * (t - w * t**2 / 2) * np.exp(-w * t), atol=1e-5)
+    assert abs(x[-1]) < 1e-6  # a sustained acceleration washes out to neutral
+
+
+def test_translational_washout_frequency_response():
+    wn, zeta, wb, f = 2.5, 1.0, 1.0, 1.5
+    om = 2 * math.pi * f
+    t = np.linspace(0.0, 40.0, 40001)
+    x, _, _ = translational_washout(np.sin(om * t), t, wn, zeta, wb)
+    s = 1j * om
+    H = s / ((s + wb) * (s * s + 2 * zeta * wn * s + wn * wn))
+    tail = t > 20.0  # past the transient
+    assert np.max(np.abs(x[tail])) == pytest.approx(abs(H), rel=1e-3)
+
+
+def test_rotational_washout_closed_form():
+    w = 0.5
+    t = np.linspace(0.0, 20.0, 20001)
+    angle, rate, _ = rotational_washout(np.ones_like(t), t, w)
+    np.testing.assert_allclose(angle, (1 - np.exp(-w * t)) / w, atol=1e-6)
+    np.testing.assert_allclose(rate, np.exp(-w * t), atol=1e-6)
+
+
+def test_tilt_coordination_reaches_atan_within_the_rate_limit():
+    a, g = 1.5, 9.81
+    t = np.linspace(0.0, 30.0, 3001)
+    limit = math.radians(3.0)
+    tilt = tilt_coordination(np.full_like(t, a), t, 3.0, 1.0, limit)
+    assert tilt[-1] == pytest.approx(math.atan(a / g), rel=1e-6)
+    assert np.max(np.abs(np.diff(tilt) / np.diff(t))) <= limit * (1 + 1e-9)
+
+
+def test_constant_acceleration_washes_out_to_the_neutral_pose():
+    leg = problems.leg("left")
+    t = np.linspace(0.0, 30.0, 1501)
+    f = np.tile([0.0, 0.0, 9.81], (t.size, 1))
+    f[:, 0] = 0.5  # a sustained forward acceleration, no rotation
+    motion = SimulatedMotion(t, f, np.zeros_like(f))
+    res = cue(motion, leg, WashoutParameters(gain_tilt=0.0))
+    end = res.trajectory.pose[-1]
+    np.testing.assert_allclose(end, [0.0, 0.32, 0.92, 0.0, 0.0, 0.0], atol=1e-4)
+
+
+def test_cued_ski_runs_never_break_a_stroke():
+    leg = problems.leg("left")
+    rng = np.random.default_rng(11)
+    for _ in range(100):
+        motion = SimulatedMotion.ski_run(
+            turns=2,
+            speed=rng.uniform(6, 20),
+            turn_radius=rng.uniform(8, 30),
+            edge_angle=math.radians(rng.uniform(10, 60)),
+            slope=math.radians(rng.uniform(5, 30)),
+            rate_hz=20.0,
+        )
+        res = cue(motion, leg)
+        assert 0 < res.scale <= 1
+        leg.inverse_kinematics(res.trajectory.pose)  # raises if any stroke is left
+
+
+def test_simulated_motion_validates_its_input():
+    t = np.arange(3.0)
+    z = np.zeros((3, 3))
+    with pytest.raises(ValueError, match="strictly increasing"):
+        SimulatedMotion(np.array([0.0, 1.0, 1.0]), z, z)
+    bad = z.copy()
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="specific_force is not finite at sample 1"):
+        SimulatedMotion(t, bad, z)

@@ -90,3 +90,66 @@ def test_simulated_motion_validates_its_input():
     bad[1, 0] = np.nan
     with pytest.raises(ValueError, match="specific_force is not finite at sample 1"):
         SimulatedMotion(t, bad, z)
+
+
+def test_fidelity_metrics_on_a_hand_computed_case():
+    from ski_pin.cueing import fidelity
+    t = np.arange(0.0, 10.0, 0.01)
+    ref = np.zeros((t.size, 6))
+    ref[:, 1] = np.sin(2 * np.pi * 0.5 * t)
+    felt = np.zeros_like(ref)
+    felt[:, 1] = np.sin(2 * np.pi * 0.5 * (t - 0.2))  # 0.2 s late
+    fid = fidelity(t, ref, felt)
+    assert fid.phase_lag[1] == pytest.approx(0.2, abs=0.011)
+    # After each of the 10 sign changes of the reference (t = 0, 1, ..., 9 s)
+    # the felt signal keeps the old sign for 0.2 s, above the 0.1 threshold for
+    # 0.2 - asin(0.1)/pi of it. Each run is quantised to the 0.01 s step, so
+    # the total is good to 10 x 0.01 s.
+    thr_t = np.arcsin(0.1) / np.pi
+    assert fid.false_cue_count[1] == 10
+    assert fid.false_cue_duration[1] == pytest.approx(10 * (0.2 - thr_t), abs=0.1)
+    # error = 2 sin(pi f d) cos(...): amplitude 2 sin(0.1 pi), RMS over whole periods
+    rms_expected = math.sqrt(2) * abs(math.sin(np.pi * 0.5 * 0.2))
+    assert fid.rms_error[1] == pytest.approx(rms_expected, rel=0.01)
+    expected_corr = math.cos(2 * np.pi * 0.5 * 0.2)
+    assert fid.correlation[1] == pytest.approx(expected_corr, rel=0.01)
+
+
+def test_felt_motion_of_a_tilted_plate_is_gravity():
+    from ski_pin import Trajectory
+    from ski_pin.cueing import felt_motion
+    t = np.arange(5.0)
+    pose = np.tile([0.0, 0.32, 0.92, 0.1, 0.0, 0.0], (5, 1))
+    z = np.zeros_like(pose)
+    f, w = felt_motion(Trajectory(t, pose, z, z))
+    np.testing.assert_allclose(f[0], [0.0, 9.81 * math.sin(0.1), 9.81 * math.cos(0.1)])
+    np.testing.assert_allclose(w, 0.0)
+
+
+def test_simulated_motion_from_csv(tmp_path):
+    from ski_pin import TrajectoryFormatError
+    f = tmp_path / "m.csv"
+    f.write_text("t,fx,fy,fz,wx,wy,wz\n0,0,0,9.81,0,0,0\n0.1,0,1,9.81,0,0,0\n"
+                 "0.2,0,1,9.81,0,0,0\n0.3,0,x,9.81,0,0,0\n")
+    with pytest.raises(TrajectoryFormatError, match="line 5") as err:
+        SimulatedMotion.from_csv(f)
+    assert err.value.column == "fy"
+    f.write_text("t,fx,fy,fz,wx,wy,wz\n" + "".join(f"{0.1 * i},0,1,9.81,0,0,0\n"
+                                                     for i in range(5)))
+    assert SimulatedMotion.from_csv(f).specific_force.shape == (5, 3)
+
+
+def test_cli_cue_writes_platform_csv_plot_and_replay(tmp_path):
+    import subprocess
+    import sys
+    out = tmp_path / "platform.csv"
+    run = subprocess.run([sys.executable, "-m", "ski_pin.cli", "cue", "--out", str(out),
+                          "--replay", str(tmp_path / "cue.html")],
+                         capture_output=True, text=True, check=True)
+    assert "channel" in run.stdout and "gains scaled by" in run.stdout
+    header = out.read_text().splitlines()[0].split(",")
+    assert header[0] == "t[s]" and "right_gamma[rad]" in header
+    assert (tmp_path / "platform.png").exists() and (tmp_path / "cue.html").exists()
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    problems.leg("left").inverse_kinematics(data[:, 1:7])  # inside every stroke
+    problems.leg("right").inverse_kinematics(data[:, 7:13])

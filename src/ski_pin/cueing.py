@@ -71,6 +71,14 @@ class SimulatedMotion:
         object.__setattr__(self, "angular_velocity", w)
 
     @classmethod
+    def from_csv(cls, path) -> SimulatedMotion:
+        """Read ``t,fx,fy,fz,wx,wy,wz`` (SI units, header required).
+
+        Errors name the file, the line and the column, as for trajectories.
+        """
+        return _motion_from_csv(path)
+
+    @classmethod
     def ski_run(
         cls,
         turns: int = 4,
@@ -298,3 +306,195 @@ def cue(
         else:
             hi = mid
     return CueResult(build(lo), lo, params)
+
+
+# ------------------------------------------------------------------ CSV input
+SIM_CSV_COLUMNS = ("t", "fx", "fy", "fz", "wx", "wy", "wz")
+
+
+def _motion_from_csv(path) -> SimulatedMotion:
+    import csv
+    from pathlib import Path
+
+    from ski_pin.exceptions import TrajectoryFormatError
+
+    path = Path(path)
+    try:
+        rows = list(csv.reader(path.read_text().splitlines()))
+    except OSError as exc:
+        raise TrajectoryFormatError(
+            str(path), None, None, f"cannot be read: {exc}"
+        ) from exc
+    if not rows or [h.strip() for h in rows[0]] != list(SIM_CSV_COLUMNS):
+        raise TrajectoryFormatError(
+            str(path), 1, None, f"header must be {','.join(SIM_CSV_COLUMNS)}"
+        )
+    values: list[list[float]] = []
+    for lineno, row in enumerate(rows[1:], start=2):
+        if not row:
+            continue
+        if len(row) != len(SIM_CSV_COLUMNS):
+            raise TrajectoryFormatError(
+                str(path), lineno, None, f"expected {len(SIM_CSV_COLUMNS)} fields"
+            )
+        rec = []
+        for col, cell in zip(SIM_CSV_COLUMNS, row):
+            try:
+                x = float(cell)
+            except ValueError:
+                raise TrajectoryFormatError(
+                    str(path), lineno, col, f"{cell.strip()!r} is not a number"
+                ) from None
+            if not math.isfinite(x):
+                raise TrajectoryFormatError(str(path), lineno, col, "not finite")
+            rec.append(x)
+        if values and rec[0] <= values[-1][0]:
+            raise TrajectoryFormatError(
+                str(path), lineno, "t", "time is not increasing"
+            )
+        values.append(rec)
+    if len(values) < 4:
+        raise TrajectoryFormatError(str(path), None, None, "needs at least 4 samples")
+    d = np.array(values)
+    return SimulatedMotion(d[:, 0], d[:, 1:4], d[:, 4:7])
+
+
+# ----------------------------------------------------------- fidelity metrics
+def felt_motion(
+    trajectory: Trajectory,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Specific force and angular velocity felt on the plate, plate frame.
+
+    ``f = R^T (a_E - g)`` with the plate's classical acceleration and gravity
+    (0, 0, -g), and ``w = R^T w_world``: tilt shows up as a gravity component.
+    """
+    from scipy.spatial.transform import Rotation
+
+    from ski_pin.kinematics import plate_spatial_targets
+
+    vel, acc = plate_spatial_targets(
+        trajectory.pose, trajectory.twist, trajectory.accel
+    )
+    Rt = Rotation.from_euler("XYZ", trajectory.pose[:, 3:]).inv()
+    f = Rt.apply(acc[:, :3] + np.array([0.0, 0.0, G]))
+    return f, Rt.apply(vel[:, 3:])
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    """Per-channel fidelity of a cue: input against felt.
+
+    Attributes
+    ----------
+    rms_error, correlation
+        ``(6,)`` for fx, fy, fz [m/s^2] and wx, wy, wz [rad/s].
+    false_cue_count, false_cue_duration
+        ``(6,)`` felt cues of the wrong sign above ``threshold`` (count, [s]).
+    phase_lag
+        ``(6,)`` lag of the felt signal at the best cross-correlation [s].
+    """
+
+    rms_error: NDArray[np.float64]
+    correlation: NDArray[np.float64]
+    false_cue_count: NDArray[np.int_]
+    false_cue_duration: NDArray[np.float64]
+    phase_lag: NDArray[np.float64]
+
+    def table(self) -> str:
+        """Plain-text table."""
+        names = ("fx", "fy", "fz", "wx", "wy", "wz")
+        rows = [
+            f"{'channel':<8}{'rms err':>10}{'corr':>8}{'false':>7}{'[s]':>8}"
+            f"{'lag [s]':>9}"
+        ]
+        for k, n in enumerate(names):
+            rows.append(
+                f"{n:<8}{self.rms_error[k]:>10.3g}{self.correlation[k]:>8.3f}"
+                f"{self.false_cue_count[k]:>7d}{self.false_cue_duration[k]:>8.2f}"
+                f"{self.phase_lag[k]:>9.3f}"
+            )
+        return "\n".join(rows)
+
+
+def fidelity(
+    time: NDArray[np.float64],
+    reference: NDArray[np.float64],
+    felt: NDArray[np.float64],
+    thresholds: tuple[float, float] = (0.1, math.radians(1.0)),
+) -> Fidelity:
+    """Compare ``felt`` with ``reference`` ``(N, 6)`` (forces then rates).
+
+    A false cue is a maximal run of samples where the felt value exceeds the
+    threshold (0.1 m/s^2 for forces, 1 deg/s for rates) with the opposite sign
+    of the reference. The lag maximises the cross-correlation.
+    """
+    dt = np.diff(time)
+    dt = np.append(dt, dt[-1] if dt.size else 0.0)
+    err = felt - reference
+    rms = np.sqrt(np.mean(err**2, axis=0))
+    corr = np.zeros(6)
+    count = np.zeros(6, dtype=int)
+    dur = np.zeros(6)
+    lag = np.zeros(6)
+    h = float(np.median(np.diff(time))) if time.size > 1 else 0.0
+    for k in range(6):
+        a, b = reference[:, k], felt[:, k]
+        # A channel that does not vary (to rounding) has no correlation or lag.
+        sa = a.std() if a.std() > 1e-9 * (1.0 + abs(a.mean())) else 0.0
+        sb = b.std() if b.std() > 1e-9 * (1.0 + abs(b.mean())) else 0.0
+        corr[k] = (
+            float(np.mean((a - a.mean()) * (b - b.mean())) / (sa * sb))
+            if sa > 0 and sb > 0
+            else 0.0
+        )
+        thr = thresholds[0] if k < 3 else thresholds[1]
+        wrong = (np.abs(b) > thr) & (np.sign(b) == -np.sign(a)) & (a != 0)
+        starts = np.flatnonzero(wrong & ~np.concatenate([[False], wrong[:-1]]))
+        count[k] = starts.size
+        dur[k] = float(np.sum(dt[wrong]))
+        if sa > 0 and sb > 0:
+            xc = signal.correlate(b - b.mean(), a - a.mean(), mode="full")
+            shift = int(np.argmax(xc)) - (a.size - 1)
+            lag[k] = shift * h
+    return Fidelity(rms, corr, count, dur, lag)
+
+
+def washout_from_toml(path) -> WashoutParameters:
+    """Washout parameters from a TOML file's ``[washout]`` table (SI units)."""
+    from pathlib import Path
+
+    import tomllib
+
+    from ski_pin.exceptions import ParameterError
+
+    data = tomllib.loads(Path(path).read_text()).get("washout", {})
+    known = set(WashoutParameters.__dataclass_fields__)
+    for key, value in data.items():
+        if key not in known:
+            raise ParameterError(
+                f"washout.{key}",
+                value,
+                f"unknown key; allowed keys are {sorted(known)}",
+            )
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
+            raise ParameterError(f"washout.{key}", value, "must be a number >= 0")
+    return WashoutParameters(**{k: float(v) for k, v in data.items()})
+
+
+def cue_plot(path, title: str, time, reference, felt) -> list[dict[str, str]]:
+    """Input against felt specific force and angular velocity, per channel."""
+    from ski_pin.plots import _pyplot, _save
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 3, figsize=(14, 6), sharex=True)
+    names = ("fx", "fy", "fz", "wx", "wy", "wz")
+    for k, ax in enumerate(axes.ravel()):
+        ax.plot(time, reference[:, k], label="simulated (input)")
+        ax.plot(time, felt[:, k], "--", label="felt on the plate")
+        ax.set_title(names[k])
+        ax.set_ylabel("specific force [m/s^2]" if k < 3 else "angular velocity [rad/s]")
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    axes[0, 0].legend(fontsize=8)
+    return _save(fig, path, title)

@@ -94,6 +94,7 @@ def test_simulated_motion_validates_its_input():
 
 def test_fidelity_metrics_on_a_hand_computed_case():
     from ski_pin.cueing import fidelity
+
     t = np.arange(0.0, 10.0, 0.01)
     ref = np.zeros((t.size, 6))
     ref[:, 1] = np.sin(2 * np.pi * 0.5 * t)
@@ -118,6 +119,7 @@ def test_fidelity_metrics_on_a_hand_computed_case():
 def test_felt_motion_of_a_tilted_plate_is_gravity():
     from ski_pin import Trajectory
     from ski_pin.cueing import felt_motion
+
     t = np.arange(5.0)
     pose = np.tile([0.0, 0.32, 0.92, 0.1, 0.0, 0.0], (5, 1))
     z = np.zeros_like(pose)
@@ -128,24 +130,42 @@ def test_felt_motion_of_a_tilted_plate_is_gravity():
 
 def test_simulated_motion_from_csv(tmp_path):
     from ski_pin import TrajectoryFormatError
+
     f = tmp_path / "m.csv"
-    f.write_text("t,fx,fy,fz,wx,wy,wz\n0,0,0,9.81,0,0,0\n0.1,0,1,9.81,0,0,0\n"
-                 "0.2,0,1,9.81,0,0,0\n0.3,0,x,9.81,0,0,0\n")
+    f.write_text(
+        "t,fx,fy,fz,wx,wy,wz\n0,0,0,9.81,0,0,0\n0.1,0,1,9.81,0,0,0\n"
+        "0.2,0,1,9.81,0,0,0\n0.3,0,x,9.81,0,0,0\n"
+    )
     with pytest.raises(TrajectoryFormatError, match="line 5") as err:
         SimulatedMotion.from_csv(f)
     assert err.value.column == "fy"
-    f.write_text("t,fx,fy,fz,wx,wy,wz\n" + "".join(f"{0.1 * i},0,1,9.81,0,0,0\n"
-                                                     for i in range(5)))
+    f.write_text(
+        "t,fx,fy,fz,wx,wy,wz\n"
+        + "".join(f"{0.1 * i},0,1,9.81,0,0,0\n" for i in range(5))
+    )
     assert SimulatedMotion.from_csv(f).specific_force.shape == (5, 3)
 
 
 def test_cli_cue_writes_platform_csv_plot_and_replay(tmp_path):
     import subprocess
     import sys
+
     out = tmp_path / "platform.csv"
-    run = subprocess.run([sys.executable, "-m", "ski_pin.cli", "cue", "--out", str(out),
-                          "--replay", str(tmp_path / "cue.html")],
-                         capture_output=True, text=True, check=True)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ski_pin.cli",
+            "cue",
+            "--out",
+            str(out),
+            "--replay",
+            str(tmp_path / "cue.html"),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert "channel" in run.stdout and "gains scaled by" in run.stdout
     header = out.read_text().splitlines()[0].split(",")
     assert header[0] == "t[s]" and "right_gamma[rad]" in header
@@ -153,3 +173,24 @@ def test_cli_cue_writes_platform_csv_plot_and_replay(tmp_path):
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     problems.leg("left").inverse_kinematics(data[:, 1:7])  # inside every stroke
     problems.leg("right").inverse_kinematics(data[:, 7:13])
+
+
+def test_cue_respects_actuator_ratings():
+    from ski_pin import Leg
+    from ski_pin.parameters import Rating
+
+    leg0 = problems.leg("left")
+    motion = SimulatedMotion.ski_run(turns=2, rate_hz=20.0)
+    free = cue(motion, leg0)
+    v_free = np.abs(
+        leg0.kinematic_state(free.trajectory).actuator_velocities[:, 3]
+    ).max()
+    ratings = tuple(
+        Rating(n, 1e6, 0.5 * v_free if n == "L4" else 1e3, 1e6)
+        for n in leg0.actuator_names
+    )
+    leg = Leg("left", leg0.params.replace(ratings=ratings))
+    res = cue(motion, leg)
+    assert res.scale < free.scale
+    v = np.abs(leg.kinematic_state(res.trajectory).actuator_velocities[:, 3]).max()
+    assert v <= 0.5 * v_free * (1 + 1e-9)

@@ -225,10 +225,11 @@ def cue(
     """Classical washout of ``motion`` into a feasible plate trajectory for ``leg``.
 
     The cue is computed at full gains; if any pose leaves a stroke or the
-    workspace, every gain is scaled down together (bisection on one factor)
-    until the trajectory is feasible. A motion that stays infeasible at
-    ``min_scale`` raises the :class:`~ski_pin.exceptions.SkiPinError` of the
-    first violation.
+    workspace, or (when ``leg.params.ratings`` is set) an actuator exceeds its
+    rated force, speed or power, every gain is scaled down together
+    (bisection on one factor) until the trajectory is feasible. A motion that
+    stays infeasible at ``min_scale`` raises the
+    :class:`~ski_pin.exceptions.SkiPinError` of the first violation.
     """
     from ski_pin.exceptions import SkiPinError
 
@@ -285,11 +286,26 @@ def cue(
             twist[:, axis], accel[:, axis] = spline(t, 1), spline(t, 2)
         return Trajectory(t, pose, twist, accel, name=f"cued (scale {k:.3g})")
 
+    ratings = getattr(getattr(leg, "params", None), "ratings", None)
+
     def feasible(traj: Trajectory) -> SkiPinError | None:
         try:
             leg.inverse_kinematics(traj.pose, traj.time)
         except SkiPinError as exc:
             return exc
+        if ratings is not None:  # forces, speeds and powers within the ratings
+            from ski_pin.analysis import actuator_report
+            from ski_pin.exceptions import StrokeLimitError
+
+            rep = actuator_report(leg.inverse_dynamics(traj), ratings, leg=leg)
+            for a in rep.actuators:
+                for kind in ("force", "speed", "power"):
+                    m = getattr(a, f"{kind}_margin")
+                    if m is not None and m < 1.0:
+                        peak = getattr(a, f"peak_{kind}")
+                        return StrokeLimitError(
+                            f"{a.actuator} {kind} rating", 0, None, peak, 0.0, peak * m
+                        )
         return None
 
     traj = build(1.0)

@@ -102,6 +102,8 @@ def test_fidelity_metrics_on_a_hand_computed_case():
     felt[:, 1] = np.sin(2 * np.pi * 0.5 * (t - 0.2))  # 0.2 s late
     fid = fidelity(t, ref, felt)
     assert fid.phase_lag[1] == pytest.approx(0.2, abs=0.011)
+    assert fid.dominant_frequency[1] == pytest.approx(0.5, abs=0.05)
+    assert fid.phase_deg[1] == pytest.approx(36.0, abs=3.0)  # 0.2 s at 0.5 Hz
     # After each of the 10 sign changes of the reference (t = 0, 1, ..., 9 s)
     # the felt signal keeps the old sign for 0.2 s, above the 0.1 threshold for
     # 0.2 - asin(0.1)/pi of it. Each run is quantised to the 0.01 s step, so

@@ -48,11 +48,14 @@ class SimulatedMotion:
         ``(N, 3)`` [m/s^2] (acceleration minus gravity; at rest (0, 0, g)).
     angular_velocity
         ``(N, 3)`` [rad/s].
+    attitude
+        ``(N, 3)`` roll, pitch, yaw of the body [rad] where known, else ``None``.
     """
 
     time: NDArray[np.float64]
     specific_force: NDArray[np.float64]
     angular_velocity: NDArray[np.float64]
+    attitude: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.time, dtype=float)
@@ -69,6 +72,11 @@ class SimulatedMotion:
         object.__setattr__(self, "time", t)
         object.__setattr__(self, "specific_force", f)
         object.__setattr__(self, "angular_velocity", w)
+        if self.attitude is not None:
+            att = np.asarray(self.attitude, dtype=float)
+            if att.shape != (t.size, 3) or not np.all(np.isfinite(att)):
+                raise ValueError("attitude must be finite, shape (N, 3)")
+            object.__setattr__(self, "attitude", att)
 
     @classmethod
     def from_csv(cls, path) -> SimulatedMotion:
@@ -109,7 +117,11 @@ class SimulatedMotion:
         normal = G * math.cos(slope)
         f = np.column_stack([np.zeros_like(t), lateral, np.full_like(t, normal)])
         om = np.column_stack([edge_rate, np.zeros_like(t), yaw_rate])
-        return cls(t, f, om)
+        heading = -(speed / turn_radius) / w * np.cos(w * t)
+        att = np.column_stack(
+            [edge_angle * np.sin(w * t), np.full_like(t, -slope), heading]
+        )
+        return cls(t, f, om, att)
 
 
 @dataclass(frozen=True)
@@ -408,6 +420,10 @@ class Fidelity:
         ``(6,)`` felt cues of the wrong sign above ``threshold`` (count, [s]).
     phase_lag
         ``(6,)`` lag of the felt signal at the best cross-correlation [s].
+    dominant_frequency
+        ``(6,)`` the reference's dominant frequency [Hz] (FFT peak).
+    phase_deg
+        ``(6,)`` the lag as a phase at that frequency [deg] (negative: lead).
     """
 
     rms_error: NDArray[np.float64]
@@ -415,19 +431,21 @@ class Fidelity:
     false_cue_count: NDArray[np.int_]
     false_cue_duration: NDArray[np.float64]
     phase_lag: NDArray[np.float64]
+    dominant_frequency: NDArray[np.float64]
+    phase_deg: NDArray[np.float64]
 
     def table(self) -> str:
         """Plain-text table."""
         names = ("fx", "fy", "fz", "wx", "wy", "wz")
         rows = [
             f"{'channel':<8}{'rms err':>10}{'corr':>8}{'false':>7}{'[s]':>8}"
-            f"{'lag [s]':>9}"
+            f"{'lag [s]':>9}{'phase':>8}"
         ]
         for k, n in enumerate(names):
             rows.append(
                 f"{n:<8}{self.rms_error[k]:>10.3g}{self.correlation[k]:>8.3f}"
                 f"{self.false_cue_count[k]:>7d}{self.false_cue_duration[k]:>8.2f}"
-                f"{self.phase_lag[k]:>9.3f}"
+                f"{self.phase_lag[k]:>9.3f}{self.phase_deg[k]:>7.1f}d"
             )
         return "\n".join(rows)
 
@@ -472,7 +490,12 @@ def fidelity(
             xc = signal.correlate(b - b.mean(), a - a.mean(), mode="full")
             shift = int(np.argmax(xc)) - (a.size - 1)
             lag[k] = shift * h
-    return Fidelity(rms, corr, count, dur, lag)
+    freq = np.zeros(6)
+    if time.size > 2 and h > 0:
+        spectrum = np.abs(np.fft.rfft(reference - reference.mean(axis=0), axis=0))
+        bins = np.fft.rfftfreq(time.size, h)
+        freq = bins[np.argmax(spectrum[1:], axis=0) + 1]
+    return Fidelity(rms, corr, count, dur, lag, freq, 360.0 * lag * freq)
 
 
 def washout_from_toml(path) -> WashoutParameters:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -299,70 +299,51 @@ def conditioning(leg, pose) -> Conditioning:
         )
     margin = np.minimum(act - lo, hi - act)
     q = leg.closed_configuration(pose, check_limits=False)
+    base = _generic_conditioning(leg, pose, q, margin)
     if not is_leg:
-        return _generic_conditioning(leg, pose, q, margin)
+        return base
+    # The leg's transmission angles: PRU rod tilts and the cylinder-arm angle.
     tilt = np.abs(
         np.array([q[leg.q_index("pru_front_hinge")], q[leg.q_index("pru_rear_hinge")]])
     )
-    # Cylinder against the platform arm, both in the carriage y-z plane.
-    phi = q[leg.q_index("prpr_base_hinge")]
+    phi = q[leg.q_index("prpr_base_hinge")]  # cylinder and arm in the y-z plane
     alpha = pose[3] if leg.side == "left" else -pose[3]
     cyl = np.array([-np.sin(phi), np.cos(phi)])
     arm = np.array([np.cos(alpha), np.sin(alpha)])
     arm_angle = float(np.arccos(np.clip(cyl @ arm, -1.0, 1.0)))
-    Lc = CHARACTERISTIC_LENGTH
-    G = actuation_jacobian(leg, pose)
-    Dp = np.diag([1, 1, 1, Lc, Lc, Lc])
-    Da = np.diag([1, 1, 1, 1, Lc, Lc])
-    s = np.linalg.svd(Da @ G @ np.linalg.inv(Dp), compute_uv=False)
-    kappa = float(s[0] / s[-1]) if s[-1] > 0 else np.inf
-    sc = np.linalg.svd(leg.closure_jacobian(q), compute_uv=False)
-    rank = int(np.sum(sc > RANK_TOL * sc[0]))
-    status, reason = "regular", ""
-    if np.any(margin < 0):
-        k = int(np.argmin(margin))
-        status, reason = (
-            "unreachable",
-            (
-                f"actuator {leg.actuator_names[k]} outside its "
-                f"stroke by {-margin[k]:.4g}"
-            ),
+    status, reason = base.status, base.reason
+    if status == "regular" and (
+        np.any(tilt < NEAR_SINGULAR_ANGLE)
+        or np.any(tilt > np.pi / 2 - NEAR_SINGULAR_ANGLE)
+    ):
+        status = "near_singular"
+        reason = (
+            f"PRU rod tilt {np.degrees(tilt).round(2)} deg near vertical or horizontal"
         )
-    elif kappa > NEAR_SINGULAR_CONDITION:
-        status, reason = "near_singular", f"condition number {kappa:.3g}"
-    elif np.any(tilt < NEAR_SINGULAR_ANGLE) or np.any(
-        tilt > np.pi / 2 - NEAR_SINGULAR_ANGLE
+    elif (
+        status == "regular" and min(arm_angle, np.pi - arm_angle) < NEAR_SINGULAR_ANGLE
     ):
         status, reason = (
             "near_singular",
-            (
-                f"PRU rod tilt {np.degrees(tilt).round(2)} deg "
-                "near vertical or horizontal"
-            ),
+            f"cylinder-arm angle {np.degrees(arm_angle):.2f} deg",
         )
-    elif min(arm_angle, np.pi - arm_angle) < NEAR_SINGULAR_ANGLE:
-        status, reason = (
-            "near_singular",
-            (f"cylinder-arm angle {np.degrees(arm_angle):.2f} deg"),
-        )
-    return Conditioning(
-        status,
-        reason,
-        s.astype(np.float64),
-        kappa,
-        float(sc[rank - 1]),
-        margin,
-        tilt,
-        arm_angle,
+    return replace(
+        base, status=status, reason=reason, rod_tilt=tilt, cylinder_arm_angle=arm_angle
     )
 
 
 def _generic_conditioning(mech, pose, q, margin) -> Conditioning:
-    """Conditioning of any mechanism: Jacobians and margins, no transmission angles."""
+    """Conditioning of any mechanism: scaled actuation Jacobian, closures, margins."""
     G = actuation_jacobian(mech, pose)
     Lc = CHARACTERISTIC_LENGTH
     Dp = np.diag([1, 1, 1, Lc, Lc, Lc])
-    s = np.linalg.svd(G @ np.linalg.inv(Dp), compute_uv=False).astype(np.float64)
+    # Rotational actuators are scaled by Lc too (prismatic ones stay in m).
+    revolute = [
+        mech.model.joints[mech.joint_id(j)].shortname().startswith("JointModelR")
+        for j in mech.actuated_joints
+    ]
+    Da = np.diag([Lc if r else 1.0 for r in revolute])
+    s = np.linalg.svd(Da @ G @ np.linalg.inv(Dp), compute_uv=False).astype(np.float64)
     kappa = float(s[0] / s[-1]) if s[-1] > 0 else np.inf
     sc = np.linalg.svd(mech.closure_jacobian(q), compute_uv=False)
     rank = int(np.sum(sc > RANK_TOL * sc[0])) if sc.size else 0

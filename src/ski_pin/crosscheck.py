@@ -143,6 +143,17 @@ def _add_leg(
         eq.solimp = list(solimp)
 
 
+def _configured(model, gravity, timestep: float):
+    """Gravity, step, dense Jacobians, RK4 and no contacts (dynamics only)."""
+    mujoco = _mujoco()
+    model.opt.gravity[:] = np.asarray(gravity, dtype=float)
+    model.opt.timestep = timestep
+    model.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    return model
+
+
 def build_mujoco_model(
     params: MechanismParameters | None = None,
     side: str = "left",
@@ -176,13 +187,7 @@ def build_mujoco_model(
     sides = ("left", "right") if side == "both" else (side,)
     for s in sides:
         _add_leg(spec, params, s, f"{s}_" if side == "both" else "", solref, solimp)
-    model = spec.compile()
-    model.opt.gravity[:] = (0.0, 0.0, -params.gravity)
-    model.opt.timestep = timestep
-    model.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
-    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    return model
+    return _configured(spec.compile(), (0.0, 0.0, -params.gravity), timestep)
 
 
 @dataclass(frozen=True)
@@ -430,13 +435,7 @@ def mujoco_model_from_mechanism(
         eq.solimp = list(solimp)
     for frame in mech.end_effector_frames:
         add_site(frame)
-    model = spec.compile()
-    model.opt.gravity[:] = np.asarray(mech.model.gravity.linear)
-    model.opt.timestep = timestep
-    model.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
-    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    return model
+    return _configured(spec.compile(), mech.model.gravity.linear, timestep)
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ski_pin.batch import TreeSamples, supports_batch, tree_batch
 from ski_pin.kinematics import KinematicState, plate_spatial_targets
 from ski_pin.trajectory import Load, Trajectory
 
@@ -154,6 +155,10 @@ class InverseDynamicsResult:
         RNEA's joint wrenches without the closures ``(N, nj, 6)`` and the
         joints' world placements ``(N, nj, 4, 4)``, from which
         :func:`reactions_from` rebuilds the reactions for any split.
+    newton_euler_residual
+        Batch route only: ``(N,)`` max-abs difference between Pinocchio's RNEA
+        torques and the joint-axis components of the Newton-Euler joint
+        wrenches the reactions come from [N, N m] (a self-check).
     """
 
     actuator_forces: NDArray[np.float64]
@@ -174,6 +179,7 @@ class InverseDynamicsResult:
     force_correction: NDArray[np.float64] | None = None
     tree_wrenches: NDArray[np.float64] | None = field(default=None, repr=False)
     joint_placements: NDArray[np.float64] | None = field(default=None, repr=False)
+    newton_euler_residual: NDArray[np.float64] | None = None
 
     def reaction(self, name: str) -> JointReaction:
         """The reaction of joint (or closure) ``name``."""
@@ -268,27 +274,57 @@ def inverse_dynamics(
     n, nv = state.q.shape[0], model.nv
     plate_joint = mech.frame(plate_frame).parentJoint
     f_load = plate_load_local(mech, plate_frame, plate_poses, load)
-    fext = pin.StdVec_Force()
-    for _ in range(model.njoints):
-        fext.append(pin.Force.Zero())
     v_dyn = (
         state.v
         if (terms.velocity_products and terms.inertia)
         else np.zeros_like(state.v)
     )
     a_dyn = state.a if terms.inertia else np.zeros_like(state.a)
-    tau = np.zeros((n, nv))
-    nj = model.njoints - 1
-    f0 = np.zeros((n, nj, 6))
-    placements = np.zeros((n, nj, 4, 4))
-    for i in range(n):
+    rnea_check = None
+    if supports_batch(mech):
+        # Batch route: Pinocchio's RNEA of all samples in one call, the joint
+        # wrenches from the subtree Newton-Euler sums (ski_pin.batch).
+        batch = tree_batch(mech)
+        tree = state.tree
+        if tree is None or tree.jacobian_rate is None:
+            tree = batch.with_rates(batch.samples(state.q), state.q, state.v)
+        if not np.any(v_dyn):
+            tree = TreeSamples(
+                tree.jacobian, tree.rotation, tree.position, np.zeros_like(tree.jacobian)
+            )
+        external = None if f_load is None else {plate_joint: f_load}
+        f0, world = batch.joint_wrenches(model, tree, v_dyn, a_dyn, external)
+        tau = batch.rnea(model, state.q, v_dyn, a_dyn)
         if f_load is not None:
-            fext[plate_joint] = pin.Force(f_load[i])
-        tau[i] = pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
-        pin.updateGlobalPlacements(model, data)  # rnea fills liMi, not oMi
-        # Joint wrenches of the tree without the closures, and the placements.
-        f0[i] = [f.vector for f in data.f[1:]]
-        placements[i] = [M.homogeneous for M in data.oMi[1:]]
+            # RNEA's -J^T fext: the load's world wrench on the plate's supports.
+            w_load = np.zeros((n, 6))
+            Rj = tree.rotation[..., plate_joint - 1]
+            pj = tree.position[..., plate_joint - 1]
+            w_load[:, :3] = np.einsum("nij,nj->ni", Rj, f_load[:, :3])
+            w_load[:, 3:] = np.einsum("nij,nj->ni", Rj, f_load[:, 3:]) + np.cross(
+                pj, w_load[:, :3]
+            )
+            tau -= np.einsum(
+                "ncv,nc->nv", tree.jacobian * batch.support[plate_joint - 1], w_load
+            )
+        rnea_check = np.max(np.abs(batch.joint_torques(tree, world) - tau), axis=1)
+        placements = tree.placements()
+    else:
+        fext = pin.StdVec_Force()
+        for _ in range(model.njoints):
+            fext.append(pin.Force.Zero())
+        tau = np.zeros((n, nv))
+        nj = model.njoints - 1
+        f0 = np.zeros((n, nj, 6))
+        placements = np.zeros((n, nj, 4, 4))
+        for i in range(n):
+            if f_load is not None:
+                fext[plate_joint] = pin.Force(f_load[i])
+            tau[i] = pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
+            pin.updateGlobalPlacements(model, data)  # rnea fills liMi, not oMi
+            # Joint wrenches of the tree without the closures, and placements.
+            f0[i] = [f.vector for f in data.f[1:]]
+            placements[i] = [M.homogeneous for M in data.oMi[1:]]
     J = state.closure_jacobians
     if J is None:
         J = np.array([mech.closure_jacobian(q) for q in state.q])
@@ -308,6 +344,7 @@ def inverse_dynamics(
         state,
         tree_wrenches=f0,
         joint_placements=placements,
+        newton_euler_residual=rnea_check,
     )
 
 

@@ -23,6 +23,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ski_pin.batch import TreeSamples, supports_batch, tree_batch
+
 if TYPE_CHECKING:
     from ski_pin.mechanism import Mechanism
 
@@ -89,6 +91,9 @@ class KinematicState:
         dynamics).
     independent_rows
         Indices of a maximal set of independent closure rows.
+    tree
+        World Jacobians, their rates and the joint placements at the samples
+        (:class:`ski_pin.batch.TreeSamples`) when the batch route made them.
     """
 
     q: NDArray[np.float64]
@@ -103,6 +108,7 @@ class KinematicState:
     time: NDArray[np.float64] | None = None
     closure_jacobians: NDArray[np.float64] | None = field(default=None, repr=False)
     independent_rows: NDArray[np.intp] | None = field(default=None, repr=False)
+    tree: TreeSamples | None = field(default=None, repr=False)
 
     @property
     def max_closure_error(self) -> float:
@@ -137,6 +143,8 @@ def solve_state(
     plate_vel, plate_acc
         ``(N, 6)`` world [linear; angular] velocity and classical acceleration.
     """
+    if supports_batch(mech) and mech.closures:
+        return _solve_state_batch(mech, q, plate_frame, plate_vel, plate_acc, time)
     model, data = mech.model, mech.data
     fid = mech.frame_id(plate_frame)
     n, nv = q.shape[0], model.nv
@@ -181,6 +189,85 @@ def solve_state(
         Jc,
         rows[:-6],
     )
+
+
+def _solve_state_batch(
+    mech: Mechanism,
+    q: NDArray[np.float64],
+    plate_frame: str,
+    plate_vel: NDArray[np.float64],
+    plate_acc: NDArray[np.float64],
+    time: NDArray[np.float64] | None,
+) -> KinematicState:
+    """:func:`solve_state` with two Pinocchio calls per sample (batch route)."""
+    batch = tree_batch(mech)
+    frame = mech.frame(plate_frame)
+    n, nv, nc = q.shape[0], mech.model.nv, mech.n_closure_rows
+    tree = batch.samples(q)
+    Jc, frames = batch.closure_jacobian(tree, mech.closures)
+    JE, pE = batch.frame_jacobian(tree, frame.parentJoint, frame.placement)
+    A = np.concatenate([Jc, JE], axis=1)
+    rel = _relative_placements(mech, tree)
+    pos_err = np.max(np.abs(rel), axis=1)
+    rows = _independent_rows(mech, A, nc)
+    rhs = np.zeros((n, nc + 6))
+    rhs[:, nc:] = plate_vel
+    v = _solve_rows(A, rhs, rows)
+    tree = batch.with_rates(tree, q, v)
+    drift = batch.closure_drift(tree, mech.closures, frames, v)
+    bias = batch.frame_classical_bias(tree, frame.parentJoint, pE, v)
+    rhs[:, :nc] = -drift
+    rhs[:, nc:] = plate_acc - bias
+    a = _solve_rows(A, rhs, rows)
+    vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1)
+    acc_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1)
+    act_v = mech.actuated_v
+    del nv
+    return KinematicState(
+        q,
+        v,
+        a,
+        q[:, mech.actuated_q],
+        v[:, act_v],
+        a[:, act_v],
+        pos_err,
+        vel_err,
+        acc_err,
+        time,
+        Jc,
+        rows[:-6],
+        tree,
+    )
+
+
+def _relative_placements(mech: Mechanism, tree: TreeSamples) -> NDArray[np.float64]:
+    """Closure residuals ``(N, n_rows)`` from the batched placements.
+
+    A weld's residual is ``log6(c1Mc2)``: near the identity (every closed
+    sample) its first-order form, which differs by ``O(|r|^2)``; samples
+    beyond 1e-9 call ``pin.log6``. A point's is the c1 -> c2 offset in c1
+    axes.
+    """
+    out = []
+    for c in mech.closures:
+        R1, p1 = tree.frame(c.parent_joint, c.parent_placement)
+        R2, p2 = tree.frame(c.child_joint, c.child_placement)
+        R1t = np.swapaxes(R1, 1, 2)
+        dp = np.einsum("nij,nj->ni", R1t, p2 - p1)
+        if c.rows == 3:
+            out.append(dp)
+            continue
+        dR = R1t @ R2
+        ang = 0.5 * np.stack(
+            [dR[:, 2, 1] - dR[:, 1, 2], dR[:, 0, 2] - dR[:, 2, 0], dR[:, 1, 0] - dR[:, 0, 1]],
+            axis=1,
+        )
+        res = np.concatenate([dp, ang], axis=1)
+        far = np.max(np.abs(res), axis=1) > 1e-9
+        for i in np.flatnonzero(far):
+            res[i] = pin.log6(pin.SE3(dR[i], dp[i])).vector
+        out.append(res)
+    return np.concatenate(out, axis=1)
 
 
 def _independent_rows(

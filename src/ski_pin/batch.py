@@ -1,0 +1,415 @@
+"""Batched tree quantities over samples: one Pinocchio call per sample.
+
+Python-side work per sample is what made the per-sample route slow: reading
+Pinocchio's ``data.oMi`` and ``data.f`` element by element costs about 8 us
+per leg-sample each, more than the C++ it reads. The batch route asks
+Pinocchio for whole matrices only, and does the rest once per trajectory in
+numpy:
+
+- ``computeJointJacobians`` on a *probe model* (the tree with two massless
+  revolute joints, RX then RY, at zero after every joint) gives the world
+  Jacobian ``J (6, nv)`` of the real joints and, in the probe columns, the
+  world placement of every joint frame: the RX and RY columns are
+  ``[p x R e_x; R e_x]`` and ``[p x R e_y; R e_y]``, which fix ``R`` and ``p``;
+- ``computeJointJacobiansTimeVariation`` gives ``dJ/dt``;
+- ``rneaInParallel`` (one thread) gives the joint torques of every sample in
+  one C++ call.
+
+The 6D joint wrenches (the reactions) are the Newton-Euler sums of the body
+wrenches over each joint's subtree, formed in world axes from those
+Jacobians. Their projection on the joint axes must equal Pinocchio's RNEA
+torques; the difference is kept as a per-sample self-check.
+
+Mechanisms with multi-DOF joints (``nq != nv`` or a joint with ``nv > 1``)
+use the per-sample route instead (:func:`supports_batch`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from ski_pin.mechanism import Mechanism
+
+
+def supports_batch(mech: Mechanism) -> bool:
+    """True when every joint of the tree has one coordinate and one velocity."""
+    model = mech.model
+    return model.nq == model.nv and all(
+        model.joints[j].nv == 1 and model.joints[j].nq == 1
+        for j in range(1, model.njoints)
+    )
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Cross product along axis 1 of component-major stacks ``(N, 3, ...)``."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+def _rotate(R: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``R x`` for ``R (N, 3, 3, ...)`` and ``x (N, 3, ...)``."""
+    return R[:, :, 0] * x[:, None, 0] + R[:, :, 1] * x[:, None, 1] + R[:, :, 2] * x[:, None, 2]
+
+
+def _rotate_back(
+    R: NDArray[np.float64], x: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``R^T x`` for ``R (N, 3, 3, ...)`` and ``x (N, 3, ...)``."""
+    return R[:, 0] * x[:, 0, None] + R[:, 1] * x[:, 1, None] + R[:, 2] * x[:, 2, None]
+
+
+def to_frame(
+    R: NDArray[np.float64], p: NDArray[np.float64], m: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """World motion vectors ``m (N, 6, ...)`` expressed in frames ``(R, p)``.
+
+    ``m`` is [linear at the world origin; angular]; the result is [linear at
+    the frame origin; angular], both in the frame's axes. ``R (N, 3, 3)``,
+    ``p (N, 3)``.
+    """
+    extra = (slice(None),) * 2 + (None,) * (m.ndim - 2)
+    lin = m[:, :3] - _cross(p[extra], m[:, 3:])
+    Rx = R[(slice(None),) * 3 + (None,) * (m.ndim - 2)]
+    return np.concatenate([_rotate_back(Rx, lin), _rotate_back(Rx, m[:, 3:])], axis=1)
+
+
+def motion_cross(
+    a: NDArray[np.float64], b: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Spatial motion cross product ``a x b`` of ``(N, 6)`` [linear; angular]."""
+    return np.concatenate(
+        [_cross(a[:, 3:], b[:, :3]) + _cross(a[:, :3], b[:, 3:]), _cross(a[:, 3:], b[:, 3:])],
+        axis=1,
+    )
+
+
+@dataclass(frozen=True)
+class TreeSamples:
+    """World Jacobians and joint placements of a tree along samples.
+
+    Arrays are component-major (the sample, then the component, then the
+    joint) so that the batched algebra runs on contiguous planes.
+
+    Attributes
+    ----------
+    jacobian
+        ``(N, 6, nv)`` world Jacobian (spatial velocity at the world origin,
+        [linear; angular]) of every joint's column.
+    rotation, position
+        ``(N, 3, 3, nj)`` and ``(N, 3, nj)`` world placement of each joint
+        frame (universe excluded) [m].
+    jacobian_rate
+        ``(N, 6, nv)`` time derivative of ``jacobian`` at the samples'
+        velocities, or ``None`` until :meth:`TreeBatch.with_rates`.
+    """
+
+    jacobian: NDArray[np.float64]
+    rotation: NDArray[np.float64]
+    position: NDArray[np.float64]
+    jacobian_rate: NDArray[np.float64] | None = None
+
+    def placements(self) -> NDArray[np.float64]:
+        """``(N, nj, 4, 4)`` homogeneous joint placements."""
+        n, nj = self.position.shape[0], self.position.shape[2]
+        out = np.zeros((n, nj, 4, 4))
+        out[..., :3, :3] = np.moveaxis(self.rotation, 3, 1)
+        out[..., :3, 3] = np.moveaxis(self.position, 2, 1)
+        out[..., 3, 3] = 1.0
+        return out
+
+    def frame(
+        self, joint: int, placement: pin.SE3
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World rotation ``(N, 3, 3)`` and position ``(N, 3)`` of a joint-fixed frame."""
+        R, p = self.rotation[..., joint - 1], self.position[..., joint - 1]
+        return R @ placement.rotation, p + R @ placement.translation
+
+
+class TreeBatch:
+    """Batched kinematics and Newton-Euler sums of one mechanism's tree.
+
+    Built once per mechanism (:func:`tree_batch`); holds the probe model,
+    the support and subtree masks and the scratch ``Data``.
+    """
+
+    def __init__(self, mech: Mechanism) -> None:
+        model = mech.model
+        self.model = model
+        self.data = model.createData()
+        self.nj = model.njoints - 1
+        probe = pin.Model()
+        probe.gravity = model.gravity
+        last = {0: 0}
+        real, rx, ry = [], [], []
+        for j in range(1, model.njoints):
+            jid = probe.addJoint(
+                last[model.parents[j]],
+                model.joints[j],
+                model.jointPlacements[j],
+                model.names[j],
+            )
+            real.append(probe.idx_vs[jid])
+            jid = probe.addJoint(
+                jid, pin.JointModelRX(), pin.SE3.Identity(), f"{model.names[j]}__rx"
+            )
+            rx.append(probe.idx_vs[jid])
+            jid = probe.addJoint(
+                jid, pin.JointModelRY(), pin.SE3.Identity(), f"{model.names[j]}__ry"
+            )
+            ry.append(probe.idx_vs[jid])
+            last[j] = jid
+        self.probe = probe
+        self.probe_data = probe.createData()
+        self._real = np.array(real)
+        self._real_q = np.array(
+            [probe.idx_qs[probe.getJointId(n)] for n in list(model.names)[1:]]
+        )
+        self._rx, self._ry = np.array(rx), np.array(ry)
+        # support[k, i]: column i moves body k; subtree[j, k]: body k is in
+        # subtree(j) (joint ids shifted by one: the universe is dropped).
+        self.support = np.zeros((self.nj, model.nv))
+        self.subtree = np.zeros((self.nj, self.nj))
+        for k in range(1, model.njoints):
+            for i in model.supports[k]:
+                if i > 0:
+                    self.support[k - 1, model.idx_vs[i]] = 1.0
+                    self.subtree[i - 1, k - 1] = 1.0
+        #: Joint (id - 1) of each velocity column.
+        self.column_joint = np.zeros(model.nv, dtype=np.intp)
+        for j in range(1, model.njoints):
+            self.column_joint[model.idx_vs[j]] = j - 1
+        self._pools: dict[int, tuple[pin.Model, pin.ModelPool]] = {}
+
+    # ------------------------------------------------------------ kinematics
+    def samples(self, q: NDArray[np.float64]) -> TreeSamples:
+        """World Jacobians and joint placements at configurations ``(N, nq)``."""
+        n = q.shape[0]
+        qp = np.zeros((n, self.probe.nq))
+        qp[:, self._real_q] = q
+        Jp = np.empty((n, 6, self.probe.nv))
+        probe, pdata = self.probe, self.probe_data
+        for i in range(n):
+            Jp[i] = pin.computeJointJacobians(probe, pdata, qp[i])
+        ex, ey = Jp[:, 3:, self._rx], Jp[:, 3:, self._ry]  # (N, 3, nj)
+        wx, wy = Jp[:, :3, self._rx], Jp[:, :3, self._ry]
+        ez = _cross(ex, ey)
+        # w = p x u for u = ex, ey fixes p (see the module docstring).
+        p = (
+            np.sum(wy * ez, axis=1)[:, None] * ex
+            - np.sum(wx * ez, axis=1)[:, None] * ey
+            + np.sum(wx * ey, axis=1)[:, None] * ez
+        )
+        R = np.stack([ex, ey, ez], axis=2)
+        return TreeSamples(np.ascontiguousarray(Jp[:, :, self._real]), R, p)
+
+    def with_rates(
+        self, tree: TreeSamples, q: NDArray[np.float64], v: NDArray[np.float64]
+    ) -> TreeSamples:
+        """The same samples with ``dJ/dt`` at velocities ``v (N, nv)``."""
+        n = q.shape[0]
+        dJ = np.empty((n, 6, self.model.nv))
+        model, data = self.model, self.data
+        for i in range(n):
+            pin.computeJointJacobiansTimeVariation(model, data, q[i], v[i])
+            dJ[i] = data.dJ
+        return TreeSamples(tree.jacobian, tree.rotation, tree.position, dJ)
+
+    def body_jacobian(self, tree: TreeSamples, joint: int) -> NDArray[np.float64]:
+        """``(N, 6, nv)`` world Jacobian of the body of ``joint``."""
+        return tree.jacobian * self.support[joint - 1]
+
+    def body_motion(
+        self, J: NDArray[np.float64], joint: int, v: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """``(N, 6)`` product of the body-of-``joint`` columns of ``J`` with ``v``."""
+        return np.einsum("ncv,nv->nc", J, v * self.support[joint - 1])
+
+    def closure_jacobian(
+        self, tree: TreeSamples, closures
+    ) -> tuple[NDArray[np.float64], list[tuple[NDArray[np.float64], ...]]]:
+        """Stacked closure Jacobians ``(N, n_rows, nv)``, as :class:`Mechanism`'s.
+
+        Row block k is the twist of c2 relative to c1 in c1 axes (linear rows
+        only for a point closure). Also returns, per closure, the c1 frame
+        ``(R, p)`` and the relative world Jacobian ``J_c2 - J_c1``.
+        """
+        blocks, frames = [], []
+        for c in closures:
+            Rc, pc = tree.frame(c.parent_joint, c.parent_placement)
+            dJ = tree.jacobian * (
+                self.support[c.child_joint - 1] - self.support[c.parent_joint - 1]
+            )
+            blocks.append(to_frame(Rc, pc, dJ)[:, : c.rows])
+            frames.append((Rc, pc, dJ))
+        return np.concatenate(blocks, axis=1), frames
+
+    def closure_drift(
+        self,
+        tree: TreeSamples,
+        closures,
+        frames: list[tuple[NDArray[np.float64], ...]],
+        v: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """``Jdot v`` of the closure rows ``(N, n_rows)`` (needs the rates).
+
+        For a weld, ``d/dt (c1Xo dV) = c1Xo (dJdot v - V_c1 x dV)`` with ``dV``
+        the world relative twist; a point adds ``w_rel x v_rel`` (c1 axes).
+        """
+        if tree.jacobian_rate is None:
+            raise ValueError("closure_drift needs the Jacobian rates (with_rates)")
+        out = []
+        for c, (Rc, pc, dJ) in zip(closures, frames):
+            mask = self.support[c.child_joint - 1] - self.support[c.parent_joint - 1]
+            dV = np.einsum("ncv,nv->nc", dJ, v)
+            dA = np.einsum("ncv,nv->nc", tree.jacobian_rate, v * mask)
+            V1 = self.body_motion(tree.jacobian, c.parent_joint, v)
+            drift = to_frame(Rc, pc, dA - motion_cross(V1, dV))
+            if c.rows == 3:
+                rel = to_frame(Rc, pc, dV)
+                drift = drift[:, :3] + _cross(rel[:, 3:], rel[:, :3])
+            out.append(drift)
+        return np.concatenate(out, axis=1)
+
+    def frame_jacobian(
+        self, tree: TreeSamples, joint: int, placement: pin.SE3
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """LOCAL_WORLD_ALIGNED Jacobian ``(N, 6, nv)`` of a joint-fixed frame.
+
+        Also returns the frame's world position ``(N, 3)``.
+        """
+        _, pf = tree.frame(joint, placement)
+        J = self.body_jacobian(tree, joint)
+        lin = J[:, :3] - _cross(pf[:, :, None], J[:, 3:])
+        return np.concatenate([lin, J[:, 3:]], axis=1), pf
+
+    def frame_classical_bias(
+        self,
+        tree: TreeSamples,
+        joint: int,
+        position: NDArray[np.float64],
+        v: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """Classical acceleration ``(N, 6)`` of a frame at zero joint acceleration.
+
+        [linear of the frame origin; angular], world axes (needs the rates).
+        """
+        if tree.jacobian_rate is None:
+            raise ValueError("frame_classical_bias needs the Jacobian rates")
+        V = self.body_motion(tree.jacobian, joint, v)
+        B = self.body_motion(tree.jacobian_rate, joint, v)
+        w = V[:, 3:]
+        pdot = V[:, :3] - _cross(position, w)
+        lin = B[:, :3] - _cross(position, B[:, 3:]) + _cross(w, pdot)
+        return np.concatenate([lin, B[:, 3:]], axis=1)
+
+    # -------------------------------------------------------------- dynamics
+    def _pool(self, model: pin.Model) -> pin.ModelPool:
+        key = id(model)
+        if key not in self._pools:
+            self._pools[key] = (model, pin.ModelPool(model, 1))
+        return self._pools[key][1]
+
+    def rnea(
+        self,
+        model: pin.Model,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+        a: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """Pinocchio's RNEA of every sample in one call ``(N, nv)`` (one thread)."""
+        tau = np.zeros((model.nv, q.shape[0]), order="F")
+        pin.rneaInParallel(
+            1,
+            self._pool(model),
+            np.asfortranarray(q.T),
+            np.asfortranarray(v.T),
+            np.asfortranarray(a.T),
+            tau,
+        )
+        return tau.T
+
+    def joint_wrenches(
+        self,
+        model: pin.Model,
+        tree: TreeSamples,
+        v: NDArray[np.float64],
+        a: NDArray[np.float64],
+        external: dict[int, NDArray[np.float64]] | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Joint wrenches of the tree by subtree Newton-Euler sums, batched.
+
+        Parameters
+        ----------
+        model
+            The tree (or a variant of it with other inertias).
+        tree
+            Jacobians, placements and ``dJ/dt`` at the samples.
+        v, a
+            ``(N, nv)`` joint velocities and accelerations.
+        external
+            Joint id -> ``(N, 6)`` external wrench on that body, in its joint
+            frame [N, N m] (as RNEA's ``fext``).
+
+        Returns
+        -------
+        local : ``(N, nj, 6)`` the wrench that the parent exerts on the child
+            through each joint, joint frame, moment about its origin (RNEA's
+            ``data.f``); world : ``(N, 6, nj)`` the same at the world origin,
+            world axes.
+        """
+        if tree.jacobian_rate is None:
+            raise ValueError("joint_wrenches needs the Jacobian rates (with_rates)")
+        R, p = tree.rotation, tree.position
+        St = self.support.T
+        V = (tree.jacobian * v[:, None, :]) @ St  # (N, 6, nb)
+        A = (tree.jacobian * a[:, None, :] + tree.jacobian_rate * v[:, None, :]) @ St
+        inert = [model.inertias[j] for j in range(1, model.njoints)]
+        mass = np.array([I.mass for I in inert])
+        lever = np.array([I.lever for I in inert]).T  # (3, nb)
+        Ic = np.moveaxis(np.array([I.inertia for I in inert]), 0, 2)  # (3, 3, nb)
+        g = model.gravity.linear[None, :, None]
+        c = p + (R * lever[None, None]).sum(axis=2)  # CoM, world [m]
+        w, wd = V[:, 3:], A[:, 3:]
+        vc = V[:, :3] + _cross(w, c)
+        ac = A[:, :3] + _cross(wd, c) + _cross(w, vc)
+        F = mass * (ac - g)
+        wb, wdb = _rotate_back(R, w), _rotate_back(R, wd)
+        Iwb = (Ic[None] * wb[:, None]).sum(axis=2)
+        Nb = (Ic[None] * wdb[:, None]).sum(axis=2) + _cross(wb, Iwb)
+        M = _rotate(R, Nb) + _cross(c, F)
+        if external:
+            for j, fx in external.items():
+                Rj, pj = R[..., j - 1], p[..., j - 1]
+                fw = np.einsum("nij,nj->ni", Rj, fx[:, :3])
+                mw = np.einsum("nij,nj->ni", Rj, fx[:, 3:]) + _cross(pj, fw)
+                F[..., j - 1] -= fw
+                M[..., j - 1] -= mw
+        body = np.concatenate([F, M], axis=1)
+        world = body @ self.subtree.T  # (N, 6, nj)
+        f_loc = _rotate_back(R, world[:, :3])
+        m_loc = _rotate_back(R, world[:, 3:] - _cross(p, world[:, :3]))
+        local = np.moveaxis(np.concatenate([f_loc, m_loc], axis=1), 2, 1)
+        return local, world
+
+    def joint_torques(
+        self, tree: TreeSamples, world_wrenches: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """``(N, nv)`` projection of the world joint wrenches on the joint axes."""
+        return np.sum(tree.jacobian * world_wrenches[:, :, self.column_joint], axis=1)
+
+
+def tree_batch(mech: Mechanism) -> TreeBatch:
+    """The mechanism's :class:`TreeBatch`, built on first use."""
+    cached = mech.__dict__.get("_tree_batch")
+    if cached is None:
+        cached = mech.__dict__["_tree_batch"] = TreeBatch(mech)
+    return cached

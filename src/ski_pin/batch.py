@@ -46,49 +46,42 @@ def supports_batch(mech: Mechanism) -> bool:
     )
 
 
-def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Cross product along axis 1 of component-major stacks ``(N, 3, ...)``."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
+def cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Cross product of component-first stacks ``(3, ...)``."""
+    return np.stack(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
-def _rotate(R: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``R x`` for ``R (N, 3, 3, ...)`` and ``x (N, 3, ...)``."""
-    return R[:, :, 0] * x[:, None, 0] + R[:, :, 1] * x[:, None, 1] + R[:, :, 2] * x[:, None, 2]
+def rotate(R: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``R x`` for component-first ``R (3, 3, ...)`` and ``x (3, ...)``."""
+    return R[:, 0] * x[0] + R[:, 1] * x[1] + R[:, 2] * x[2]
 
 
-def _rotate_back(
-    R: NDArray[np.float64], x: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """``R^T x`` for ``R (N, 3, 3, ...)`` and ``x (N, 3, ...)``."""
-    return R[:, 0] * x[:, 0, None] + R[:, 1] * x[:, 1, None] + R[:, 2] * x[:, 2, None]
+def rotate_back(R: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``R^T x`` for component-first ``R (3, 3, ...)`` and ``x (3, ...)``."""
+    return R[0] * x[0] + R[1] * x[1] + R[2] * x[2]
 
 
 def to_frame(
     R: NDArray[np.float64], p: NDArray[np.float64], m: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """World motion vectors ``m (N, 6, ...)`` expressed in frames ``(R, p)``.
+    """World motion vectors ``m (6, N, ...)`` expressed in frames ``(R, p)``.
 
     ``m`` is [linear at the world origin; angular]; the result is [linear at
-    the frame origin; angular], both in the frame's axes. ``R (N, 3, 3)``,
-    ``p (N, 3)``.
+    the frame origin; angular], in the frame's axes. ``R (3, 3, N)``,
+    ``p (3, N)``, component-first; extra trailing axes of ``m`` broadcast.
     """
-    extra = (slice(None),) * 2 + (None,) * (m.ndim - 2)
-    lin = m[:, :3] - _cross(p[extra], m[:, 3:])
-    Rx = R[(slice(None),) * 3 + (None,) * (m.ndim - 2)]
-    return np.concatenate([_rotate_back(Rx, lin), _rotate_back(Rx, m[:, 3:])], axis=1)
+    extra = (None,) * (m.ndim - 2)
+    Rx, px = R[(Ellipsis,) + extra], p[(Ellipsis,) + extra]
+    lin = m[:3] - cross(px, m[3:])
+    return np.concatenate([rotate_back(Rx, lin), rotate_back(Rx, m[3:])])
 
 
-def motion_cross(
-    a: NDArray[np.float64], b: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Spatial motion cross product ``a x b`` of ``(N, 6)`` [linear; angular]."""
+def motion_cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Spatial motion cross product ``a x b`` of ``(6, ...)`` [linear; angular]."""
     return np.concatenate(
-        [_cross(a[:, 3:], b[:, :3]) + _cross(a[:, :3], b[:, 3:]), _cross(a[:, 3:], b[:, 3:])],
-        axis=1,
+        [cross(a[3:], b[:3]) + cross(a[:3], b[3:]), cross(a[3:], b[3:])]
     )
 
 
@@ -96,19 +89,16 @@ def motion_cross(
 class TreeSamples:
     """World Jacobians and joint placements of a tree along samples.
 
-    Arrays are component-major (the sample, then the component, then the
-    joint) so that the batched algebra runs on contiguous planes.
-
     Attributes
     ----------
     jacobian
-        ``(N, 6, nv)`` world Jacobian (spatial velocity at the world origin,
-        [linear; angular]) of every joint's column.
+        ``(6, N, nv)`` world Jacobian (spatial velocity at the world origin,
+        [linear; angular]) of every joint's column, component-first.
     rotation, position
-        ``(N, 3, 3, nj)`` and ``(N, 3, nj)`` world placement of each joint
-        frame (universe excluded) [m].
+        ``(3, 3, N, nj)`` and ``(3, N, nj)`` world placement of each joint
+        frame (universe excluded) [m], component-first.
     jacobian_rate
-        ``(N, 6, nv)`` time derivative of ``jacobian`` at the samples'
+        ``(6, N, nv)`` time derivative of ``jacobian`` at the samples'
         velocities, or ``None`` until :meth:`TreeBatch.with_rates`.
     """
 
@@ -119,19 +109,20 @@ class TreeSamples:
 
     def placements(self) -> NDArray[np.float64]:
         """``(N, nj, 4, 4)`` homogeneous joint placements."""
-        n, nj = self.position.shape[0], self.position.shape[2]
+        n, nj = self.position.shape[1:]
         out = np.zeros((n, nj, 4, 4))
-        out[..., :3, :3] = np.moveaxis(self.rotation, 3, 1)
-        out[..., :3, 3] = np.moveaxis(self.position, 2, 1)
+        out[..., :3, :3] = np.moveaxis(self.rotation, (0, 1), (2, 3))
+        out[..., :3, 3] = np.moveaxis(self.position, 0, 2)
         out[..., 3, 3] = 1.0
         return out
 
     def frame(
         self, joint: int, placement: pin.SE3
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """World rotation ``(N, 3, 3)`` and position ``(N, 3)`` of a joint-fixed frame."""
+        """World ``R (3, 3, N)`` and ``p (3, N)`` of a frame fixed to ``joint``."""
         R, p = self.rotation[..., joint - 1], self.position[..., joint - 1]
-        return R @ placement.rotation, p + R @ placement.translation
+        Rf = np.einsum("ijn,jk->ikn", R, placement.rotation)
+        return Rf, p + rotate(R, placement.translation[:, None])
 
 
 class TreeBatch:
@@ -199,16 +190,17 @@ class TreeBatch:
         probe, pdata = self.probe, self.probe_data
         for i in range(n):
             Jp[i] = pin.computeJointJacobians(probe, pdata, qp[i])
-        ex, ey = Jp[:, 3:, self._rx], Jp[:, 3:, self._ry]  # (N, 3, nj)
-        wx, wy = Jp[:, :3, self._rx], Jp[:, :3, self._ry]
-        ez = _cross(ex, ey)
+        Jp = Jp.transpose(1, 0, 2)
+        ex, ey = Jp[3:, :, self._rx], Jp[3:, :, self._ry]  # (3, N, nj)
+        wx, wy = Jp[:3, :, self._rx], Jp[:3, :, self._ry]
+        ez = cross(ex, ey)
         # w = p x u for u = ex, ey fixes p (see the module docstring).
         p = (
-            np.sum(wy * ez, axis=1)[:, None] * ex
-            - np.sum(wx * ez, axis=1)[:, None] * ey
-            + np.sum(wx * ey, axis=1)[:, None] * ez
+            np.sum(wy * ez, axis=0) * ex
+            - np.sum(wx * ez, axis=0) * ey
+            + np.sum(wx * ey, axis=0) * ez
         )
-        R = np.stack([ex, ey, ez], axis=2)
+        R = np.stack([ex, ey, ez], axis=1)
         return TreeSamples(np.ascontiguousarray(Jp[:, :, self._real]), R, p)
 
     def with_rates(
@@ -221,17 +213,18 @@ class TreeBatch:
         for i in range(n):
             pin.computeJointJacobiansTimeVariation(model, data, q[i], v[i])
             dJ[i] = data.dJ
-        return TreeSamples(tree.jacobian, tree.rotation, tree.position, dJ)
-
-    def body_jacobian(self, tree: TreeSamples, joint: int) -> NDArray[np.float64]:
-        """``(N, 6, nv)`` world Jacobian of the body of ``joint``."""
-        return tree.jacobian * self.support[joint - 1]
+        return TreeSamples(
+            tree.jacobian,
+            tree.rotation,
+            tree.position,
+            np.ascontiguousarray(dJ.transpose(1, 0, 2)),
+        )
 
     def body_motion(
         self, J: NDArray[np.float64], joint: int, v: NDArray[np.float64]
     ) -> NDArray[np.float64]:
-        """``(N, 6)`` product of the body-of-``joint`` columns of ``J`` with ``v``."""
-        return np.einsum("ncv,nv->nc", J, v * self.support[joint - 1])
+        """``(6, N)``: the body-of-``joint`` columns of ``J (6, N, nv)`` times ``v``."""
+        return np.sum(J * (v * self.support[joint - 1]), axis=2)
 
     def closure_jacobian(
         self, tree: TreeSamples, closures
@@ -248,9 +241,9 @@ class TreeBatch:
             dJ = tree.jacobian * (
                 self.support[c.child_joint - 1] - self.support[c.parent_joint - 1]
             )
-            blocks.append(to_frame(Rc, pc, dJ)[:, : c.rows])
+            blocks.append(to_frame(Rc, pc, dJ)[: c.rows])
             frames.append((Rc, pc, dJ))
-        return np.concatenate(blocks, axis=1), frames
+        return np.concatenate(blocks).transpose(1, 0, 2), frames
 
     def closure_drift(
         self,
@@ -269,27 +262,27 @@ class TreeBatch:
         out = []
         for c, (Rc, pc, dJ) in zip(closures, frames):
             mask = self.support[c.child_joint - 1] - self.support[c.parent_joint - 1]
-            dV = np.einsum("ncv,nv->nc", dJ, v)
-            dA = np.einsum("ncv,nv->nc", tree.jacobian_rate, v * mask)
+            dV = np.sum(dJ * v, axis=2)
+            dA = np.sum(tree.jacobian_rate * (v * mask), axis=2)
             V1 = self.body_motion(tree.jacobian, c.parent_joint, v)
             drift = to_frame(Rc, pc, dA - motion_cross(V1, dV))
             if c.rows == 3:
                 rel = to_frame(Rc, pc, dV)
-                drift = drift[:, :3] + _cross(rel[:, 3:], rel[:, :3])
+                drift = drift[:3] + cross(rel[3:], rel[:3])
             out.append(drift)
-        return np.concatenate(out, axis=1)
+        return np.concatenate(out).T
 
     def frame_jacobian(
         self, tree: TreeSamples, joint: int, placement: pin.SE3
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """LOCAL_WORLD_ALIGNED Jacobian ``(N, 6, nv)`` of a joint-fixed frame.
+        """LOCAL_WORLD_ALIGNED Jacobian ``(N, 6, nv)`` of a frame fixed to ``joint``.
 
-        Also returns the frame's world position ``(N, 3)``.
+        Also returns the frame's world position ``(3, N)``.
         """
         _, pf = tree.frame(joint, placement)
-        J = self.body_jacobian(tree, joint)
-        lin = J[:, :3] - _cross(pf[:, :, None], J[:, 3:])
-        return np.concatenate([lin, J[:, 3:]], axis=1), pf
+        J = tree.jacobian * self.support[joint - 1]
+        lin = J[:3] - cross(pf[..., None], J[3:])
+        return np.concatenate([lin, J[3:]]).transpose(1, 0, 2), pf
 
     def frame_classical_bias(
         self,
@@ -306,10 +299,10 @@ class TreeBatch:
             raise ValueError("frame_classical_bias needs the Jacobian rates")
         V = self.body_motion(tree.jacobian, joint, v)
         B = self.body_motion(tree.jacobian_rate, joint, v)
-        w = V[:, 3:]
-        pdot = V[:, :3] - _cross(position, w)
-        lin = B[:, :3] - _cross(position, B[:, 3:]) + _cross(w, pdot)
-        return np.concatenate([lin, B[:, 3:]], axis=1)
+        w = V[3:]
+        pdot = V[:3] - cross(position, w)
+        lin = B[:3] - cross(position, B[3:]) + cross(w, pdot)
+        return np.concatenate([lin, B[3:]]).T
 
     # -------------------------------------------------------------- dynamics
     def _pool(self, model: pin.Model) -> pin.ModelPool:
@@ -363,48 +356,45 @@ class TreeBatch:
         -------
         local : ``(N, nj, 6)`` the wrench that the parent exerts on the child
             through each joint, joint frame, moment about its origin (RNEA's
-            ``data.f``); world : ``(N, 6, nj)`` the same at the world origin,
+            ``data.f``); world : ``(6, N, nj)`` the same at the world origin,
             world axes.
         """
         if tree.jacobian_rate is None:
             raise ValueError("joint_wrenches needs the Jacobian rates (with_rates)")
         R, p = tree.rotation, tree.position
         St = self.support.T
-        V = (tree.jacobian * v[:, None, :]) @ St  # (N, 6, nb)
-        A = (tree.jacobian * a[:, None, :] + tree.jacobian_rate * v[:, None, :]) @ St
+        V = (tree.jacobian * v) @ St  # (6, N, nb)
+        A = (tree.jacobian * a + tree.jacobian_rate * v) @ St
         inert = [model.inertias[j] for j in range(1, model.njoints)]
         mass = np.array([I.mass for I in inert])
-        lever = np.array([I.lever for I in inert]).T  # (3, nb)
-        Ic = np.moveaxis(np.array([I.inertia for I in inert]), 0, 2)  # (3, 3, nb)
-        g = model.gravity.linear[None, :, None]
-        c = p + (R * lever[None, None]).sum(axis=2)  # CoM, world [m]
-        w, wd = V[:, 3:], A[:, 3:]
-        vc = V[:, :3] + _cross(w, c)
-        ac = A[:, :3] + _cross(wd, c) + _cross(w, vc)
+        lever = np.array([I.lever for I in inert]).T[:, None, :]  # (3, 1, nb)
+        Ic = np.moveaxis(np.array([I.inertia for I in inert]), 0, 2)[:, :, None]
+        g = model.gravity.linear[:, None, None]
+        c = p + rotate(R, lever)  # CoM, world [m]
+        w, wd = V[3:], A[3:]
+        vc = V[:3] + cross(w, c)
+        ac = A[:3] + cross(wd, c) + cross(w, vc)
         F = mass * (ac - g)
-        wb, wdb = _rotate_back(R, w), _rotate_back(R, wd)
-        Iwb = (Ic[None] * wb[:, None]).sum(axis=2)
-        Nb = (Ic[None] * wdb[:, None]).sum(axis=2) + _cross(wb, Iwb)
-        M = _rotate(R, Nb) + _cross(c, F)
+        wb, wdb = rotate_back(R, w), rotate_back(R, wd)
+        Nb = rotate(Ic, wdb) + cross(wb, rotate(Ic, wb))
+        M = rotate(R, Nb) + cross(c, F)
         if external:
             for j, fx in external.items():
                 Rj, pj = R[..., j - 1], p[..., j - 1]
-                fw = np.einsum("nij,nj->ni", Rj, fx[:, :3])
-                mw = np.einsum("nij,nj->ni", Rj, fx[:, 3:]) + _cross(pj, fw)
+                fw = rotate(Rj, fx[:, :3].T)
                 F[..., j - 1] -= fw
-                M[..., j - 1] -= mw
-        body = np.concatenate([F, M], axis=1)
-        world = body @ self.subtree.T  # (N, 6, nj)
-        f_loc = _rotate_back(R, world[:, :3])
-        m_loc = _rotate_back(R, world[:, 3:] - _cross(p, world[:, :3]))
-        local = np.moveaxis(np.concatenate([f_loc, m_loc], axis=1), 2, 1)
+                M[..., j - 1] -= rotate(Rj, fx[:, 3:].T) + cross(pj, fw)
+        world = np.concatenate([F, M]) @ self.subtree.T  # (6, N, nj)
+        f_loc = rotate_back(R, world[:3])
+        m_loc = rotate_back(R, world[3:] - cross(p, world[:3]))
+        local = np.moveaxis(np.concatenate([f_loc, m_loc]), 0, 2)
         return local, world
 
     def joint_torques(
         self, tree: TreeSamples, world_wrenches: NDArray[np.float64]
     ) -> NDArray[np.float64]:
         """``(N, nv)`` projection of the world joint wrenches on the joint axes."""
-        return np.sum(tree.jacobian * world_wrenches[:, :, self.column_joint], axis=1)
+        return np.sum(tree.jacobian * world_wrenches[..., self.column_joint], axis=0)
 
 
 def tree_batch(mech: Mechanism) -> TreeBatch:

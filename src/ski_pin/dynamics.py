@@ -32,7 +32,14 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ski_pin.batch import TreeSamples, supports_batch, tree_batch
+from ski_pin.batch import (
+    TreeSamples,
+    cross,
+    rotate,
+    rotate_back,
+    supports_batch,
+    tree_batch,
+)
 from ski_pin.kinematics import KinematicState, plate_spatial_targets
 from ski_pin.trajectory import Load, Trajectory
 
@@ -297,16 +304,12 @@ def inverse_dynamics(
         tau = batch.rnea(model, state.q, v_dyn, a_dyn)
         if f_load is not None:
             # RNEA's -J^T fext: the load's world wrench on the plate's supports.
-            w_load = np.zeros((n, 6))
             Rj = tree.rotation[..., plate_joint - 1]
             pj = tree.position[..., plate_joint - 1]
-            w_load[:, :3] = np.einsum("nij,nj->ni", Rj, f_load[:, :3])
-            w_load[:, 3:] = np.einsum("nij,nj->ni", Rj, f_load[:, 3:]) + np.cross(
-                pj, w_load[:, :3]
-            )
-            tau -= np.einsum(
-                "ncv,nc->nv", tree.jacobian * batch.support[plate_joint - 1], w_load
-            )
+            fw = rotate(Rj, f_load[:, :3].T)
+            w_load = np.concatenate([fw, rotate(Rj, f_load[:, 3:].T) + cross(pj, fw)])
+            J_plate = tree.jacobian * batch.support[plate_joint - 1]
+            tau -= np.sum(J_plate * w_load[..., None], axis=0)
         rnea_check = np.max(np.abs(batch.joint_torques(tree, world) - tau), axis=1)
         placements = tree.placements()
     else:
@@ -363,61 +366,41 @@ def reactions_from(
     side) add to every joint whose subtree holds that side.
     """
     n, nj = tree_wrenches.shape[:2]
-    R, p = placements[..., :3, :3], placements[..., :3, 3]
+    # Component-first views: R (3, 3, N, nj), p (3, N, nj).
+    R = np.moveaxis(placements[..., :3, :3], (2, 3), (0, 1))
+    p = np.moveaxis(placements[..., :3, 3], 2, 0)
     sub = _subtree_masks(mech)  # (nj, n_closures, 2): child / parent in subtree(j)
     nclo = len(mech.closures)
     # Every closure's multiplier as a 6D wrench (a point closure has no moment).
-    lam6 = np.zeros((n, nclo, 6))
+    lam6 = np.zeros((6, n, nclo))
     for k, (c, sl) in enumerate(zip(mech.closures, mech.closure_slices)):
-        lam6[:, k, : c.rows] = lam[:, sl]
-    delta_w = np.zeros((n, nj, 6))  # at the world origin, world axes
-    R_clo = np.zeros((n, nclo, 3, 3))
+        lam6[: c.rows, :, k] = lam[:, sl].T
+    delta_w = np.zeros((6, n, nj))  # at the world origin, world axes
+    clo_w = np.zeros((6, n, nclo))
     for k, c in enumerate(mech.closures):
         X1 = c.parent_placement
-        Rc = R[:, c.parent_joint - 1] @ X1.rotation
-        pc = p[:, c.parent_joint - 1] + R[:, c.parent_joint - 1] @ X1.translation
-        R_clo[:, k] = Rc
-        fw = np.einsum("nij,nj->ni", Rc, lam6[:, k, :3])
-        mw = np.einsum("nij,nj->ni", Rc, lam6[:, k, 3:]) + _cross(pc, fw)
-        w = np.concatenate([fw, mw], axis=1)
+        Rj, pj = R[..., c.parent_joint - 1], p[..., c.parent_joint - 1]
+        Rc = np.einsum("ijn,jk->ikn", Rj, X1.rotation)
+        pc = pj + rotate(Rj, X1.translation[:, None])
+        fw, mc = rotate(Rc, lam6[:3, :, k]), rotate(Rc, lam6[3:, :, k])
+        clo_w[:3, :, k], clo_w[3:, :, k] = fw, mc
+        w = np.concatenate([fw, mc + cross(pc, fw)])
         sign = sub[:, k, 1].astype(float) - sub[:, k, 0].astype(float)  # (nj,)
-        delta_w += sign[None, :, None] * w[:, None, :]
+        delta_w += w[..., None] * sign
     # world-origin wrench -> each joint frame: f = R^T f_w, m = R^T (m_w - p x f_w)
-    Rt = np.swapaxes(R, -1, -2)
-    f_loc = np.einsum("nkij,nkj->nki", Rt, delta_w[..., :3])
-    m_loc = np.einsum(
-        "nkij,nkj->nki", Rt, delta_w[..., 3:] - _cross(p, delta_w[..., :3])
-    )
-    joint_w = tree_wrenches + np.concatenate([f_loc, m_loc], axis=2)
-    world_w = np.concatenate(
-        [
-            np.einsum("nkij,nkj->nki", R, joint_w[..., :3]),
-            np.einsum("nkij,nkj->nki", R, joint_w[..., 3:]),
-        ],
-        axis=2,
-    )
+    f_loc = rotate_back(R, delta_w[:3])
+    m_loc = rotate_back(R, delta_w[3:] - cross(p, delta_w[:3]))
+    joint_w = tree_wrenches + np.moveaxis(np.concatenate([f_loc, m_loc]), 0, 2)
+    jw = np.moveaxis(joint_w, 2, 0)
+    world_w = np.moveaxis(np.concatenate([rotate(R, jw[:3]), rotate(R, jw[3:])]), 0, 2)
     out = {
         name: JointReaction(name, joint_w[:, k], world_w[:, k])
         for k, name in enumerate(mech.joint_names)
     }
-    clo_w = np.concatenate(
-        [
-            np.einsum("nkij,nkj->nki", R_clo, lam6[..., :3]),
-            np.einsum("nkij,nkj->nki", R_clo, lam6[..., 3:]),
-        ],
-        axis=2,
-    )
     for k, c in enumerate(mech.closures):
-        out[c.name] = JointReaction(c.name, lam6[:, k].copy(), clo_w[:, k])
-    return out
-
-
-def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Cross product along the last axis (cheaper than ``np.cross`` on small stacks)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+        out[c.name] = JointReaction(
+            c.name, lam6[:, :, k].T.copy(), clo_w[:, :, k].T.copy()
+        )
     return out
 
 
@@ -471,14 +454,8 @@ def solve_actuation(
         except np.linalg.LinAlgError:
             pass
         if np.any(ok):
-            Jo, Jso = J, Js
-            G = Jso @ Jso.transpose(0, 2, 1)
-            C = np.linalg.solve(G, Jso @ Jo.transpose(0, 2, 1)).transpose(0, 2, 1)
-            CtC = C.transpose(0, 2, 1) @ C
-            lam = np.einsum(
-                "nij,nj->ni", C, np.linalg.solve(CtC, sol[:, na:, None])[..., 0]
-            )
-            x[ok] = np.concatenate([sol[:, :na], lam], axis=1)
+            lam = _min_norm_multipliers(J, rows, sol[:, na:])
+            x[ok] = np.concatenate([sol[:, :na], lam], axis=1)[ok]
     residual = np.linalg.norm(np.einsum("nij,nj->ni", A, x) - tau, axis=1)
     ok &= residual <= 1e-9 * (1.0 + np.abs(tau).max(axis=1))
     redo = ~ok
@@ -490,6 +467,34 @@ def solve_actuation(
             np.einsum("nij,nj->ni", A[redo], x[redo]) - tau[redo], axis=1
         )
     return x[:, :na], x[:, na:], residual
+
+
+def _min_norm_multipliers(
+    J: NDArray[np.float64], rows: NDArray[np.intp], mu: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Minimum-norm ``lambda`` with ``J^T lambda = J_s^T mu`` (``J_s = J[rows]``).
+
+    The other rows are ``J_r = C_r J_s`` with ``C_r^T = G^-1 J_s J_r^T``,
+    ``G = J_s J_s^T``; ``lambda = C (C^T C)^-1 mu`` with ``C = [I; C_r]``, and
+    Woodbury turns ``(I + C_r^T C_r)^-1`` into a solve of the redundant
+    rows' size.
+    """
+    n, nc = J.shape[:2]
+    red = np.setdiff1d(np.arange(nc), rows)
+    lam = np.zeros((n, nc))
+    if red.size == 0:
+        lam[:, rows] = mu
+        return lam
+    Js, Jr = J[:, rows], J[:, red]
+    G = Js @ Js.transpose(0, 2, 1)
+    CrT = np.linalg.solve(G, Js @ Jr.transpose(0, 2, 1))  # (N, r, k)
+    Cr = CrT.transpose(0, 2, 1)
+    small = np.eye(red.size) + Cr @ CrT
+    y = np.linalg.solve(small, np.einsum("nkr,nr->nk", Cr, mu)[..., None])[..., 0]
+    z = mu - np.einsum("nrk,nk->nr", CrT, y)
+    lam[:, rows] = z
+    lam[:, red] = np.einsum("nkr,nr->nk", Cr, z)
+    return lam
 
 
 def closure_forces(

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ski_pin.batch import TreeSamples, supports_batch, tree_batch
+from ski_pin.batch import TreeSamples, rotate_back, supports_batch, tree_batch
 
 if TYPE_CHECKING:
     from ski_pin.mechanism import Mechanism
@@ -202,7 +202,7 @@ def _solve_state_batch(
     """:func:`solve_state` with two Pinocchio calls per sample (batch route)."""
     batch = tree_batch(mech)
     frame = mech.frame(plate_frame)
-    n, nv, nc = q.shape[0], mech.model.nv, mech.n_closure_rows
+    n, nc = q.shape[0], mech.n_closure_rows
     tree = batch.samples(q)
     Jc, frames = batch.closure_jacobian(tree, mech.closures)
     JE, pE = batch.frame_jacobian(tree, frame.parentJoint, frame.placement)
@@ -222,7 +222,6 @@ def _solve_state_batch(
     vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1)
     acc_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1)
     act_v = mech.actuated_v
-    del nv
     return KinematicState(
         q,
         v,
@@ -252,14 +251,17 @@ def _relative_placements(mech: Mechanism, tree: TreeSamples) -> NDArray[np.float
     for c in mech.closures:
         R1, p1 = tree.frame(c.parent_joint, c.parent_placement)
         R2, p2 = tree.frame(c.child_joint, c.child_placement)
-        R1t = np.swapaxes(R1, 1, 2)
-        dp = np.einsum("nij,nj->ni", R1t, p2 - p1)
+        dp = rotate_back(R1, p2 - p1).T
         if c.rows == 3:
             out.append(dp)
             continue
-        dR = R1t @ R2
+        dR = np.einsum("jin,jkn->nik", R1, R2)  # R1^T R2
         ang = 0.5 * np.stack(
-            [dR[:, 2, 1] - dR[:, 1, 2], dR[:, 0, 2] - dR[:, 2, 0], dR[:, 1, 0] - dR[:, 0, 1]],
+            [
+                dR[:, 2, 1] - dR[:, 1, 2],
+                dR[:, 0, 2] - dR[:, 2, 0],
+                dR[:, 1, 0] - dR[:, 0, 1],
+            ],
             axis=1,
         )
         res = np.concatenate([dp, ang], axis=1)

@@ -367,3 +367,33 @@ def test_member_axial_forces_balance_the_rod_statics():
             f_top_world @ z_rod + weight_along, rel=1e-9
         )
     assert axial["cylinder"][0] == pytest.approx(res.actuator_forces[0, 1], rel=1e-12)
+
+
+def test_semi_implicit_euler_is_first_order_towards_rk4():
+    # Open loop over 0.1 s from the reference forces: Euler's error against
+    # RK4 at the same step must halve when the step halves (first order).
+    from ski_pin.dynamics import simulate
+
+    leg = problems.leg("left")
+    errors = []
+    for rate in (1000.0, 2000.0, 4000.0):
+        full = Trajectory.paper(0.01, rate)
+        n = int(round(0.1 * rate)) + 1
+        traj = Trajectory(full.time[:n], full.pose[:n], full.twist[:n], full.accel[:n])
+        u = leg.inverse_dynamics(traj).actuator_forces
+        st = leg.kinematic_state(traj.pose[0], traj.twist[0], traj.accel[0])
+        runs = [
+            simulate(leg, st.q[0], st.v[0], u, 1.0 / rate, n - 1, integrator=i)
+            for i in ("rk4", "euler")
+        ]
+        errors.append(np.abs(runs[0].q[-1] - runs[1].q[-1]).max())
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert errors[0] > 1e-9  # Euler is not RK4
+    np.testing.assert_allclose(ratios, 2.0, rtol=0.2)
+
+
+def test_simulate_rejects_an_unknown_integrator():
+    leg = problems.leg("left")
+    traj = Trajectory.paper(0.01, 1000.0)
+    with pytest.raises(ValueError, match="unknown integrator 'verlet'"):
+        leg.simulate(traj, integrator="verlet")

@@ -25,6 +25,8 @@ Term ablation
 
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Mapping
 
@@ -297,7 +299,10 @@ def inverse_dynamics(
             tree = batch.with_rates(batch.samples(state.q), state.q, state.v)
         if not np.any(v_dyn):
             tree = TreeSamples(
-                tree.jacobian, tree.rotation, tree.position, np.zeros_like(tree.jacobian)
+                tree.jacobian,
+                tree.rotation,
+                tree.position,
+                np.zeros_like(tree.jacobian),
             )
         external = None if f_load is None else {plate_joint: f_load}
         f0, world = batch.joint_wrenches(model, tree, v_dyn, a_dyn, external)
@@ -549,6 +554,9 @@ ActuatorInput = Callable[
 ]
 
 
+INTEGRATORS = ("rk4", "euler")
+
+
 def simulate(
     mech: Mechanism,
     q0: NDArray[np.float64],
@@ -563,9 +571,10 @@ def simulate(
     baumgarte_kd: float = 40.0,
     mu: float = 1e-8,
     t0: float = 0.0,
+    integrator: str = "rk4",
     progress: bool = False,
 ) -> SimulationResult:
-    """Integrate the closed-chain forward dynamics with RK4 on the manifold.
+    """Integrate the closed-chain forward dynamics.
 
     Each stage calls ``pin.constraintDynamics`` (Baumgarte-stabilised welds,
     proximal solver with ``mu > 0`` for the redundant rows); positions are
@@ -592,11 +601,20 @@ def simulate(
         Closure stabilisation gains [1/s^2, 1/s].
     mu
         Proximal regularisation of the constraint solver.
+    integrator
+        ``"rk4"`` (classical Runge-Kutta on the manifold, four dynamics calls
+        per step; the accurate default) or ``"euler"`` (semi-implicit Euler,
+        MuJoCo's default scheme: one call per step, first order).
     """
     from tqdm import tqdm
 
+    if integrator not in INTEGRATORS:
+        raise ValueError(
+            f"unknown integrator {integrator!r}; expected one of {INTEGRATORS}"
+        )
     model = mech.model
     data = model.createData()
+    nv, na = model.nv, len(mech.actuated_joints)
     cms = pin.StdVec_RigidConstraintModel()
     for cm in mech.constraint_models:
         cm_copy = pin.RigidConstraintModel(cm)
@@ -607,32 +625,36 @@ def simulate(
     for cm in cms:
         cds.append(cm.createData())
     pin.initConstraintDynamics(model, data, cms, cds)
-    S = mech.selection
+    act_v = mech.actuated_v
     schedule = (
         None if callable(actuator_input) else np.asarray(actuator_input, dtype=float)
     )
-    if schedule is not None and schedule.shape != (steps + 1, S.shape[1]):
+    if schedule is not None and schedule.shape != (steps + 1, na):
         raise ValueError(
-            f"actuator schedule must have shape ({steps + 1}, {S.shape[1]}), "
+            f"actuator schedule must have shape ({steps + 1}, {na}), "
             f"got {schedule.shape}"
         )
     fid = None if plate_frame is None else mech.frame_id(plate_frame)
+    # One settings object for the run: constraintDynamics only writes its
+    # outputs (iterations, residual) into it.
+    prox = pin.ProximalSettings(1e-12, mu, 20)
 
-    def accel(q, v, tau, t):
+    def accel(q, v, u, t):
+        tau = np.zeros(nv)
+        tau[act_v] = u
         if load_fn is not None and fid is not None:
             pin.computeJointJacobians(model, data, q)
             J = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
-            tau = tau + J.T @ load_fn(t, q)
-        prox = pin.ProximalSettings(1e-12, mu, 20)
+            tau += J.T @ load_fn(t, q)
         return pin.constraintDynamics(model, data, q, v, tau, cms, cds, prox).copy()
 
     q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
     Q = np.zeros((steps + 1, model.nq))
-    V = np.zeros((steps + 1, model.nv))
-    Acc = np.zeros((steps + 1, model.nv))
-    U = np.zeros((steps + 1, S.shape[1]))
-    err = np.zeros(steps + 1)
+    V = np.zeros((steps + 1, nv))
+    Acc = np.zeros((steps + 1, nv))
+    U = np.zeros((steps + 1, na))
     times = t0 + dt * np.arange(steps + 1)
+    step_times = times.tolist()
 
     def force(k, t, q, v):
         # Actuator force at time t (a stage of step k): the controller, or the
@@ -646,38 +668,56 @@ def simulate(
                 if k == steps
                 else (1 - s) * schedule[k] + s * schedule[k + 1]
             )
-        if u.shape != (S.shape[1],) or not np.all(np.isfinite(u)):
+        if u.shape != (na,) or not math.isfinite(float(u.sum())):
             raise ValueError(
                 f"actuator input at step {k} (t = {t:.6g} s) must be "
-                f"{S.shape[1]} finite numbers, got {u!r}"
+                f"{na} finite numbers, got {u!r}"
             )
         return u
 
+    h2, h6 = 0.5 * dt, dt / 6.0
+    integrate = pin.integrate
     for k in tqdm(range(steps + 1), disable=not progress, desc="simulate", unit="step"):
-        t = times[k]
+        t = step_times[k]
         u = force(k, t, q, v)
-        a1 = accel(q, v, S @ u, t)
+        a1 = accel(q, v, u, t)
         Q[k], V[k], Acc[k], U[k] = q, v, a1, u
-        err[k] = np.max(np.abs(mech.closure_residual(q)))
         if k == steps:
             break
-        th, t1 = t + 0.5 * dt, t + dt
-        v2 = v + 0.5 * dt * a1
-        q2 = pin.integrate(model, q, 0.5 * dt * v)
-        a2 = accel(q2, v2, S @ force(k, th, q2, v2), th)
-        v3 = v + 0.5 * dt * a2
-        q3 = pin.integrate(model, q, 0.5 * dt * v2)
-        a3 = accel(q3, v3, S @ force(k, th, q3, v3), th)
-        v4 = v + dt * a3
-        q4 = pin.integrate(model, q, dt * v3)
-        a4 = accel(q4, v4, S @ force(k, t1, q4, v4), t1)
-        q = pin.integrate(model, q, dt / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
-        v = v + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        if integrator == "euler":
+            v = v + dt * a1
+            q = integrate(model, q, dt * v)
+        else:
+            th, t1 = t + h2, t + dt
+            v2 = v + h2 * a1
+            q2 = integrate(model, q, h2 * v)
+            a2 = accel(q2, v2, force(k, th, q2, v2), th)
+            v3 = v + h2 * a2
+            q3 = integrate(model, q, h2 * v2)
+            a3 = accel(q3, v3, force(k, th, q3, v3), th)
+            v4 = v + dt * a3
+            q4 = integrate(model, q, dt * v3)
+            a4 = accel(q4, v4, force(k, t1, q4, v4), t1)
+            q = integrate(model, q, h6 * (v + 2.0 * (v2 + v3) + v4))
+            v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        if not math.isfinite(float(q.sum() + v.sum())):
             raise FloatingPointError(
                 f"simulation diverged at step {k + 1} (t = {times[k + 1]:.6g} s)"
             )
-    return SimulationResult(times.astype(np.float64), Q, V, Acc, U, err)
+    return SimulationResult(times, Q, V, Acc, U, _closure_errors(mech, Q))
+
+
+def _closure_errors(mech: Mechanism, Q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(N,)`` max-abs closure residual of each configuration [m, rad]."""
+    if not mech.closures:
+        return np.zeros(Q.shape[0])
+    if supports_batch(mech):
+        from ski_pin.kinematics import relative_placements
+
+        return np.max(
+            np.abs(relative_placements(mech, tree_batch(mech).samples(Q))), axis=1
+        )
+    return np.array([np.max(np.abs(mech.closure_residual(q))) for q in Q])
 
 
 def tracking_controller(
@@ -695,21 +735,29 @@ def tracking_controller(
     """
     if reference.time is None:
         raise ValueError("the reference needs sample times (use a Trajectory)")
-    t_ref = reference.time
-    u_ref = reference.actuator_forces
-    q_ref = reference.state.actuators
-    v_ref = reference.state.actuator_velocities
+    t_ref = np.asarray(reference.time, dtype=float)
+    if t_ref.size < 2:
+        raise ValueError("the reference needs at least two samples")
+    # One table [u_ref, q_ref, v_ref] interpolated in one step per call.
+    table = np.hstack(
+        [
+            reference.actuator_forces,
+            reference.state.actuators,
+            reference.state.actuator_velocities,
+        ]
+    )
+    slope = np.diff(table, axis=0) / np.diff(t_ref)[:, None]
+    times = t_ref.tolist()
+    na = reference.actuator_forces.shape[1]
     qa, va = mech.actuated_q, mech.actuated_v
-
-    def interp(t, table):
-        return np.array([np.interp(t, t_ref, col) for col in table.T])
+    last = len(times) - 2
 
     def controller(t: float, q: NDArray[np.float64], v: NDArray[np.float64]):
-        return (
-            interp(t, u_ref)
-            + kp * (interp(t, q_ref) - q[qa])
-            + kd * (interp(t, v_ref) - v[va])
-        )
+        # Linear interpolation, held constant outside the samples (np.interp).
+        i = min(max(bisect.bisect_right(times, t) - 1, 0), last)
+        dt = min(max(t - times[i], 0.0), times[i + 1] - times[i])
+        row = table[i] + dt * slope[i]
+        return row[:na] + kp * (row[na : 2 * na] - q[qa]) + kd * (row[2 * na :] - v[va])
 
     return controller
 

@@ -207,7 +207,7 @@ def _solve_state_batch(
     Jc, frames = batch.closure_jacobian(tree, mech.closures)
     JE, pE = batch.frame_jacobian(tree, frame.parentJoint, frame.placement)
     A = np.concatenate([Jc, JE], axis=1)
-    rel = _relative_placements(mech, tree)
+    rel = relative_placements(mech, tree)
     pos_err = np.max(np.abs(rel), axis=1)
     rows = _independent_rows(mech, A, nc)
     rhs = np.zeros((n, nc + 6))
@@ -239,7 +239,7 @@ def _solve_state_batch(
     )
 
 
-def _relative_placements(mech: Mechanism, tree: TreeSamples) -> NDArray[np.float64]:
+def relative_placements(mech: Mechanism, tree: TreeSamples) -> NDArray[np.float64]:
     """Closure residuals ``(N, n_rows)`` from the batched placements.
 
     A weld's residual is ``log6(c1Mc2)``: near the identity (every closed

@@ -799,7 +799,7 @@ class Mechanism:
             a step).
         **options
             Passed to :func:`ski_pin.dynamics.simulate` (Baumgarte gains,
-            ``mu``, ``progress``).
+            ``mu``, ``integrator``, ``progress``).
         """
         dt = np.diff(trajectory.time)
         if not np.allclose(dt, dt[0], rtol=1e-9, atol=0):

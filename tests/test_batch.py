@@ -10,13 +10,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import problems
 import ski_pin.dynamics as dynamics_module
 import ski_pin.kinematics as kinematics_module
 from ski_pin import Load, Trajectory
 from ski_pin.batch import supports_batch, tree_batch
 from ski_pin.dynamics import inverse_dynamics
-
-from problems import leg, machine
 
 
 def _state_inputs(mech, n=60, rng=None):
@@ -29,7 +28,9 @@ def _state_inputs(mech, n=60, rng=None):
     return traj, state, v, a
 
 
-@pytest.mark.parametrize("mech", [leg("left"), leg("right"), machine().combined()])
+@pytest.mark.parametrize(
+    "mech", [problems.leg("left"), problems.leg("right"), problems.machine().combined()]
+)
 def test_placements_jacobians_and_rates_match_pinocchio(mech):
     assert supports_batch(mech)
     q = np.array(
@@ -52,7 +53,7 @@ def test_placements_jacobians_and_rates_match_pinocchio(mech):
 
 
 def test_joint_wrenches_are_rneas_with_external_forces():
-    mech = leg("left")
+    mech = problems.leg("left")
     _, state, v, a = _state_inputs(mech)
     rng = np.random.default_rng(5)
     plate = mech.frame(mech.plate_frame).parentJoint
@@ -86,7 +87,7 @@ def _per_sample_route(monkeypatch):
 
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_batch_inverse_dynamics_equals_the_per_sample_route(side, monkeypatch):
-    mech = leg(side)
+    mech = problems.leg(side)
     traj = Trajectory.carving(500.0, side=side)
     traj = Trajectory(traj.time[:80], traj.pose[:80], traj.twist[:80], traj.accel[:80])
     load = Load.carving_skier(traj)
@@ -108,7 +109,7 @@ def test_batch_inverse_dynamics_equals_the_per_sample_route(side, monkeypatch):
 
 
 def test_batch_ablation_variants_equal_the_per_sample_route(monkeypatch):
-    mech = leg("left")
+    mech = problems.leg("left")
     traj, state, _, _ = _state_inputs(mech)
     variants = list(dynamics_module.ABLATIONS.values())
     fast = [
@@ -124,7 +125,7 @@ def test_batch_ablation_variants_equal_the_per_sample_route(monkeypatch):
 
 
 def test_minimum_norm_multipliers_match_the_pseudo_inverse():
-    mech = leg("left")
+    mech = problems.leg("left")
     traj, state, _, _ = _state_inputs(mech, n=20)
     res = mech.inverse_dynamics(traj)
     J, S = state.closure_jacobians, mech.selection

@@ -239,7 +239,8 @@ class TreeBatch:
         only for a point closure). Also returns, per closure, the c1 frame
         ``(R, p)`` and the relative world Jacobian ``J_c2 - J_c1``.
         """
-        blocks, frames = [], []
+        blocks: list[NDArray[np.float64]] = []
+        frames: list[tuple[NDArray[np.float64], ...]] = []
         for c in closures:
             Rc, pc = tree.frame(c.parent_joint, c.parent_placement)
             dJ = tree.jacobian * (
@@ -393,6 +394,25 @@ class TreeBatch:
         m_loc = rotate_back(R, world[3:] - cross(p, world[:3]))
         local = np.moveaxis(np.concatenate([f_loc, m_loc]), 0, 2)
         return local, world
+
+    def external_wrenches(
+        self, tree: TreeSamples, joint: int, f_local: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Static tree wrenches of an external wrench alone (no motion, no gravity).
+
+        ``f_local (N, 6)`` acts on the body of ``joint``, in its joint frame.
+        Returns the joint wrenches ``(N, nj, 6)`` (joint frames, as RNEA's
+        ``data.f``) and the torques ``(N, nv)`` (RNEA's ``-J^T f``).
+        """
+        R, p = tree.rotation, tree.position
+        Rj, pj = R[..., joint - 1], p[..., joint - 1]
+        fw = rotate(Rj, f_local[:, :3].T)
+        body = np.concatenate([fw, rotate(Rj, f_local[:, 3:].T) + cross(pj, fw)])
+        world = -body[..., None] * self.subtree[:, joint - 1]  # (6, N, nj)
+        f_loc = rotate_back(R, world[:3])
+        m_loc = rotate_back(R, world[3:] - cross(p, world[:3]))
+        local = np.moveaxis(np.concatenate([f_loc, m_loc]), 0, 2)
+        return local, self.joint_torques(tree, world)
 
     def joint_torques(
         self, tree: TreeSamples, world_wrenches: NDArray[np.float64]

@@ -28,20 +28,21 @@ from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 
+from ski_pin.batch import cross, rotate_back, to_frame, tree_batch
 from ski_pin.dynamics import (
     FULL,
     InverseDynamicsResult,
     Terms,
     _variant,
-    closure_forces,
+    actuation_multipliers,
+    closure_wrenches,
     inverse_dynamics,
     plate_load_local,
     reactions_from,
-    solve_actuation,
 )
+from ski_pin.exceptions import SingularConfigurationError
 from ski_pin.parameters import MemberSection
 from ski_pin.trajectory import Load
 
@@ -159,11 +160,11 @@ def internal_forces(
     z_wrench
         Where ``wrench``'s moment is taken [m].
     stations
-        ``(S,)`` positions along z [m].
+        ``(S,)`` positions along z [m], or ``(K, S)`` per case.
     load0, load1
         Distributed load per unit mass ``p(z) = load0 + z load1`` [N/kg] in
-        body axes (gravity minus classical acceleration), added to every case;
-        ``None`` for none.
+        body axes (gravity minus classical acceleration), ``(3,)`` for every
+        case or ``(K, 3)`` per case; ``None`` for none.
 
     Returns
     -------
@@ -178,21 +179,26 @@ def internal_forces(
     """
     W = np.atleast_2d(wrench)
     s = np.asarray(stations, dtype=float)
+    K = W.shape[0]
+    s2 = np.broadcast_to(s, (K, s.shape[-1]))  # (K, S): per-case stations allowed
     f, m = W[:, None, :3], W[:, None, 3:]
-    F = np.broadcast_to(f, (W.shape[0], s.size, 3)).copy()
-    M = m + (z_wrench - s)[None, :, None] * _ez_cross(f)
+    F = np.broadcast_to(f, (K, s2.shape[1], 3)).copy()
+    M = m + (z_wrench - s2)[..., None] * _ez_cross(f)
     if load0 is not None and load1 is not None and seg.line_density > 0.0:
         if seg.known_end == "start":
-            a = np.full(s.size, seg.mass_start)
-            b = np.clip(s, seg.mass_start, seg.mass_end)
+            a = np.full(s2.shape, seg.mass_start)
+            b = np.clip(s2, seg.mass_start, seg.mass_end)
         else:
-            a = np.clip(s, seg.mass_start, seg.mass_end)
-            b = np.full(s.size, seg.mass_end)
+            a = np.clip(s2, seg.mass_start, seg.mass_end)
+            b = np.full(s2.shape, seg.mass_end)
         mu = seg.line_density
         i0, i1, i2 = b - a, 0.5 * (b * b - a * a), (b**3 - a**3) / 3.0
-        F += mu * (i0[:, None] * load0 + i1[:, None] * load1)
+        # loads: (3,) for every case or (K, 3) per case
+        L0 = np.atleast_2d(load0)[:, None, :]
+        L1 = np.atleast_2d(load1)[:, None, :]
+        F += mu * (i0[..., None] * L0 + i1[..., None] * L1)
         # moment about the section point: integral (z - s) ez x p(z) dz
-        lever = (i1 - s * i0)[:, None] * load0 + (i2 - s * i1)[:, None] * load1
+        lever = (i1 - s2 * i0)[..., None] * L0 + (i2 - s2 * i1)[..., None] * L1
         M += mu * _ez_cross(lever)
     sign = 1.0 if seg.known_end == "start" else -1.0  # outward normal +z / -z
     out = -np.concatenate([sign * F[..., 2:3], F[..., :2], M], axis=-1)
@@ -354,30 +360,29 @@ def leg_segments(leg, q: NDArray[np.float64]) -> list[tuple[Segment, str]]:
     return out
 
 
-def _segment_wrench(
-    leg,
-    reactions_joint: dict[str, NDArray[np.float64]],
-    seg: Segment,
-    joint: str,
-    data: pin.Data,
-    i: int,
-) -> NDArray[np.float64]:
-    """The known-end wrench on the member, in its body frame, at its end point."""
-    if seg.known_end == "start":
-        return reactions_joint[joint][i]
-    # Piston rod: the cylinder-top hinge's reaction acts on prpr_closure; the
-    # rod receives its opposite, at C2 (same origin), rotated into the rod frame.
-    j_top = leg.joint_id("prpr_top_hinge")
-    R = data.liMi[j_top].rotation
-    w = reactions_joint["prpr_top_hinge"][i]
-    return -np.concatenate([R @ w[:3], R @ w[3:]])
-
-
 def _null_basis(J: NDArray[np.float64], tol: float = 1e-9) -> NDArray[np.float64]:
-    """Orthonormal basis ``(n_rows, k)`` of the null space of ``J^T``."""
+    """Orthonormal bases ``(N, n_rows, k)`` of the null spaces of ``J^T (N, ...)``.
+
+    The redundancy is structural, so ``k`` is the same at every sample; a
+    sample where it is not is a singular configuration.
+    """
     U, s, _ = np.linalg.svd(J)
-    rank = int(np.sum(s > tol * s[0]))
-    return U[:, rank:]
+    rank = np.sum(s > tol * s[:, :1], axis=1)
+    bad = np.flatnonzero(rank != rank[0])
+    if bad.size:
+        raise SingularConfigurationError(
+            f"closure Jacobian rank {rank[bad[0]]} at sample {bad[0]} differs from "
+            f"{rank[0]} at sample 0: the motion passes a singular configuration"
+        )
+    return U[:, :, rank[0] :]
+
+
+def _gauss_stations(seg: Segment, z_start: NDArray[np.float64] | None):
+    """Gauss stations and weights ``(N or 1, S)``; ``z_start`` per sample if moving."""
+    if z_start is None:
+        return seg.stations()[None], seg.weights[None]
+    half = 0.5 * (seg.z_end - z_start)[:, None]
+    return z_start[:, None] + half * (_GL_X + 1.0), half * _GL_W
 
 
 def compliant_inverse_dynamics(
@@ -396,15 +401,22 @@ def compliant_inverse_dynamics(
     diagrams at ``n_stations`` evenly spaced stations, end deformations),
     ``plate_deflection (N, 6)`` (translation [m], rotation [rad], world axes)
     and ``split_coefficients (N, k)``.
+
+    Every step is batched over the samples: the static load cases (unit moves
+    along the null space of ``J^T``, unit plate wrenches with the actuators
+    locked) are linear in their loads, so their joint wrenches come from the
+    same subtree sums as the reactions (:func:`ski_pin.dynamics.reactions_from`).
     """
     if rigid is None:
         rigid = inverse_dynamics(leg, state, leg.plate_frame, plate_poses, load, terms)
-    var = _variant(leg, terms)
-    model, data = var.model, var.data
-    static_model = model.copy()
-    static_model.gravity = pin.Motion.Zero()
-    sdata = static_model.createData()
+    if rigid.tree_wrenches is None or rigid.joint_placements is None:
+        raise ValueError("the rigid result carries no tree wrenches to re-split")
+    model = _variant(leg, terms).model
     n = state.q.shape[0]
+    batch = tree_batch(leg)
+    tree = state.tree
+    if tree is None or tree.jacobian_rate is None:
+        tree = batch.with_rates(batch.samples(state.q), state.q, state.v)
     plate_joint = leg.frame(leg.plate_frame).parentJoint
     v_dyn = (
         state.v
@@ -412,11 +424,13 @@ def compliant_inverse_dynamics(
         else np.zeros_like(state.v)
     )
     a_dyn = state.a if terms.inertia else np.zeros_like(state.a)
-    lam = rigid.multipliers.copy()
     J = state.closure_jacobians
     if J is None:
         J = np.array([leg.closure_jacobian(q) for q in state.q])
-    # Unit plate wrenches (world axes) for the deflection, all samples at once.
+    placements = rigid.joint_placements
+    null = _null_basis(J)  # (N, nc, k)
+    k_null = null.shape[2]
+    # Unit plate wrenches (world axes), carried with the actuators locked.
     unit_local = np.array(
         [
             plate_load_local(
@@ -428,130 +442,144 @@ def compliant_inverse_dynamics(
             for k in range(6)
         ]
     )  # (6, N, 6)
-    S_act = leg.selection
-    zero = np.zeros(model.nv)
-    fext = pin.StdVec_Force()
-    for _ in range(model.njoints):
-        fext.append(pin.Force.Zero())
-    segs0 = leg_segments(leg, state.q[0])
-    seg_joint_ids = [leg.joint_id(j) for _, j in segs0]
-    j_top = leg.joint_id("prpr_top_hinge")
-    needed = sorted(set(seg_joint_ids) | {j_top})
-    base_react = {j: rigid.reactions[model.names[j]].joint for j in needed}
-    # Minimum-norm multipliers of the six unit plate loads, batched.
-    unit_lam = np.zeros((6, n, J.shape[1]))
+    unit_tree, unit_tau = zip(
+        *(batch.external_wrenches(tree, plate_joint, unit_local[k]) for k in range(6))
+    )
+    unit_lam = actuation_multipliers(
+        leg.selection, J, np.stack(unit_tau, axis=2), state.independent_rows
+    )  # (N, nc, 6)
+    segs = leg_segments(leg, state.q[0])
+    names = [j for _, j in segs]
+    needed = sorted({*names, "prpr_top_hinge"}, key=leg.joint_id)
+    col = {name: i for i, name in enumerate(needed)}
+    idx = np.array([leg.joint_id(j) - 1 for j in needed])
+    # Case wrenches at the needed joints, joint frames: (N, K, n_needed, 6).
+    cases = [np.stack([rigid.reactions[j].joint for j in needed], axis=1)]
+    zero_tree = np.zeros((n, len(needed), 6))
+    for k in range(k_null):
+        cases.append(closure_wrenches(leg, zero_tree, placements, null[:, :, k], idx))
     for k in range(6):
-        tau_k = np.zeros((n, model.nv))
-        for i in range(n):
-            tau_k[i] = pin.rnea(
-                static_model,
-                sdata,
-                state.q[i],
-                zero,
-                zero,
-                _plate_force(static_model, plate_joint, unit_local[k, i]),
+        cases.append(
+            closure_wrenches(
+                leg, unit_tree[k][:, idx], placements, unit_lam[:, :, k], idx
             )
-        unit_lam[k] = solve_actuation(S_act, J, tau_k, state.independent_rows)[1]
-    members: dict[str, list] = {}
-    coeffs = []
+        )
+    W_all = np.stack(cases, axis=1)
+    K = W_all.shape[1]
+    # The piston rod is known at its top, through the cylinder-top hinge: the
+    # rod receives minus that reaction, rotated from the hinge's child frame
+    # into the rod (L2) frame.
+    j_top = leg.joint_id("prpr_top_hinge")
+    R = tree.rotation
+    R_top = np.einsum(
+        "jin,jkn->nik", R[..., model.parents[j_top] - 1], R[..., j_top - 1]
+    )
+    L2 = state.q[:, leg.q_index("L2")]
+    barrel_len = next(sg.length for sg, _ in segs if sg.name == "cylinder_barrel")
+    free = np.maximum(L2 - barrel_len, 1e-6)
+    ez = np.array([0.0, 0.0, 1.0])[:, None]
+    g = model.gravity.linear[:, None]
+    H = np.zeros((n, k_null, k_null))
+    grad = np.zeros((n, k_null))
+    fields = []
+    for seg, joint in segs:
+        jid = leg.joint_id(joint)
+        moving = seg.known_end == "end"  # the piston rod's free length varies
+        if moving:
+            w = W_all[:, :, col["prpr_top_hinge"]]
+            W = -np.concatenate(
+                [
+                    np.einsum("nij,nkj->nki", R_top, w[..., :3]),
+                    np.einsum("nij,nkj->nki", R_top, w[..., 3:]),
+                ],
+                axis=2,
+            )
+            z_known = seg.z_end
+        else:
+            W = W_all[:, :, col[joint]]
+            z_known = seg.z_start
+        # The body's motion in its joint frame -> distributed load per kg.
+        Rj, pj = R[..., jid - 1], tree.position[..., jid - 1]
+        Vw = batch.body_motion(tree.jacobian, jid, v_dyn)
+        Aw = batch.body_motion(tree.jacobian, jid, a_dyn)
+        if np.any(v_dyn):
+            Aw = Aw + batch.body_motion(tree.jacobian_rate, jid, v_dyn)
+        Vl, Al = to_frame(Rj, pj, Vw), to_frame(Rj, pj, Aw)
+        w_, al = Vl[3:], Al[3:]
+        g_b = rotate_back(Rj, g)
+        if terms.inertia:
+            load0 = g_b - (Al[:3] + cross(w_, Vl[:3]))
+            load1 = -(cross(al, ez) + cross(w_, cross(w_, ez)))
+        else:
+            load0, load1 = g_b, np.zeros((3, n))
+        load0, load1 = load0.T, load1.T  # (N, 3)
+        z_g, w_g = _gauss_stations(seg, -free if moving else None)
+        s_g = np.broadcast_to(z_g, (n, z_g.shape[1]))
+        F = internal_forces(
+            seg, W.reshape(n * K, 6), z_known, np.repeat(s_g, K, axis=0)
+        ).reshape(n, K, -1, 6)
+        F[:, 0] = internal_forces(seg, W[:, 0], z_known, s_g, load0, load1)
+        wc = w_g[..., None] * seg.stiffness.compliance  # (N or 1, S, 6)
+        D = F[:, 1 : 1 + k_null]
+        H += np.einsum("nisc,njsc->nij", D * wc[:, None], D)
+        grad += np.einsum("nisc,nsc->ni", D * wc[:, None], F[:, 0])
+        fields.append((seg, moving, F, W, z_known, load0, load1, z_g, w_g, wc))
+    c = -np.einsum("nij,nj->ni", np.linalg.pinv(H, rcond=1e-12), grad)
+    lam = rigid.multipliers + np.einsum("nrk,nk->nr", null, c)
     deflection = np.zeros((n, 6))
-    ez = np.array([0.0, 0.0, 1.0])
-    for i in range(n):
-        q = state.q[i]
-        segs = leg_segments(leg, q)
-        pin.forwardKinematics(model, data, q, v_dyn[i], a_dyn[i])
-        R_top = data.liMi[j_top].rotation
-        N = _null_basis(J[i])
-        k_null = N.shape[1]
-
-        def static_case(f_plate, lam_i):
-            # Wrenches at the needed joints for a static case (no motion, no
-            # gravity): unit plate load and/or closure multipliers.
-            pin.forwardKinematics(static_model, sdata, q)
-            for k in range(static_model.njoints):
-                fext[k] = pin.Force.Zero()
-            if f_plate is not None:
-                fext[plate_joint] = pin.Force(f_plate)
-            for cj, fc, pj, fp in closure_forces(leg, sdata, lam_i):
-                fext[cj] = fext[cj] + fc
-                fext[pj] = fext[pj] + fp
-            pin.rnea(static_model, sdata, q, zero, zero, fext)
-            return {j: sdata.f[j].vector.copy() for j in needed}
-
-        # Load cases: 0 = particular (rigid, with all loads), 1..k = unit moves
-        # along the null space of J^T, then the six unit plate loads.
-        cases = [{j: base_react[j][i] for j in needed}]
-        cases += [static_case(None, N[:, k]) for k in range(k_null)]
-        cases += [static_case(unit_local[k, i], unit_lam[k, i]) for k in range(6)]
-        gauss = []
-        for (seg, _), jid in zip(segs, seg_joint_ids):
-            if seg.known_end == "start":
-                W = np.array([c[jid] for c in cases])
-                z_known = seg.z_start
-            else:  # piston rod: minus the cylinder-top reaction, in rod axes
-                w = np.array([c[j_top] for c in cases])
-                W = -np.concatenate([w[:, :3] @ R_top.T, w[:, 3:] @ R_top.T], axis=1)
-                z_known = seg.z_end
-            F = internal_forces(seg, W, z_known, seg.stations())
-            j = jid
-            Rj = data.oMi[j].rotation
-            vj, aj = data.v[j], data.a[j]
-            w_, al = vj.angular, aj.angular
-            g_b = Rj.T @ model.gravity.linear
-            if terms.inertia:
-                load0 = g_b - (aj.linear + np.cross(w_, vj.linear))
-                load1 = -(np.cross(al, ez) + np.cross(w_, np.cross(w_, ez)))
-            else:
-                load0, load1 = g_b, np.zeros(3)
-            F[0] = internal_forces(seg, W[0], z_known, seg.stations(), load0, load1)
-            gauss.append((seg, F, W, z_known, load0, load1))
-        # Complementary energy over the null directions.
-        H = np.zeros((k_null, k_null))
-        g = np.zeros(k_null)
-        for seg, F, *_ in gauss:
-            wc = seg.weights[:, None] * seg.stiffness.compliance
-            D = F[1 : 1 + k_null]
-            H += np.einsum("isc,jsc->ij", D * wc, D)
-            g += np.einsum("isc,sc->i", D * wc, F[0])
-        c = -np.linalg.pinv(H, rcond=1e-12) @ g
-        coeffs.append(c)
-        lam[i] = rigid.multipliers[i] + N @ c
-        for seg, F, W, z_known, load0, load1 in gauss:
-            true = F[0] + np.tensordot(c, F[1 : 1 + k_null], axes=1)
-            wc = seg.weights[:, None] * seg.stiffness.compliance
-            deflection[i] += np.einsum("ksc,sc->k", F[1 + k_null :] * wc, true)
-            W_true = W[0] + c @ W[1 : 1 + k_null]
-            diag = internal_forces(
-                seg, W_true, z_known, seg.stations(n_stations), load0, load1
-            )
-            entry = members.setdefault(seg.name, [seg.stations(n_stations), [], []])
-            entry[1].append(diag)
-            entry[2].append(end_deformation(seg, true))
-    if rigid.tree_wrenches is None or rigid.joint_placements is None:
-        raise ValueError("the rigid result carries no tree wrenches to re-split")
-    reactions = reactions_from(leg, rigid.tree_wrenches, rigid.joint_placements, lam)
-    member_results = {
-        name: MemberResult(name, st, np.array(f), np.array(d))
-        for name, (st, f, d) in members.items()
-    }
+    members = {}
+    for seg, moving, F, W, z_known, load0, load1, z_g, w_g, wc in fields:
+        D = F[:, 1 : 1 + k_null]
+        true = F[:, 0] + np.einsum("nk,nksc->nsc", c, D)
+        deflection += np.einsum("nksc,nsc->nk", F[:, 1 + k_null :] * wc[:, None], true)
+        W_true = W[:, 0] + np.einsum("nk,nkc->nc", c, W[:, 1 : 1 + k_null])
+        if moving:
+            st = np.linspace(-free, seg.z_end, n_stations, axis=1)  # (N, S)
+        else:
+            st = np.broadcast_to(seg.stations(n_stations), (n, n_stations))
+        diag = internal_forces(seg, W_true, z_known, st, load0, load1)
+        far = np.where(moving, -free, seg.z_end)
+        members[seg.name] = MemberResult(
+            seg.name, st[0].copy(), diag, _end_deformations(seg, z_g, w_g, far, true)
+        )
+    reactions = reactions_from(leg, rigid.tree_wrenches, placements, lam)
     return replace(
         rigid,
         reactions=reactions,
         multipliers=lam,
         reaction_split="compliant",
-        members=member_results,
+        members=members,
         plate_deflection=deflection,
-        split_coefficients=np.array(coeffs),
+        split_coefficients=c,
     )
 
 
-def _plate_force(
-    model, plate_joint: int, f_local: NDArray[np.float64]
-) -> pin.StdVec_Force:
-    fext = pin.StdVec_Force()
-    for k in range(model.njoints):
-        fext.append(pin.Force(f_local) if k == plate_joint else pin.Force.Zero())
-    return fext
+def _end_deformations(
+    seg: Segment,
+    z: NDArray[np.float64],
+    w: NDArray[np.float64],
+    far: NDArray[np.float64],
+    field: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """:func:`end_deformation` of ``(N, S, 6)`` fields, stations ``z``, weights ``w``.
+
+    ``far (N,)`` is the far end's position along the axis [m].
+    """
+    C = seg.stiffness.compliance
+    eps, tw = field[..., 0] * C[0], field[..., 5] * C[5]
+    kx, ky = field[..., 3] * C[3], field[..., 4] * C[4]
+    lever = far[:, None] - z  # signed distance from the station to the far end
+    return np.stack(
+        [
+            np.sum(w * eps, axis=1),
+            np.sum(w * ky * lever, axis=1),
+            -np.sum(w * kx * lever, axis=1),
+            np.sum(w * kx, axis=1),
+            np.sum(w * ky, axis=1),
+            np.sum(w * tw, axis=1),
+        ],
+        axis=1,
+    )
 
 
 def deflected_poses(

@@ -371,42 +371,67 @@ def reactions_from(
     side) add to every joint whose subtree holds that side.
     """
     n, nj = tree_wrenches.shape[:2]
-    # Component-first views: R (3, 3, N, nj), p (3, N, nj).
+    idx = np.arange(nj)
+    joint_w = closure_wrenches(mech, tree_wrenches, placements, lam, idx)
     R = np.moveaxis(placements[..., :3, :3], (2, 3), (0, 1))
-    p = np.moveaxis(placements[..., :3, 3], 2, 0)
-    sub = _subtree_masks(mech)  # (nj, n_closures, 2): child / parent in subtree(j)
-    nclo = len(mech.closures)
-    # Every closure's multiplier as a 6D wrench (a point closure has no moment).
-    lam6 = np.zeros((6, n, nclo))
-    for k, (c, sl) in enumerate(zip(mech.closures, mech.closure_slices)):
-        lam6[: c.rows, :, k] = lam[:, sl].T
-    delta_w = np.zeros((6, n, nj))  # at the world origin, world axes
-    clo_w = np.zeros((6, n, nclo))
-    for k, c in enumerate(mech.closures):
-        X1 = c.parent_placement
-        Rj, pj = R[..., c.parent_joint - 1], p[..., c.parent_joint - 1]
-        Rc = np.einsum("ijn,jk->ikn", Rj, X1.rotation)
-        pc = pj + rotate(Rj, X1.translation[:, None])
-        fw, mc = rotate(Rc, lam6[:3, :, k]), rotate(Rc, lam6[3:, :, k])
-        clo_w[:3, :, k], clo_w[3:, :, k] = fw, mc
-        w = np.concatenate([fw, mc + cross(pc, fw)])
-        sign = sub[:, k, 1].astype(float) - sub[:, k, 0].astype(float)  # (nj,)
-        delta_w += w[..., None] * sign
-    # world-origin wrench -> each joint frame: f = R^T f_w, m = R^T (m_w - p x f_w)
-    f_loc = rotate_back(R, delta_w[:3])
-    m_loc = rotate_back(R, delta_w[3:] - cross(p, delta_w[:3]))
-    joint_w = tree_wrenches + np.moveaxis(np.concatenate([f_loc, m_loc]), 0, 2)
     jw = np.moveaxis(joint_w, 2, 0)
     world_w = np.moveaxis(np.concatenate([rotate(R, jw[:3]), rotate(R, jw[3:])]), 0, 2)
     out = {
         name: JointReaction(name, joint_w[:, k], world_w[:, k])
         for k, name in enumerate(mech.joint_names)
     }
-    for k, c in enumerate(mech.closures):
-        out[c.name] = JointReaction(
-            c.name, lam6[:, :, k].T.copy(), clo_w[:, :, k].T.copy()
-        )
+    for k, (c, sl) in enumerate(zip(mech.closures, mech.closure_slices)):
+        lam6 = np.zeros((n, 6))
+        lam6[:, : c.rows] = lam[:, sl]
+        Rc, _ = _closure_frame(c, placements)
+        world = np.concatenate([rotate(Rc, lam6[:, :3].T), rotate(Rc, lam6[:, 3:].T)])
+        out[c.name] = JointReaction(c.name, lam6, world.T.copy())
     return out
+
+
+def _closure_frame(
+    c, placements: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], ...]:
+    """World ``R (3, 3, N)``, ``p (3, N)`` of a closure's c1 frame."""
+    M = placements[:, c.parent_joint - 1]
+    X1 = c.parent_placement
+    Rj, pj = np.moveaxis(M[:, :3, :3], 0, 2), M[:, :3, 3].T
+    Rc = np.einsum("ijn,jk->ikn", Rj, X1.rotation)
+    return Rc, pj + rotate(Rj, X1.translation[:, None])
+
+
+def closure_wrenches(
+    mech: Mechanism,
+    tree_wrenches: NDArray[np.float64],
+    placements: NDArray[np.float64],
+    lam: NDArray[np.float64],
+    joints: NDArray[np.intp],
+) -> NDArray[np.float64]:
+    """Joint wrenches ``(N, m, 6)`` at ``joints`` (ids - 1) with the welds' wrenches.
+
+    ``tree_wrenches (N, m, 6)`` are the tree's wrenches at those joints (joint
+    frames); the multipliers ``lam (N, n_rows)`` act ``+lambda`` on each weld's
+    child side and ``-lambda`` on its parent side, and add to every joint whose
+    subtree holds that side (RNEA is linear in the external forces).
+    """
+    n = lam.shape[0]
+    sub = _subtree_masks(mech)[joints]  # (m, n_closures, 2)
+    P = placements[:, joints]
+    R = np.moveaxis(P[..., :3, :3], (2, 3), (0, 1))  # (3, 3, N, m)
+    p = np.moveaxis(P[..., :3, 3], 2, 0)  # (3, N, m)
+    delta_w = np.zeros((6, n, len(joints)))  # at the world origin, world axes
+    for k, (c, sl) in enumerate(zip(mech.closures, mech.closure_slices)):
+        lam6 = np.zeros((6, n))
+        lam6[: c.rows] = lam[:, sl].T
+        Rc, pc = _closure_frame(c, placements)
+        fw = rotate(Rc, lam6[:3])
+        w = np.concatenate([fw, rotate(Rc, lam6[3:]) + cross(pc, fw)])
+        sign = sub[:, k, 1].astype(float) - sub[:, k, 0].astype(float)  # (m,)
+        delta_w += w[..., None] * sign
+    # world-origin wrench -> each joint frame: f = R^T f_w, m = R^T (m_w - p x f_w)
+    f_loc = rotate_back(R, delta_w[:3])
+    m_loc = rotate_back(R, delta_w[3:] - cross(p, delta_w[:3]))
+    return tree_wrenches + np.moveaxis(np.concatenate([f_loc, m_loc]), 0, 2)
 
 
 def _subtree_masks(mech: Mechanism) -> NDArray[np.bool_]:
@@ -482,23 +507,61 @@ def _min_norm_multipliers(
     The other rows are ``J_r = C_r J_s`` with ``C_r^T = G^-1 J_s J_r^T``,
     ``G = J_s J_s^T``; ``lambda = C (C^T C)^-1 mu`` with ``C = [I; C_r]``, and
     Woodbury turns ``(I + C_r^T C_r)^-1`` into a solve of the redundant
-    rows' size.
+    rows' size. ``mu`` is ``(N, r)`` or ``(N, r, m)`` (m right-hand sides).
     """
+    single = mu.ndim == 2
+    mu3 = mu[..., None] if single else mu
     n, nc = J.shape[:2]
     red = np.setdiff1d(np.arange(nc), rows)
-    lam = np.zeros((n, nc))
+    lam = np.zeros((n, nc, mu3.shape[2]))
     if red.size == 0:
-        lam[:, rows] = mu
-        return lam
+        lam[:, rows] = mu3
+        return lam[..., 0] if single else lam
     Js, Jr = J[:, rows], J[:, red]
     G = Js @ Js.transpose(0, 2, 1)
     CrT = np.linalg.solve(G, Js @ Jr.transpose(0, 2, 1))  # (N, r, k)
     Cr = CrT.transpose(0, 2, 1)
     small = np.eye(red.size) + Cr @ CrT
-    y = np.linalg.solve(small, np.einsum("nkr,nr->nk", Cr, mu)[..., None])[..., 0]
-    z = mu - np.einsum("nrk,nk->nr", CrT, y)
+    z = mu3 - CrT @ np.linalg.solve(small, Cr @ mu3)
     lam[:, rows] = z
-    lam[:, red] = np.einsum("nkr,nr->nk", Cr, z)
+    lam[:, red] = Cr @ z
+    return lam[..., 0] if single else lam
+
+
+def actuation_multipliers(
+    S: NDArray[np.float64],
+    J: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    rows: NDArray[np.intp] | None,
+) -> NDArray[np.float64]:
+    """Minimum-norm multipliers ``(N, n_rows, m)`` for ``m`` torque cases at once.
+
+    ``tau (N, nv, m)``; each case solves ``[S, J^T] [u; lambda] = tau`` as
+    :func:`solve_actuation` does (one factorisation per sample for all cases).
+    """
+    n, nv, m = tau.shape
+    na = S.shape[1]
+    if rows is None or na + len(rows) != nv:
+        return np.stack(
+            [solve_actuation(S, J, tau[..., k], rows)[1] for k in range(m)], axis=2
+        )
+    Asq = np.concatenate(
+        [np.broadcast_to(S, (n, nv, na)), J[:, rows].transpose(0, 2, 1)], axis=2
+    )
+    try:
+        sol = np.linalg.solve(Asq, tau)
+    except np.linalg.LinAlgError:
+        return np.stack(
+            [solve_actuation(S, J, tau[..., k], None)[1] for k in range(m)], axis=2
+        )
+    lam = _min_norm_multipliers(J, rows, sol[:, na:])
+    residual = np.abs(S @ sol[:, :na] + J.transpose(0, 2, 1) @ lam - tau).max(
+        axis=(1, 2)
+    )
+    bad = residual > 1e-9 * (1.0 + np.abs(tau).max(axis=(1, 2)))
+    for i in np.flatnonzero(bad):
+        for k in range(m):
+            lam[i, :, k] = solve_actuation(S, J[i : i + 1], tau[i : i + 1, :, k])[1][0]
     return lam
 
 
@@ -704,7 +767,9 @@ def simulate(
             raise FloatingPointError(
                 f"simulation diverged at step {k + 1} (t = {times[k + 1]:.6g} s)"
             )
-    return SimulationResult(times, Q, V, Acc, U, _closure_errors(mech, Q))
+    return SimulationResult(
+        times.astype(np.float64), Q, V, Acc, U, _closure_errors(mech, Q)
+    )
 
 
 def _closure_errors(mech: Mechanism, Q: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -446,7 +446,11 @@ def compliant_inverse_dynamics(
         *(batch.external_wrenches(tree, plate_joint, unit_local[k]) for k in range(6))
     )
     unit_lam = actuation_multipliers(
-        leg.selection, J, np.stack(unit_tau, axis=2), state.independent_rows
+        leg.selection,
+        J,
+        np.stack(unit_tau, axis=2),
+        state.independent_rows,
+        state.passive_inverse,
     )  # (N, nc, 6)
     segs = leg_segments(leg, state.q[0])
     names = [j for _, j in segs]

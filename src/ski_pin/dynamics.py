@@ -336,7 +336,9 @@ def inverse_dynamics(
     J = state.closure_jacobians
     if J is None:
         J = np.array([mech.closure_jacobian(q) for q in state.q])
-    u, lam, residual = solve_actuation(mech.selection, J, tau, state.independent_rows)
+    u, lam, residual = solve_actuation(
+        mech.selection, J, tau, state.independent_rows, state.passive_inverse
+    )
     reactions = reactions_from(mech, f0, placements, lam)
     return InverseDynamicsResult(
         u,
@@ -454,6 +456,7 @@ def solve_actuation(
     J: NDArray[np.float64],
     tau: NDArray[np.float64],
     rows: NDArray[np.intp] | None = None,
+    passive_inverse: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.float64], ...]:
     """Solve ``[S, J^T] [u; lambda] = tau`` per sample, minimum-norm lambda.
 
@@ -464,6 +467,11 @@ def solve_actuation(
     space of J^T). Samples where this leaves a residual are redone with the
     pseudo-inverse.
 
+    With ``passive_inverse`` (``P = J_sp^-1``, the passive columns of the
+    independent rows, from :func:`ski_pin.kinematics.solve_state`) no system is
+    factorised: the passive rows give ``mu = P^T tau_p``, the actuated rows
+    ``u = tau_a - J_sa^T mu``, and ``C_r = J_rp P``.
+
     Returns
     -------
     u : ``(N, n_act)``, lambda : ``(N, n_rows)``, residual : ``(N,)``.
@@ -473,7 +481,20 @@ def solve_actuation(
     A = np.concatenate([np.broadcast_to(S, (n, nv, na)), J.transpose(0, 2, 1)], axis=2)
     x = np.zeros((n, na + nc))
     ok = np.zeros(n, dtype=bool)
-    if rows is not None and na + len(rows) == nv:
+    act = np.argmax(S, axis=0)
+    passive = np.setdiff1d(np.arange(nv), act)
+    if (
+        passive_inverse is not None
+        and rows is not None
+        and passive_inverse.shape[1:] == (passive.size, len(rows))
+    ):
+        Js = J[:, rows]
+        mu = np.einsum("npr,np->nr", passive_inverse, tau[:, passive])
+        u = tau[:, act] - np.einsum("nra,nr->na", Js[:, :, act], mu)
+        lam = _min_norm_multipliers(J, rows, mu, passive_inverse, passive)
+        x = np.concatenate([u, lam], axis=1)
+        ok[:] = True
+    elif rows is not None and na + len(rows) == nv:
         Js = J[:, rows]
         Asq = np.concatenate(
             [np.broadcast_to(S, (n, nv, na)), Js.transpose(0, 2, 1)], axis=2
@@ -500,7 +521,11 @@ def solve_actuation(
 
 
 def _min_norm_multipliers(
-    J: NDArray[np.float64], rows: NDArray[np.intp], mu: NDArray[np.float64]
+    J: NDArray[np.float64],
+    rows: NDArray[np.intp],
+    mu: NDArray[np.float64],
+    passive_inverse: NDArray[np.float64] | None = None,
+    passive: NDArray[np.intp] | None = None,
 ) -> NDArray[np.float64]:
     """Minimum-norm ``lambda`` with ``J^T lambda = J_s^T mu`` (``J_s = J[rows]``).
 
@@ -508,6 +533,8 @@ def _min_norm_multipliers(
     ``G = J_s J_s^T``; ``lambda = C (C^T C)^-1 mu`` with ``C = [I; C_r]``, and
     Woodbury turns ``(I + C_r^T C_r)^-1`` into a solve of the redundant
     rows' size. ``mu`` is ``(N, r)`` or ``(N, r, m)`` (m right-hand sides).
+    With ``passive_inverse`` ``P = J_sp^-1`` (passive columns ``passive``),
+    ``C_r = J_rp P`` needs no solve.
     """
     single = mu.ndim == 2
     mu3 = mu[..., None] if single else mu
@@ -518,9 +545,13 @@ def _min_norm_multipliers(
         lam[:, rows] = mu3
         return lam[..., 0] if single else lam
     Js, Jr = J[:, rows], J[:, red]
-    G = Js @ Js.transpose(0, 2, 1)
-    CrT = np.linalg.solve(G, Js @ Jr.transpose(0, 2, 1))  # (N, r, k)
-    Cr = CrT.transpose(0, 2, 1)
+    if passive_inverse is not None and passive is not None:
+        Cr = Jr[:, :, passive] @ passive_inverse  # (N, k, r)
+        CrT = Cr.transpose(0, 2, 1)
+    else:
+        G = Js @ Js.transpose(0, 2, 1)
+        CrT = np.linalg.solve(G, Js @ Jr.transpose(0, 2, 1))  # (N, r, k)
+        Cr = CrT.transpose(0, 2, 1)
     small = np.eye(red.size) + Cr @ CrT
     z = mu3 - CrT @ np.linalg.solve(small, Cr @ mu3)
     lam[:, rows] = z
@@ -533,6 +564,7 @@ def actuation_multipliers(
     J: NDArray[np.float64],
     tau: NDArray[np.float64],
     rows: NDArray[np.intp] | None,
+    passive_inverse: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Minimum-norm multipliers ``(N, n_rows, m)`` for ``m`` torque cases at once.
 
@@ -541,6 +573,24 @@ def actuation_multipliers(
     """
     n, nv, m = tau.shape
     na = S.shape[1]
+    act = np.argmax(S, axis=0)
+    passive = np.setdiff1d(np.arange(nv), act)
+    if (
+        passive_inverse is not None
+        and rows is not None
+        and passive_inverse.shape[1:] == (passive.size, len(rows))
+    ):
+        mu = np.einsum("npr,npm->nrm", passive_inverse, tau[:, passive])
+        lam = _min_norm_multipliers(J, rows, mu, passive_inverse, passive)
+        sol_u = tau[:, act] - np.einsum("nra,nrm->nam", J[:, rows][:, :, act], mu)
+        residual = np.abs(S @ sol_u + J.transpose(0, 2, 1) @ lam - tau).max(axis=(1, 2))
+        bad = residual > 1e-9 * (1.0 + np.abs(tau).max(axis=(1, 2)))
+        for i in np.flatnonzero(bad):
+            for k in range(m):
+                lam[i, :, k] = solve_actuation(S, J[i : i + 1], tau[i : i + 1, :, k])[
+                    1
+                ][0]
+        return lam
     if rows is None or na + len(rows) != nv:
         return np.stack(
             [solve_actuation(S, J, tau[..., k], rows)[1] for k in range(m)], axis=2

@@ -94,6 +94,10 @@ class KinematicState:
     tree
         World Jacobians, their rates and the joint placements at the samples
         (:class:`ski_pin.batch.TreeSamples`) when the batch route made them.
+    passive_inverse
+        ``(N, n_passive, n_passive)`` inverse of the passive columns of the
+        independent closure rows, when the batch route could form it (the
+        dynamics reuse it for the multipliers).
     """
 
     q: NDArray[np.float64]
@@ -109,6 +113,7 @@ class KinematicState:
     closure_jacobians: NDArray[np.float64] | None = field(default=None, repr=False)
     independent_rows: NDArray[np.intp] | None = field(default=None, repr=False)
     tree: TreeSamples | None = field(default=None, repr=False)
+    passive_inverse: NDArray[np.float64] | None = field(default=None, repr=False)
 
     @property
     def max_closure_error(self) -> float:
@@ -212,13 +217,14 @@ def _solve_state_batch(
     rows = _independent_rows(mech, A, nc)
     rhs = np.zeros((n, nc + 6))
     rhs[:, nc:] = plate_vel
-    v = _solve_rows(A, rhs, rows)
+    split = _PassiveSplit.of(mech, Jc, JE, rows[:-6])
+    v = _solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, None)
     tree = batch.with_rates(tree, q, v)
     drift = batch.closure_drift(tree, mech.closures, frames, v)
     bias = batch.frame_classical_bias(tree, frame.parentJoint, pE, v)
     rhs[:, :nc] = -drift
     rhs[:, nc:] = plate_acc - bias
-    a = _solve_rows(A, rhs, rows)
+    a = _solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, drift)
     vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1)
     acc_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1)
     act_v = mech.actuated_v
@@ -236,7 +242,71 @@ def _solve_state_batch(
         Jc,
         rows[:-6],
         tree,
+        None if split is None else split.passive_inverse,
     )
+
+
+@dataclass(frozen=True)
+class _PassiveSplit:
+    """The plate-driven solve through the passive block of the closure rows.
+
+    With ``J_s = [J_sa, J_sp]`` the independent closure rows split into
+    actuated and passive columns (``J_sp`` square when the actuators fix the
+    passive joints) and ``J_E = [J_Ea, J_Ep]``:
+    ``v_p = K v_a - P d`` with ``P = J_sp^-1``, ``K = -P J_sa``, and
+    ``(J_Ea + J_Ep K) v_a = b_E + J_Ep P d`` (``d`` the closure rows'
+    right-hand side moved over). One 9x9 inverse and two 6x6 solves per
+    sample replace two 15x15 solves, and ``P`` serves the multipliers too.
+    """
+
+    act: NDArray[np.intp]
+    passive: NDArray[np.intp]
+    passive_inverse: NDArray[np.float64]
+    K: NDArray[np.float64]
+    plate_matrix: NDArray[np.float64]
+    JEp: NDArray[np.float64]
+
+    @classmethod
+    def of(cls, mech, Jc, JE, rows) -> "_PassiveSplit | None":
+        nv = Jc.shape[2]
+        act = np.asarray(mech.actuated_v)
+        passive = np.setdiff1d(np.arange(nv), act)
+        if len(rows) != passive.size or act.size != JE.shape[1]:
+            return None
+        Js = Jc[:, rows]
+        try:
+            P = np.linalg.inv(Js[:, :, passive])
+        except np.linalg.LinAlgError:
+            return None
+        K = -P @ Js[:, :, act]
+        JEp = JE[:, :, passive]
+        return cls(act, passive, P, K, JE[:, :, act] + JEp @ K, JEp)
+
+    def solve(self, A, rhs, rows, drift):
+        """``A x = rhs`` (closure rows ``-drift`` or zero, then the plate rows)."""
+        n, nv = A.shape[0], A.shape[2]
+        b_E = rhs[:, -6:]
+        x = np.zeros((n, nv))
+        if drift is None:
+            xa = np.linalg.solve(self.plate_matrix, b_E[..., None])[..., 0]
+            xp = np.einsum("npa,na->np", self.K, xa)
+        else:
+            y = np.einsum("npr,nr->np", self.passive_inverse, drift[:, rows[:-6]])
+            xa = np.linalg.solve(
+                self.plate_matrix,
+                (b_E + np.einsum("nep,np->ne", self.JEp, y))[..., None],
+            )[..., 0]
+            xp = np.einsum("npa,na->np", self.K, xa) - y
+        x[:, self.act], x[:, self.passive] = xa, xp
+        # The closures are redundant but consistent: check the whole system and
+        # redo any sample that fails by minimum-norm least squares.
+        res = np.max(np.abs(np.einsum("nij,nj->ni", A, x) - rhs), axis=1)
+        bad = res > 1e-9 * (1.0 + np.max(np.abs(rhs), axis=1))
+        if np.any(bad):
+            x[bad] = np.einsum(
+                "nij,nj->ni", np.linalg.pinv(A[bad], rcond=1e-10), rhs[bad]
+            )
+        return x
 
 
 def relative_placements(mech: Mechanism, tree: TreeSamples) -> NDArray[np.float64]:

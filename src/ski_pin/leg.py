@@ -41,10 +41,13 @@ def as_poses(poses: ArrayLike, name: str = "pose") -> tuple[NDArray[np.float64],
         raise ValueError(
             f"{name} must have shape (6,) or (N, 6), got {np.shape(poses)}"
         )
-    bad = ~np.all(np.isfinite(arr), axis=1)
-    if np.any(bad):
-        i = int(np.argmax(bad))
-        raise ValueError(f"{name} sample {i} is not finite: {arr[i]}")
+    # A row sum is finite iff the row is, barring overflow: check exactly
+    # only when the cheap test fails.
+    if not np.isfinite(arr.sum(axis=1)).all():
+        bad = ~np.all(np.isfinite(arr), axis=1)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise ValueError(f"{name} sample {i} is not finite: {arr[i]}")
     return arr, single
 
 
@@ -124,7 +127,7 @@ class Leg(Mechanism):
         L = self.to_left_pose(P)
         g = self._geometry
         c, b, d2, zr, h = g.symbols
-        x, y, z, al, be, ga = L.T
+        x, y, z, al, be, ga = np.ascontiguousarray(L.T)  # contiguous columns
         sa, ca, sb, cb = np.sin(al), np.cos(al), np.sin(be), np.cos(be)
         x_p = x - h * sb
         y_p = y + h * sa * cb
@@ -135,9 +138,11 @@ class Leg(Mechanism):
         w = np.sqrt(np.clip(c * c - dz * dz, 0.0, None))
         dy2 = d2 * ca - g.cylinder_base_y
         dz2 = z_p + d2 * sa - g.cylinder_base_z
-        act = np.column_stack(
-            [x_p + b + w, np.hypot(dy2, dz2), x_p - b - w, y_p, be, ga]
-        )
+        # Built actuator-major (6, N): the stroke check reduces contiguous rows.
+        act_t = np.empty((6, L.shape[0]))
+        act_t[0], act_t[1], act_t[2] = x_p + b + w, np.hypot(dy2, dz2), x_p - b - w
+        act_t[3], act_t[4], act_t[5] = y_p, be, ga
+        act = act_t.T
         if check_limits:
             self.check_strokes(act, times)
         return act, x_p, dz, w, al, dy2, dz2
@@ -215,6 +220,9 @@ class Leg(Mechanism):
             Sample times [s] for the message, or ``None``.
         """
         lo, hi = self.params.strokes.lower, self.params.strokes.upper
+        cols = actuators.T  # contiguous rows when built by the closed form
+        if np.all(cols.min(axis=1) >= lo) and np.all(cols.max(axis=1) <= hi):
+            return
         bad = (actuators < lo) | (actuators > hi)
         if np.any(bad):
             i, k = np.argwhere(bad)[0]

@@ -16,25 +16,36 @@ Usage::
 ``--quick`` runs every benchmark on a few samples (CI checks the figures are
 positive and finite; timings are never asserted). ``--memory`` also measures
 the peak RSS of ``ski-pin validate`` on the defaults (about a minute).
+
+The targets are for one core: BLAS threads are pinned to one before numpy
+loads (override with ``OPENBLAS_NUM_THREADS``).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import platform
-import statistics
-import subprocess
-import sys
-import time
-import tracemalloc
+import os
 
-import numpy as np
-import pinocchio as pin
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from ski_pin import Load, SkiSimulator, Trajectory
-from ski_pin.crosscheck import build_mujoco_model, mujoco_inverse_dynamics
-from ski_pin.dynamics import tracking_controller
+import argparse  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import tracemalloc  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pinocchio as pin  # noqa: E402
+
+from ski_pin import Load, SkiSimulator, Trajectory  # noqa: E402
+from ski_pin.crosscheck import (  # noqa: E402
+    build_mujoco_model,
+    mujoco_inverse_dynamics,
+)
+from ski_pin.dynamics import tracking_controller  # noqa: E402
 
 TARGETS = {
     "ik_paper_both_legs_s": 5e-3,
@@ -46,7 +57,21 @@ TARGETS = {
     "compliant_id_machine_per_sample_s": 500e-6,
     "compliant_geometric_machine_per_sample_s": 5e-3,
     "forward_simulation_real_time_factor": 10.0,
+    "forward_simulation_euler_real_time_factor": 10.0,
 }
+
+
+def machine_description() -> str:
+    """CPU model, cores and architecture, for the JSON."""
+    model = platform.processor() or "cpu"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores, {platform.machine()}"
 
 
 def median_time(fn, repeat: int, warmup: int = 1) -> float:
@@ -174,16 +199,33 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
         / n_comp
     )
 
-    # Forward simulation of the machine at 1 kHz.
+    # Forward simulation of the machine at 1 kHz: RK4 (the accurate default)
+    # and semi-implicit Euler (MuJoCo's default scheme), both legs.
     sl, sr = head(fast_l, n_sim), head(fast_r, n_sim)
     refs = sim.inverse_dynamics(sl, sr)
+    runs = {}
 
-    def simulate():
+    def simulate(integrator):
         for leg, tr in ((left, sl), (right, sr)):
-            leg.simulate(tr, tracking_controller(leg, refs[leg.side]))
+            runs[integrator, leg.side] = leg.simulate(
+                tr, tracking_controller(leg, refs[leg.side]), integrator=integrator
+            )
 
-    t_sim = median_time(simulate, 1, warmup=0)
-    r["forward_simulation_real_time_factor"] = sl.duration / t_sim
+    for integrator, key in (
+        ("rk4", "forward_simulation_real_time_factor"),
+        ("euler", "forward_simulation_euler_real_time_factor"),
+    ):
+        t_sim = median_time(lambda: simulate(integrator), 3 if quick else 3, warmup=1)
+        r[key] = sl.duration / t_sim
+    # Euler's accuracy: its plate-position error against RK4's, left leg [m].
+    poses = [
+        np.array([left.plate_pose(q) for q in runs[i, "left"].q])
+        for i in ("rk4", "euler")
+    ]
+    r["euler_plate_deviation_from_rk4_m"] = float(
+        np.abs(poses[1] - poses[0])[:, :3].max()
+    )
+    r["rk4_plate_tracking_error_m"] = float(np.abs(poses[0] - sl.pose)[:, :3].max())
 
     # Ratios.
     r["rigid_batch_over_floor"] = (
@@ -219,6 +261,9 @@ def table(r: dict) -> str:
     lines = [f"{'measurement':<46}{'value':>14}{'target':>14}  met"]
     for key, value in r.items():
         target = TARGETS.get(key)
+        if key.endswith("_m"):
+            lines.append(f"{key:<46}{value * 1e6:>11.3g} um")
+            continue
         if key.endswith("_s"):
             val = f"{value * 1e6:.1f} us"
             tgt = "" if target is None else f"{target * 1e6:.0f} us"
@@ -262,7 +307,8 @@ def main(argv=None) -> int:
         "python": sys.version.split()[0],
         "pinocchio": pin.__version__,
         "numpy": np.__version__,
-        "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}",
+        "machine": machine_description(),
+        "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
         "quick": args.quick,
         "results": results,
         "targets": TARGETS,

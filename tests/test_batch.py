@@ -81,8 +81,8 @@ def test_joint_wrenches_are_rneas_with_external_forces():
 
 
 def _per_sample_route(monkeypatch):
-    monkeypatch.setattr(kinematics_module, "supports_batch", lambda mech: False)
-    monkeypatch.setattr(dynamics_module, "supports_batch", lambda mech: False)
+    monkeypatch.setattr(kinematics_module, "use_batch", lambda mech, n: False)
+    monkeypatch.setattr(dynamics_module, "use_batch", lambda mech, n: False)
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -136,3 +136,20 @@ def test_minimum_norm_multipliers_match_the_pseudo_inverse():
         # and the actuation equation holds
         tau = S @ res.actuator_forces[i] + tau_closure
         assert np.isfinite(tau).all()
+
+
+def test_a_single_sample_takes_the_per_sample_route_and_agrees():
+    mech = problems.leg("right")
+    traj = Trajectory.carving(500.0, side="right")
+    k = 37
+    batch = mech.inverse_dynamics(traj)
+    assert batch.newton_euler_residual is not None  # the batch route ran
+    one = mech.inverse_dynamics(traj.pose[k], traj.twist[k], traj.accel[k])
+    assert one.newton_euler_residual is None  # the per-sample route ran
+    np.testing.assert_allclose(
+        one.actuator_forces[0], batch.actuator_forces[k], atol=1e-9
+    )
+    for name in ("pru_rear_u_x", "L2", "closure_rear_u"):
+        np.testing.assert_allclose(
+            one.reaction(name).world[0], batch.reaction(name).world[k], atol=1e-8
+        )

@@ -37,6 +37,16 @@ if TYPE_CHECKING:
     from ski_pin.mechanism import Mechanism
 
 
+#: Below this many samples the per-sample route is faster (the batch route's
+#: cost is mostly a fixed few hundred numpy calls).
+BATCH_MIN_SAMPLES = 16
+
+
+def use_batch(mech: Mechanism, n_samples: int) -> bool:
+    """Whether ``n_samples`` of ``mech`` go through the batch route."""
+    return n_samples >= BATCH_MIN_SAMPLES and supports_batch(mech)
+
+
 def supports_batch(mech: Mechanism) -> bool:
     """True when every joint of the tree has one coordinate and one velocity."""
     model = mech.model

@@ -41,6 +41,7 @@ from ski_pin.batch import (
     rotate_back,
     supports_batch,
     tree_batch,
+    use_batch,
 )
 from ski_pin.kinematics import KinematicState, plate_spatial_targets
 from ski_pin.trajectory import Load, Trajectory
@@ -290,7 +291,7 @@ def inverse_dynamics(
     )
     a_dyn = state.a if terms.inertia else np.zeros_like(state.a)
     rnea_check = None
-    if supports_batch(mech):
+    if use_batch(mech, n):
         # Batch route: Pinocchio's RNEA of all samples in one call, the joint
         # wrenches from the subtree Newton-Euler sums (ski_pin.batch).
         batch = tree_batch(mech)

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ski_pin.batch import TreeSamples, rotate_back, supports_batch, tree_batch
+from ski_pin.batch import TreeSamples, rotate_back, tree_batch, use_batch
 
 if TYPE_CHECKING:
     from ski_pin.mechanism import Mechanism
@@ -148,7 +148,7 @@ def solve_state(
     plate_vel, plate_acc
         ``(N, 6)`` world [linear; angular] velocity and classical acceleration.
     """
-    if supports_batch(mech) and mech.closures:
+    if mech.closures and use_batch(mech, q.shape[0]):
         return _solve_state_batch(mech, q, plate_frame, plate_vel, plate_acc, time)
     model, data = mech.model, mech.data
     fid = mech.frame_id(plate_frame)

@@ -551,8 +551,8 @@ def _min_norm_multipliers(
         CrT = Cr.transpose(0, 2, 1)
     else:
         G = Js @ Js.transpose(0, 2, 1)
-        CrT = np.linalg.solve(G, Js @ Jr.transpose(0, 2, 1))  # (N, r, k)
-        Cr = CrT.transpose(0, 2, 1)
+        CrT = np.asarray(np.linalg.solve(G, Js @ Jr.transpose(0, 2, 1)), np.float64)
+        Cr = CrT.transpose(0, 2, 1)  # CrT: (N, r, k)
     small = np.eye(red.size) + Cr @ CrT
     z = mu3 - CrT @ np.linalg.solve(small, Cr @ mu3)
     lam[:, rows] = z

@@ -397,3 +397,38 @@ def test_simulate_rejects_an_unknown_integrator():
     traj = Trajectory.paper(0.01, 1000.0)
     with pytest.raises(ValueError, match="unknown integrator 'verlet'"):
         leg.simulate(traj, integrator="verlet")
+
+
+def test_machine_simulation_in_one_model_equals_each_legs_own():
+    # The legs share only the fixed base: simulating the 12-DOF model must
+    # give each leg's own simulation (same PD, same loads, same steps).
+    from ski_pin.dynamics import tracking_controller
+
+    sim = problems.machine()
+    trajs, loads = [], []
+    for side in ("left", "right"):
+        full = Trajectory.carving(1000.0, side=side)
+        t = Trajectory(full.time[:81], full.pose[:81], full.twist[:81], full.accel[:81])
+        trajs.append(t)
+        loads.append(Load.carving_skier(t))
+    both = sim.simulate(*trajs, loads=tuple(loads), kp=2e4, kd=300.0, one_model=True)
+    legs = sim.simulate(*trajs, loads=tuple(loads), kp=2e4, kd=300.0)
+    for leg, traj, load in zip(sim.legs, trajs, loads):
+        ref = leg.inverse_dynamics(traj, load=load)
+        own = leg.simulate(traj, tracking_controller(leg, ref, 2e4, 300.0), load=load)
+        np.testing.assert_array_equal(legs[leg.side].q, own.q)
+        mine = both[leg.side]
+        assert mine.q.shape == own.q.shape
+        np.testing.assert_allclose(mine.q, own.q, atol=1e-10)
+        np.testing.assert_allclose(mine.actuator_forces, own.actuator_forces, atol=1e-6)
+        assert mine.closure_error.max() < 1e-9
+        moved = np.abs(mine.q[-1] - mine.q[0]).max()
+        assert moved > 1e-3  # the comparison is between moving legs
+
+
+def test_machine_simulation_rejects_mismatched_times():
+    sim = problems.machine()
+    left = Trajectory.paper(0.01, 1000.0)
+    right = Trajectory.paper(0.01, 500.0, side="right")
+    with pytest.raises(ValueError, match="same times"):
+        sim.simulate(left, right)

@@ -666,6 +666,8 @@ class SimulationResult:
 ActuatorInput = Callable[
     [float, NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]
 ]
+#: ``load(t, q) -> (6,)`` [force; moment] in world axes at a frame [N, N m].
+LoadFunction = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
 
 
 INTEGRATORS = ("rk4", "euler")
@@ -681,6 +683,7 @@ def simulate(
     *,
     plate_frame: str | None = None,
     load_fn: Callable[[float, NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    frame_loads: Mapping[str, LoadFunction] | None = None,
     baumgarte_kp: float = 400.0,
     baumgarte_kd: float = 40.0,
     mu: float = 1e-8,
@@ -711,6 +714,8 @@ def simulate(
     plate_frame, load_fn
         Optional load: ``load_fn(t, q) -> (6,)`` [force; moment] in world axes
         at ``plate_frame``.
+    frame_loads
+        More loads of the same kind: frame name -> ``load_fn``.
     baumgarte_kp, baumgarte_kd
         Closure stabilisation gains [1/s^2, 1/s].
     mu
@@ -748,7 +753,13 @@ def simulate(
             f"actuator schedule must have shape ({steps + 1}, {na}), "
             f"got {schedule.shape}"
         )
-    fid = None if plate_frame is None else mech.frame_id(plate_frame)
+    loads = (
+        []
+        if frame_loads is None
+        else [(mech.frame_id(f), fn) for f, fn in frame_loads.items()]
+    )
+    if load_fn is not None and plate_frame is not None:
+        loads.append((mech.frame_id(plate_frame), load_fn))
     # One settings object for the run: constraintDynamics only writes its
     # outputs (iterations, residual) into it.
     prox = pin.ProximalSettings(1e-12, mu, 20)
@@ -756,10 +767,11 @@ def simulate(
     def accel(q, v, u, t):
         tau = np.zeros(nv)
         tau[act_v] = u
-        if load_fn is not None and fid is not None:
+        if loads:
             pin.computeJointJacobians(model, data, q)
-            J = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
-            tau += J.T @ load_fn(t, q)
+            for fid, fn in loads:
+                J = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
+                tau += J.T @ fn(t, q)
         return pin.constraintDynamics(model, data, q, v, tau, cms, cds, prox).copy()
 
     q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
@@ -823,6 +835,23 @@ def simulate(
     )
 
 
+def held_load(load: Load, trajectory: Trajectory) -> LoadFunction:
+    """``load`` as ``load_fn(t, q)``: the sample nearest ``t``, held within a step.
+
+    The trajectory's samples must be evenly spaced (as :func:`simulate` needs).
+    """
+    f, m = load.samples(len(trajectory))
+    table = np.hstack([f, m])
+    t0 = float(trajectory.time[0])
+    h = float(trajectory.time[1] - trajectory.time[0])
+    last = len(trajectory) - 1
+
+    def load_fn(t: float, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        return table[min(max(int(round((t - t0) / h)), 0), last)]
+
+    return load_fn
+
+
 def _closure_errors(mech: Mechanism, Q: NDArray[np.float64]) -> NDArray[np.float64]:
     """``(N,)`` max-abs closure residual of each configuration [m, rad]."""
     if not mech.closures:
@@ -851,20 +880,44 @@ def tracking_controller(
     """
     if reference.time is None:
         raise ValueError("the reference needs sample times (use a Trajectory)")
-    t_ref = np.asarray(reference.time, dtype=float)
-    if t_ref.size < 2:
-        raise ValueError("the reference needs at least two samples")
-    # One table [u_ref, q_ref, v_ref] interpolated in one step per call.
-    table = np.hstack(
-        [
-            reference.actuator_forces,
-            reference.state.actuators,
-            reference.state.actuator_velocities,
-        ]
+    return tracking_controller_from(
+        mech,
+        reference.time,
+        reference.actuator_forces,
+        reference.state.actuators,
+        reference.state.actuator_velocities,
+        kp,
+        kd,
     )
+
+
+def tracking_controller_from(
+    mech: Mechanism,
+    time: NDArray[np.float64],
+    forces: NDArray[np.float64],
+    positions: NDArray[np.float64],
+    velocities: NDArray[np.float64],
+    kp: float = 2000.0,
+    kd: float = 100.0,
+) -> ActuatorInput:
+    """:func:`tracking_controller` from reference arrays ``(N, n_act)``.
+
+    ``time (N,)`` [s]; ``forces`` [N, N m], ``positions`` [m, rad] and
+    ``velocities`` [m/s, rad/s] of the actuated joints, in the mechanism's
+    actuator order.
+    """
+    t_ref = np.asarray(time, dtype=float)
+    na = len(mech.actuated_joints)
+    table = np.hstack([forces, positions, velocities]).astype(float)
+    if t_ref.ndim != 1 or t_ref.size < 2 or table.shape != (t_ref.size, 3 * na):
+        raise ValueError(
+            f"the reference needs at least two samples and ({t_ref.size}, {na}) "
+            f"arrays of forces, positions and velocities, got {table.shape}"
+        )
+    if np.any(np.diff(t_ref) <= 0):
+        raise ValueError("the reference times must increase strictly")
     slope = np.diff(table, axis=0) / np.diff(t_ref)[:, None]
     times = t_ref.tolist()
-    na = reference.actuator_forces.shape[1]
     qa, va = mech.actuated_q, mech.actuated_v
     last = len(times) - 2
 

@@ -36,6 +36,7 @@ from ski_pin.dynamics import (
     InverseDynamicsResult,
     SimulationResult,
     Terms,
+    held_load,
     inverse_dynamics,
     simulate,
 )
@@ -811,15 +812,7 @@ class Mechanism:
             actuator_input = self.inverse_dynamics(
                 trajectory, load=load
             ).actuator_forces
-        load_fn = None
-        if load is not None:
-            f, m = load.samples(len(trajectory))
-            t0, h = trajectory.time[0], dt[0]
-
-            def load_fn(t, q):
-                k = min(int(round((t - t0) / h)), len(trajectory) - 1)
-                return np.concatenate([f[k], m[k]])
-
+        load_fn = None if load is None else held_load(load, trajectory)
         return simulate(
             self,
             state0.q[0],

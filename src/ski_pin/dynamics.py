@@ -916,7 +916,10 @@ def tracking_controller_from(
         )
     if np.any(np.diff(t_ref) <= 0):
         raise ValueError("the reference times must increase strictly")
-    slope = np.diff(table, axis=0) / np.diff(t_ref)[:, None]
+    # u = u_ref + kp (q_ref - q) + kd (v_ref - v) = offset(t) - kp q - kd v:
+    # one interpolated row per call.
+    offset = table[:, :na] + kp * table[:, na : 2 * na] + kd * table[:, 2 * na :]
+    slope = np.diff(offset, axis=0) / np.diff(t_ref)[:, None]
     times = t_ref.tolist()
     qa, va = mech.actuated_q, mech.actuated_v
     last = len(times) - 2
@@ -925,8 +928,7 @@ def tracking_controller_from(
         # Linear interpolation, held constant outside the samples (np.interp).
         i = min(max(bisect.bisect_right(times, t) - 1, 0), last)
         dt = min(max(t - times[i], 0.0), times[i + 1] - times[i])
-        row = table[i] + dt * slope[i]
-        return row[:na] + kp * (row[na : 2 * na] - q[qa]) + kd * (row[2 * na :] - v[va])
+        return offset[i] + dt * slope[i] - kp * q[qa] - kd * v[va]
 
     return controller
 

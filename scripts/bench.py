@@ -95,7 +95,7 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     sim = SkiSimulator()
     left, right = sim.left, sim.right
     n_batch = 40 if quick else 2001
-    n_comp = 5 if quick else 100
+    n_comp = 5 if quick else 501
     n_sim = 20 if quick else 501
     paper_l, paper_r = Trajectory.paper(), Trajectory.paper(side="right")
     if quick:
@@ -182,7 +182,7 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
                 leg.inverse_dynamics(t, load=ld, reaction_split="compliant")
                 for leg, t, ld in zip(sim.legs, (cl, cr), loads)
             ],
-            1,
+            3,
         )
         / n_comp
     )

@@ -781,6 +781,12 @@ def simulate(
     U = np.zeros((steps + 1, na))
     times = t0 + dt * np.arange(steps + 1)
     step_times = times.tolist()
+    # The welds' placement errors of each step, as constraintDynamics left them.
+    err_rows = np.zeros((steps + 1, 6 * len(cds)))
+    row_slices = [
+        (cd, slice(6 * k, 6 * k + c.rows))
+        for k, (cd, c) in enumerate(zip(cds, mech.closures))
+    ]
 
     def force(k, t, q, v):
         # Actuator force at time t (a stage of step k): the controller, or the
@@ -808,6 +814,8 @@ def simulate(
         u = force(k, t, q, v)
         a1 = accel(q, v, u, t)
         Q[k], V[k], Acc[k], U[k] = q, v, a1, u
+        for cd, sl in row_slices:
+            err_rows[k, sl] = cd.contact_placement_error.vector[: sl.stop - sl.start]
         if k == steps:
             break
         if integrator == "euler":
@@ -830,9 +838,8 @@ def simulate(
             raise FloatingPointError(
                 f"simulation diverged at step {k + 1} (t = {times[k + 1]:.6g} s)"
             )
-    return SimulationResult(
-        times.astype(np.float64), Q, V, Acc, U, _closure_errors(mech, Q)
-    )
+    err = np.max(np.abs(err_rows), axis=1, initial=0.0)
+    return SimulationResult(times.astype(np.float64), Q, V, Acc, U, err)
 
 
 def held_load(load: Load, trajectory: Trajectory) -> LoadFunction:

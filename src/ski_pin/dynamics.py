@@ -26,6 +26,7 @@ Term ablation
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Mapping
@@ -483,7 +484,7 @@ def solve_actuation(
     x = np.zeros((n, na + nc))
     ok = np.zeros(n, dtype=bool)
     act = np.argmax(S, axis=0)
-    passive = np.setdiff1d(np.arange(nv), act)
+    passive = _complement(nv, act)
     if (
         passive_inverse is not None
         and rows is not None
@@ -521,6 +522,18 @@ def solve_actuation(
     return x[:, :na], x[:, na:], residual
 
 
+def _complement(n: int, idx: NDArray[np.intp]) -> NDArray[np.intp]:
+    """Sorted indices in ``range(n)`` not in ``idx`` (cached: structural sets)."""
+    return _complement_cached(n, tuple(int(i) for i in idx))
+
+
+@functools.lru_cache(maxsize=64)
+def _complement_cached(n: int, idx: tuple[int, ...]) -> NDArray[np.intp]:
+    out = np.setdiff1d(np.arange(n), np.array(idx, dtype=np.intp))
+    out.flags.writeable = False
+    return out
+
+
 def _min_norm_multipliers(
     J: NDArray[np.float64],
     rows: NDArray[np.intp],
@@ -540,7 +553,7 @@ def _min_norm_multipliers(
     single = mu.ndim == 2
     mu3 = mu[..., None] if single else mu
     n, nc = J.shape[:2]
-    red = np.setdiff1d(np.arange(nc), rows)
+    red = _complement(nc, rows)
     lam = np.zeros((n, nc, mu3.shape[2]))
     if red.size == 0:
         lam[:, rows] = mu3
@@ -575,7 +588,7 @@ def actuation_multipliers(
     n, nv, m = tau.shape
     na = S.shape[1]
     act = np.argmax(S, axis=0)
-    passive = np.setdiff1d(np.arange(nv), act)
+    passive = _complement(nv, act)
     if (
         passive_inverse is not None
         and rows is not None

@@ -245,7 +245,10 @@ class Mechanism:
     @property
     def joint_names(self) -> tuple[str, ...]:
         """All joint names, in model order (universe excluded)."""
-        return tuple(list(self.model.names)[1:])
+        names = self.__dict__.get("_joint_names")
+        if names is None:
+            names = self.__dict__["_joint_names"] = tuple(list(self.model.names)[1:])
+        return names
 
     @property
     def n_closure_rows(self) -> int:
@@ -259,7 +262,7 @@ class Mechanism:
         for c in self.closures:
             out.append(slice(start, start + c.rows))
             start += c.rows
-        return out
+        return out  # a fresh list: callers may keep or change it
 
     # ----------------------------------------------------------------- closure
     def _closure_pass(self, q: NDArray[np.float64], jacobian: bool = True):

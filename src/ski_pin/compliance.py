@@ -460,12 +460,15 @@ def compliant_inverse_dynamics(
     # Case wrenches at the needed joints, joint frames: (N, K, n_needed, 6).
     cases = [np.stack([rigid.reactions[j].joint for j in needed], axis=1)]
     zero_tree = np.zeros((n, len(needed), 6))
+    frames = (tree.rotation, tree.position)
     for k in range(k_null):
-        cases.append(closure_wrenches(leg, zero_tree, placements, null[:, :, k], idx))
+        cases.append(
+            closure_wrenches(leg, zero_tree, placements, null[:, :, k], idx, frames)
+        )
     for k in range(6):
         cases.append(
             closure_wrenches(
-                leg, unit_tree[k][:, idx], placements, unit_lam[:, :, k], idx
+                leg, unit_tree[k][:, idx], placements, unit_lam[:, :, k], idx, frames
             )
         )
     W_all = np.stack(cases, axis=1)
@@ -546,7 +549,7 @@ def compliant_inverse_dynamics(
         members[seg.name] = MemberResult(
             seg.name, st[0].copy(), diag, _end_deformations(seg, z_g, w_g, far, true)
         )
-    reactions = reactions_from(leg, rigid.tree_wrenches, placements, lam)
+    reactions = reactions_from(leg, rigid.tree_wrenches, placements, lam, frames)
     return replace(
         rigid,
         reactions=reactions,

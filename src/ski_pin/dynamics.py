@@ -319,7 +319,9 @@ def inverse_dynamics(
             tau -= np.sum(J_plate * w_load[..., None], axis=0)
         rnea_check = np.max(np.abs(batch.joint_torques(tree, world) - tau), axis=1)
         placements = tree.placements()
+        frames: Frames | None = (tree.rotation, tree.position)
     else:
+        frames = None
         fext = pin.StdVec_Force()
         for _ in range(model.njoints):
             fext.append(pin.Force.Zero())
@@ -341,7 +343,7 @@ def inverse_dynamics(
     u, lam, residual = solve_actuation(
         mech.selection, J, tau, state.independent_rows, state.passive_inverse
     )
-    reactions = reactions_from(mech, f0, placements, lam)
+    reactions = reactions_from(mech, f0, placements, lam, frames)
     return InverseDynamicsResult(
         u,
         mech.actuator_names,
@@ -360,24 +362,36 @@ def inverse_dynamics(
     )
 
 
+Frames = tuple[NDArray[np.float64], NDArray[np.float64]]
+
+
+def joint_frames(placements: NDArray[np.float64]) -> Frames:
+    """Component-first ``R (3, 3, N, nj)`` and ``p (3, N, nj)`` of placements."""
+    R = np.ascontiguousarray(np.moveaxis(placements[..., :3, :3], (2, 3), (0, 1)))
+    return R, np.ascontiguousarray(np.moveaxis(placements[..., :3, 3], 2, 0))
+
+
 def reactions_from(
     mech: Mechanism,
     tree_wrenches: NDArray[np.float64],
     placements: NDArray[np.float64],
     lam: NDArray[np.float64],
+    frames: Frames | None = None,
 ) -> dict[str, JointReaction]:
     """Joint and weld reactions for closure multipliers ``lam``, batched.
 
     ``tree_wrenches (N, nj, 6)`` are RNEA's joint wrenches of the tree with the
     external load but without the closures, ``placements (N, nj, 4, 4)`` the
-    joints' world placements. RNEA is linear in the external forces, so the
-    welds' wrenches (``+lambda`` on the child side, ``-lambda`` on the parent
-    side) add to every joint whose subtree holds that side.
+    joints' world placements (``frames``: the same as :func:`joint_frames`
+    gives, if at hand). RNEA is linear in the external forces, so the welds'
+    wrenches (``+lambda`` on the child side, ``-lambda`` on the parent side)
+    add to every joint whose subtree holds that side.
     """
     n, nj = tree_wrenches.shape[:2]
-    idx = np.arange(nj)
-    joint_w = closure_wrenches(mech, tree_wrenches, placements, lam, idx)
-    R = np.moveaxis(placements[..., :3, :3], (2, 3), (0, 1))
+    R, p = joint_frames(placements) if frames is None else frames
+    joint_w = closure_wrenches(
+        mech, tree_wrenches, placements, lam, np.arange(nj), (R, p)
+    )
     jw = np.moveaxis(joint_w, 2, 0)
     world_w = np.moveaxis(np.concatenate([rotate(R, jw[:3]), rotate(R, jw[3:])]), 0, 2)
     out = {
@@ -387,19 +401,18 @@ def reactions_from(
     for k, (c, sl) in enumerate(zip(mech.closures, mech.closure_slices)):
         lam6 = np.zeros((n, 6))
         lam6[:, : c.rows] = lam[:, sl]
-        Rc, _ = _closure_frame(c, placements)
+        Rc, _ = _closure_frame(c, R, p)
         world = np.concatenate([rotate(Rc, lam6[:, :3].T), rotate(Rc, lam6[:, 3:].T)])
         out[c.name] = JointReaction(c.name, lam6, world.T.copy())
     return out
 
 
 def _closure_frame(
-    c, placements: NDArray[np.float64]
+    c, R: NDArray[np.float64], p: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], ...]:
     """World ``R (3, 3, N)``, ``p (3, N)`` of a closure's c1 frame."""
-    M = placements[:, c.parent_joint - 1]
     X1 = c.parent_placement
-    Rj, pj = np.moveaxis(M[:, :3, :3], 0, 2), M[:, :3, 3].T
+    Rj, pj = R[..., c.parent_joint - 1], p[..., c.parent_joint - 1]
     Rc = np.einsum("ijn,jk->ikn", Rj, X1.rotation)
     return Rc, pj + rotate(Rj, X1.translation[:, None])
 
@@ -410,6 +423,7 @@ def closure_wrenches(
     placements: NDArray[np.float64],
     lam: NDArray[np.float64],
     joints: NDArray[np.intp],
+    frames: Frames | None = None,
 ) -> NDArray[np.float64]:
     """Joint wrenches ``(N, m, 6)`` at ``joints`` (ids - 1) with the welds' wrenches.
 
@@ -420,14 +434,13 @@ def closure_wrenches(
     """
     n = lam.shape[0]
     sub = _subtree_masks(mech)[joints]  # (m, n_closures, 2)
-    P = placements[:, joints]
-    R = np.moveaxis(P[..., :3, :3], (2, 3), (0, 1))  # (3, 3, N, m)
-    p = np.moveaxis(P[..., :3, 3], 2, 0)  # (3, N, m)
+    R_all, p_all = joint_frames(placements) if frames is None else frames
+    R, p = R_all[..., joints], p_all[..., joints]  # (3, 3, N, m), (3, N, m)
     delta_w = np.zeros((6, n, len(joints)))  # at the world origin, world axes
     for k, (c, sl) in enumerate(zip(mech.closures, mech.closure_slices)):
         lam6 = np.zeros((6, n))
         lam6[: c.rows] = lam[:, sl].T
-        Rc, pc = _closure_frame(c, placements)
+        Rc, pc = _closure_frame(c, R_all, p_all)
         fw = rotate(Rc, lam6[:3])
         w = np.concatenate([fw, rotate(Rc, lam6[3:]) + cross(pc, fw)])
         sign = sub[:, k, 1].astype(float) - sub[:, k, 0].astype(float)  # (m,)

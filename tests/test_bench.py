@@ -24,6 +24,7 @@ def test_benchmark_quick_mode_gives_positive_finite_figures(tmp_path):
     )
     doc = json.loads(out.read_text())
     assert doc["quick"] is True
+    assert doc["blas_threads"] == "1"  # the targets are for one core
     results = doc["results"]
     for key in (
         "ik_paper_both_legs_s",
@@ -36,6 +37,9 @@ def test_benchmark_quick_mode_gives_positive_finite_figures(tmp_path):
         "compliant_id_machine_per_sample_s",
         "compliant_geometric_machine_per_sample_s",
         "forward_simulation_real_time_factor",
+        "forward_simulation_euler_real_time_factor",
+        "euler_plate_deviation_from_rk4_m",
+        "rk4_plate_tracking_error_m",
         "rigid_batch_over_floor",
         "rigid_batch_over_mujoco",
         "rigid_batch_bytes_per_sample",

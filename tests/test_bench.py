@@ -1,5 +1,6 @@
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -24,7 +25,8 @@ def test_benchmark_quick_mode_gives_positive_finite_figures(tmp_path):
     )
     doc = json.loads(out.read_text())
     assert doc["quick"] is True
-    assert doc["blas_threads"] == "1"  # the targets are for one core
+    # The targets are for one core: one BLAS thread unless the caller chose.
+    assert doc["blas_threads"] == os.environ.get("OPENBLAS_NUM_THREADS", "1")
     results = doc["results"]
     for key in (
         "ik_paper_both_legs_s",

@@ -36,11 +36,11 @@ from ski_pin.dynamics import (
     InverseDynamicsResult,
     Terms,
     _variant,
-    actuation_multipliers,
     closure_wrenches,
     inverse_dynamics,
     plate_load_local,
     reactions_from,
+    solve_actuation,
 )
 from ski_pin.exceptions import SingularConfigurationError
 from ski_pin.parameters import MemberSection
@@ -445,13 +445,13 @@ def compliant_inverse_dynamics(
     unit_tree, unit_tau = zip(
         *(batch.external_wrenches(tree, plate_joint, unit_local[k]) for k in range(6))
     )
-    unit_lam = actuation_multipliers(
+    unit_lam = solve_actuation(
         leg.selection,
         J,
         np.stack(unit_tau, axis=2),
         state.independent_rows,
         state.passive_inverse,
-    )  # (N, nc, 6)
+    )[1]  # (N, nc, 6)
     segs = leg_segments(leg, state.q[0])
     names = [j for _, j in segs]
     needed = sorted({*names, "prpr_top_hinge"}, key=leg.joint_id)

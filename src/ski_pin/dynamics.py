@@ -487,14 +487,20 @@ def solve_actuation(
     factorised: the passive rows give ``mu = P^T tau_p``, the actuated rows
     ``u = tau_a - J_sa^T mu``, and ``C_r = J_rp P``.
 
+    ``tau`` is ``(N, nv)``, or ``(N, nv, m)`` for m torque cases at once (one
+    factorisation per sample serves them all).
+
     Returns
     -------
-    u : ``(N, n_act)``, lambda : ``(N, n_rows)``, residual : ``(N,)``.
+    u : ``(N, n_act)``, lambda : ``(N, n_rows)``, residual : ``(N,)`` [N, N m];
+    with m cases ``(N, n_act, m)``, ``(N, n_rows, m)`` and the worst case's
+    residual.
     """
-    n, nv, na = tau.shape[0], tau.shape[1], S.shape[1]
-    nc = J.shape[1]
-    A = np.concatenate([np.broadcast_to(S, (n, nv, na)), J.transpose(0, 2, 1)], axis=2)
-    x = np.zeros((n, na + nc))
+    single = tau.ndim == 2
+    T = tau[..., None] if single else tau
+    n, nv, m = T.shape
+    na, nc = S.shape[1], J.shape[1]
+    x = np.zeros((n, na + nc, m))
     ok = np.zeros(n, dtype=bool)
     act = np.argmax(S, axis=0)
     passive = _complement(nv, act)
@@ -503,35 +509,30 @@ def solve_actuation(
         and rows is not None
         and passive_inverse.shape[1:] == (passive.size, len(rows))
     ):
-        Js = J[:, rows]
-        mu = np.einsum("npr,np->nr", passive_inverse, tau[:, passive])
-        u = tau[:, act] - np.einsum("nra,nr->na", Js[:, :, act], mu)
-        lam = _min_norm_multipliers(J, rows, mu, passive_inverse, passive)
-        x = np.concatenate([u, lam], axis=1)
+        mu = np.einsum("npr,npm->nrm", passive_inverse, T[:, passive])
+        x[:, :na] = T[:, act] - np.einsum("nra,nrm->nam", J[:, rows][:, :, act], mu)
+        x[:, na:] = _min_norm_multipliers(J, rows, mu, passive_inverse, passive)
         ok[:] = True
     elif rows is not None and na + len(rows) == nv:
-        Js = J[:, rows]
         Asq = np.concatenate(
-            [np.broadcast_to(S, (n, nv, na)), Js.transpose(0, 2, 1)], axis=2
+            [np.broadcast_to(S, (n, nv, na)), J[:, rows].transpose(0, 2, 1)], axis=2
         )
         try:  # a singular sample fails the whole batch: then all go to pinv
-            sol = np.linalg.solve(Asq, tau[..., None])[..., 0]
+            sol = np.linalg.solve(Asq, T)
+            x[:, :na] = sol[:, :na]
+            x[:, na:] = _min_norm_multipliers(J, rows, sol[:, na:])
             ok[:] = True
         except np.linalg.LinAlgError:
             pass
-        if np.any(ok):
-            lam = _min_norm_multipliers(J, rows, sol[:, na:])
-            x[ok] = np.concatenate([sol[:, :na], lam], axis=1)[ok]
-    residual = np.linalg.norm(np.einsum("nij,nj->ni", A, x) - tau, axis=1)
-    ok &= residual <= 1e-9 * (1.0 + np.abs(tau).max(axis=1))
+    A = np.concatenate([np.broadcast_to(S, (n, nv, na)), J.transpose(0, 2, 1)], axis=2)
+    residual = np.linalg.norm(A @ x - T, axis=1).max(axis=1)
+    ok &= residual <= 1e-9 * (1.0 + np.abs(T).max(axis=(1, 2)))
     redo = ~ok
     if np.any(redo):
-        x[redo] = np.einsum(
-            "nij,nj->ni", np.linalg.pinv(A[redo], rcond=1e-10), tau[redo]
-        )
-        residual[redo] = np.linalg.norm(
-            np.einsum("nij,nj->ni", A[redo], x[redo]) - tau[redo], axis=1
-        )
+        x[redo] = np.linalg.pinv(A[redo], rcond=1e-10) @ T[redo]
+        residual[redo] = np.linalg.norm(A[redo] @ x[redo] - T[redo], axis=1).max(axis=1)
+    if single:
+        return x[:, :na, 0], x[:, na:, 0], residual
     return x[:, :na], x[:, na:], residual
 
 
@@ -584,62 +585,6 @@ def _min_norm_multipliers(
     lam[:, rows] = z
     lam[:, red] = Cr @ z
     return lam[..., 0] if single else lam
-
-
-def actuation_multipliers(
-    S: NDArray[np.float64],
-    J: NDArray[np.float64],
-    tau: NDArray[np.float64],
-    rows: NDArray[np.intp] | None,
-    passive_inverse: NDArray[np.float64] | None = None,
-) -> NDArray[np.float64]:
-    """Minimum-norm multipliers ``(N, n_rows, m)`` for ``m`` torque cases at once.
-
-    ``tau (N, nv, m)``; each case solves ``[S, J^T] [u; lambda] = tau`` as
-    :func:`solve_actuation` does (one factorisation per sample for all cases).
-    """
-    n, nv, m = tau.shape
-    na = S.shape[1]
-    act = np.argmax(S, axis=0)
-    passive = _complement(nv, act)
-    if (
-        passive_inverse is not None
-        and rows is not None
-        and passive_inverse.shape[1:] == (passive.size, len(rows))
-    ):
-        mu = np.einsum("npr,npm->nrm", passive_inverse, tau[:, passive])
-        lam = _min_norm_multipliers(J, rows, mu, passive_inverse, passive)
-        sol_u = tau[:, act] - np.einsum("nra,nrm->nam", J[:, rows][:, :, act], mu)
-        residual = np.abs(S @ sol_u + J.transpose(0, 2, 1) @ lam - tau).max(axis=(1, 2))
-        bad = residual > 1e-9 * (1.0 + np.abs(tau).max(axis=(1, 2)))
-        for i in np.flatnonzero(bad):
-            for k in range(m):
-                lam[i, :, k] = solve_actuation(S, J[i : i + 1], tau[i : i + 1, :, k])[
-                    1
-                ][0]
-        return lam
-    if rows is None or na + len(rows) != nv:
-        return np.stack(
-            [solve_actuation(S, J, tau[..., k], rows)[1] for k in range(m)], axis=2
-        )
-    Asq = np.concatenate(
-        [np.broadcast_to(S, (n, nv, na)), J[:, rows].transpose(0, 2, 1)], axis=2
-    )
-    try:
-        sol = np.linalg.solve(Asq, tau)
-    except np.linalg.LinAlgError:
-        return np.stack(
-            [solve_actuation(S, J, tau[..., k], None)[1] for k in range(m)], axis=2
-        )
-    lam = _min_norm_multipliers(J, rows, sol[:, na:])
-    residual = np.abs(S @ sol[:, :na] + J.transpose(0, 2, 1) @ lam - tau).max(
-        axis=(1, 2)
-    )
-    bad = residual > 1e-9 * (1.0 + np.abs(tau).max(axis=(1, 2)))
-    for i in np.flatnonzero(bad):
-        for k in range(m):
-            lam[i, :, k] = solve_actuation(S, J[i : i + 1], tau[i : i + 1, :, k])[1][0]
-    return lam
 
 
 def closure_forces(

@@ -176,9 +176,27 @@ def solve_state(
         rhs_a[i, nc:] = plate_acc[i] - bias.vector
     rhs_a[:, :nc] = -drift
     a = _solve_rows(A, rhs_a, rows)
-    Jc = A[:, :nc]
-    vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1)
-    acc_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1)
+    return _state(mech, q, v, a, pos_err, A[:, :nc], drift, rows[:-6], time)
+
+
+def _state(
+    mech: Mechanism,
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    a: NDArray[np.float64],
+    pos_err: NDArray[np.float64],
+    Jc: NDArray[np.float64],
+    drift: NDArray[np.float64],
+    rows: NDArray[np.intp] | None,
+    time: NDArray[np.float64] | None,
+    tree: TreeSamples | None = None,
+    passive_inverse: NDArray[np.float64] | None = None,
+) -> KinematicState:
+    """The state with its closure velocity and acceleration residuals."""
+    vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1, initial=0.0)
+    acc_err = np.max(
+        np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1, initial=0.0
+    )
     act_v = mech.actuated_v
     return KinematicState(
         q,
@@ -192,7 +210,9 @@ def solve_state(
         acc_err,
         time,
         Jc,
-        rows[:-6],
+        rows,
+        tree,
+        passive_inverse,
     )
 
 
@@ -225,25 +245,8 @@ def _solve_state_batch(
     rhs[:, :nc] = -drift
     rhs[:, nc:] = plate_acc - bias
     a = _solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, drift)
-    vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1)
-    acc_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1)
-    act_v = mech.actuated_v
-    return KinematicState(
-        q,
-        v,
-        a,
-        q[:, mech.actuated_q],
-        v[:, act_v],
-        a[:, act_v],
-        pos_err,
-        vel_err,
-        acc_err,
-        time,
-        Jc,
-        rows[:-6],
-        tree,
-        None if split is None else split.passive_inverse,
-    )
+    P = None if split is None else split.passive_inverse
+    return _state(mech, q, v, a, pos_err, Jc, drift, rows[:-6], time, tree, P)
 
 
 @dataclass(frozen=True)
@@ -499,22 +502,4 @@ def actuated_state(
     rhs[:, :nc] = -drift
     rhs[:, nc:] = accels
     a = np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), rhs)
-    Jc = A[:, :nc]
-    vel_err = np.max(np.abs(np.einsum("nij,nj->ni", Jc, v)), axis=1, initial=0.0)
-    acc_err = np.max(
-        np.abs(np.einsum("nij,nj->ni", Jc, a) + drift), axis=1, initial=0.0
-    )
-    return KinematicState(
-        q,
-        v,
-        a,
-        q[:, mech.actuated_q],
-        v[:, mech.actuated_v],
-        a[:, mech.actuated_v],
-        pos_err,
-        vel_err,
-        acc_err,
-        time,
-        Jc,
-        None,
-    )
+    return _state(mech, q, v, a, pos_err, A[:, :nc], drift, None, time)

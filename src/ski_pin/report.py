@@ -220,7 +220,7 @@ def run_validation(
     }
     tasks = [(m, side) for m in motions for side in sides]
     bar = tqdm(
-        total=sum(2 + int(m.simulate) for m, _ in tasks),
+        total=sum(2 + int(m.compliance) + int(m.simulate) for m, _ in tasks),
         disable=not progress,
         desc="validate",
         unit="step",

@@ -1,4 +1,4 @@
-"""Batched tree quantities over samples: one Pinocchio call per sample.
+"""Batched tree quantities over samples: two Pinocchio calls per sample.
 
 Python-side work per sample is what made the per-sample route slow: reading
 Pinocchio's ``data.oMi`` and ``data.f`` element by element costs about 8 us

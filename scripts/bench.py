@@ -57,6 +57,7 @@ TARGETS = {
     "compliant_id_machine_per_sample_s": 500e-6,
     "compliant_geometric_machine_per_sample_s": 5e-3,
     "forward_simulation_real_time_factor": 10.0,
+    "forward_simulation_midpoint_real_time_factor": 10.0,
     "forward_simulation_euler_real_time_factor": 10.0,
 }
 
@@ -213,6 +214,7 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
 
     for integrator, key in (
         ("rk4", "forward_simulation_real_time_factor"),
+        ("midpoint", "forward_simulation_midpoint_real_time_factor"),
         ("euler", "forward_simulation_euler_real_time_factor"),
     ):
         t_sim = median_time(lambda: simulate(integrator), 3 if quick else 3, warmup=1)

@@ -369,9 +369,10 @@ def test_member_axial_forces_balance_the_rod_statics():
     assert axial["cylinder"][0] == pytest.approx(res.actuator_forces[0, 1], rel=1e-12)
 
 
-def test_semi_implicit_euler_is_first_order_towards_rk4():
-    # Open loop over 0.1 s from the reference forces: Euler's error against
-    # RK4 at the same step must halve when the step halves (first order).
+@pytest.mark.parametrize("integrator, order", [("euler", 1), ("midpoint", 2)])
+def test_cheaper_integrators_converge_to_rk4_at_their_order(integrator, order):
+    # Open loop over 0.1 s from the reference forces: the error against RK4
+    # at the same step must fall by 2**order when the step halves.
     from ski_pin.dynamics import simulate
 
     leg = problems.leg("left")
@@ -384,12 +385,12 @@ def test_semi_implicit_euler_is_first_order_towards_rk4():
         st = leg.kinematic_state(traj.pose[0], traj.twist[0], traj.accel[0])
         runs = [
             simulate(leg, st.q[0], st.v[0], u, 1.0 / rate, n - 1, integrator=i)
-            for i in ("rk4", "euler")
+            for i in ("rk4", integrator)
         ]
         errors.append(np.abs(runs[0].q[-1] - runs[1].q[-1]).max())
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
-    assert errors[0] > 1e-9  # Euler is not RK4
-    np.testing.assert_allclose(ratios, 2.0, rtol=0.2)
+    assert errors[0] > 1e-12  # the scheme is not RK4
+    np.testing.assert_allclose(ratios, 2.0**order, rtol=0.2)
 
 
 def test_simulate_rejects_an_unknown_integrator():

@@ -641,7 +641,7 @@ ActuatorInput = Callable[
 LoadFunction = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
 
 
-INTEGRATORS = ("rk4", "euler")
+INTEGRATORS = ("rk4", "midpoint", "euler")
 
 
 def simulate(
@@ -693,8 +693,9 @@ def simulate(
         Proximal regularisation of the constraint solver.
     integrator
         ``"rk4"`` (classical Runge-Kutta on the manifold, four dynamics calls
-        per step; the accurate default) or ``"euler"`` (semi-implicit Euler,
-        MuJoCo's default scheme: one call per step, first order).
+        per step; the accurate default), ``"midpoint"`` (explicit midpoint,
+        two calls, second order) or ``"euler"`` (semi-implicit Euler, MuJoCo's
+        default scheme: one call per step, first order).
     """
     from tqdm import tqdm
 
@@ -792,6 +793,13 @@ def simulate(
         if integrator == "euler":
             v = v + dt * a1
             q = integrate(model, q, dt * v)
+        elif integrator == "midpoint":
+            th = t + h2
+            v2 = v + h2 * a1
+            q2 = integrate(model, q, h2 * v)
+            a2 = accel(q2, v2, force(k, th, q2, v2), th)
+            q = integrate(model, q, dt * v2)
+            v = v + dt * a2
         else:
             th, t1 = t + h2, t + dt
             v2 = v + h2 * a1

@@ -217,17 +217,18 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
         ("midpoint", "forward_simulation_midpoint_real_time_factor"),
         ("euler", "forward_simulation_euler_real_time_factor"),
     ):
-        t_sim = median_time(lambda: simulate(integrator), 3 if quick else 3, warmup=1)
+        t_sim = median_time(lambda: simulate(integrator), 3, warmup=1)
         r[key] = sl.duration / t_sim
-    # Euler's accuracy: its plate-position error against RK4's, left leg [m].
-    poses = [
-        np.array([left.plate_pose(q) for q in runs[i, "left"].q])
-        for i in ("rk4", "euler")
-    ]
-    r["euler_plate_deviation_from_rk4_m"] = float(
-        np.abs(poses[1] - poses[0])[:, :3].max()
-    )
-    r["rk4_plate_tracking_error_m"] = float(np.abs(poses[0] - sl.pose)[:, :3].max())
+    # Accuracy: plate-position deviation from RK4's run, left leg [m].
+    poses = {
+        i: np.array([left.plate_pose(q) for q in runs[i, "left"].q])
+        for i in ("rk4", "midpoint", "euler")
+    }
+    for i in ("midpoint", "euler"):
+        r[f"{i}_plate_deviation_from_rk4_m"] = float(
+            np.abs(poses[i] - poses["rk4"])[:, :3].max()
+        )
+    r["rk4_plate_tracking_error_m"] = float(np.abs(poses["rk4"] - sl.pose)[:, :3].max())
 
     # Ratios.
     r["rigid_batch_over_floor"] = (

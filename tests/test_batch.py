@@ -153,3 +153,23 @@ def test_a_single_sample_takes_the_per_sample_route_and_agrees():
         np.testing.assert_allclose(
             one.reaction(name).world[0], batch.reaction(name).world[k], atol=1e-8
         )
+
+
+def test_compliant_split_is_the_same_below_and_above_the_batch_threshold():
+    mech = problems.leg("left")
+    full = Trajectory.carving(1000.0)
+
+    def head(n):
+        return Trajectory(full.time[:n], full.pose[:n], full.twist[:n], full.accel[:n])
+
+    big, small = head(60), head(5)
+    a = mech.inverse_dynamics(
+        big, load=Load.carving_skier(big), reaction_split="compliant"
+    )
+    b = mech.inverse_dynamics(
+        small, load=Load.carving_skier(small), reaction_split="compliant"
+    )
+    assert a.newton_euler_residual is not None and b.newton_euler_residual is None
+    assert np.abs(a.plate_deflection).max() > 1e-4  # a real deflection
+    np.testing.assert_allclose(b.multipliers, a.multipliers[:5], atol=1e-9)
+    np.testing.assert_allclose(b.plate_deflection, a.plate_deflection[:5], atol=1e-15)

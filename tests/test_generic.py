@@ -58,15 +58,15 @@ def test_generic_code_paths_reproduce_the_legs_dynamics():
         generic.inverse_dynamics(traj, load=load, reaction_split="compliant")
 
 
+@pytest.mark.parametrize("n", [10, 40])  # below and above BATCH_MIN_SAMPLES
 @pytest.mark.parametrize("urdf", ["double_pendulum.urdf", "ur5_robot.urdf"])
-def test_tree_inverse_dynamics_equals_rnea(urdf):
+def test_tree_inverse_dynamics_equals_rnea(urdf, n):
     path = _erd_urdf(urdf)
     model = pin.buildModelFromUrdf(path)
     names = list(model.names)[1:]
     sidecar = {"format": "ski_pin-closures/1", "closures": [], "actuated_joints": names}
     mech = Mechanism.from_urdf(path, sidecar)
     rng = np.random.default_rng(0)
-    n = 10
     q = np.array([pin.randomConfiguration(mech.model) for _ in range(n)])
     v = rng.normal(size=(n, mech.model.nv))
     a = rng.normal(size=(n, mech.model.nv))

@@ -736,14 +736,18 @@ def simulate(
     # outputs (iterations, residual) into it.
     prox = pin.ProximalSettings(1e-12, mu, 20)
 
+    tau_buf = np.zeros(nv)  # reused: constraintDynamics reads it during the call
+
     def accel(q, v, u, t):
-        tau = np.zeros(nv)
-        tau[act_v] = u
+        tau = tau_buf
+        tau[act_v] = u  # the other entries stay zero unless loads add to them
         if loads:
+            tau[:] = 0.0
+            tau[act_v] = u
             pin.computeJointJacobians(model, data, q)
             for fid, fn in loads:
                 J = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
-                tau += J.T @ fn(t, q)
+                np.add(tau, J.T @ fn(t, q), out=tau)
         return pin.constraintDynamics(model, data, q, v, tau, cms, cds, prox).copy()
 
     q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
@@ -764,7 +768,9 @@ def simulate(
         # Actuator force at time t (a stage of step k): the controller, or the
         # schedule interpolated linearly between its samples.
         if schedule is None:
-            u = np.asarray(actuator_input(t, q, v), dtype=float)  # type: ignore[operator]
+            u = actuator_input(t, q, v)  # type: ignore[operator]
+            if type(u) is not np.ndarray or u.dtype != np.float64:
+                u = np.asarray(u, dtype=float)
         else:
             s = min(max((t - t0) / dt - k, 0.0), 1.0)
             u = (
@@ -780,7 +786,14 @@ def simulate(
         return u
 
     h2, h6 = 0.5 * dt, dt / 6.0
-    integrate = pin.integrate
+    if supports_batch(mech):
+        # Every joint is a 1-DOF revolute or prismatic: the manifold step is
+        # the plain sum (what pin.integrate computes for them).
+        def integrate(model, q, dq):
+            return q + dq
+
+    else:
+        integrate = pin.integrate
     for k in tqdm(range(steps + 1), disable=not progress, desc="simulate", unit="step"):
         t = step_times[k]
         u = force(k, t, q, v)

@@ -237,6 +237,13 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     r["rigid_batch_over_mujoco"] = (
         r["rigid_id_machine_batch_per_sample_s"] / r["mujoco_id_machine_per_sample_s"]
     )
+    # Simulation steps (12-DOF, 1 kHz) over MuJoCo's mj_step of the same machine.
+    for i, key in (
+        ("rk4", "forward_simulation_real_time_factor"),
+        ("midpoint", "forward_simulation_midpoint_real_time_factor"),
+        ("euler", "forward_simulation_euler_real_time_factor"),
+    ):
+        r[f"{i}_step_over_mj_step"] = (1e-3 / r[key]) / r["mujoco_step_machine_s"]
     r["rigid_single_over_floor"] = (
         r["rigid_id_machine_single_call_s"] / r["floor_per_sample_s"]
     )

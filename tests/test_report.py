@@ -79,8 +79,11 @@ def test_summary_holds_agreement_ablation_tracking_and_seed_figures(quick_report
     }
     assert cp["geometric_correction"]["iterations"] >= 1
     assert "Fy[N]" in cp["redundant_reactions"]["closure_rear_u"]
+    rate = s["throughput"]["rigid_inverse_dynamics_leg_samples_per_s"]
+    assert np.isfinite(rate) and rate > 0  # measured, never asserted against
     report = (out / "report.md").read_text()
     assert "| carving_skier | right |" in report and "![paper_s1_forces.png]" in report
+    assert "kHz for the 12-DOF machine" in report
 
 
 def test_figures_have_unit_labels_and_content(quick_report):

@@ -230,13 +230,17 @@ def run_validation(
     compliant: dict[str, dict[str, tuple]] = {}
     labels = {m.name: m.label for m in motions}
     tracks: dict[str, dict[str, tuple]] = {}
+    rigid_samples, rigid_seconds = 0, 0.0
     for motion, side in tasks:
         leg = legs[side]
         traj = motion.trajectory(side)
         load = motion.load(traj)
-        state = leg.kinematic_state(traj)
         bar.set_postfix_str(f"{motion.name} {side}: dynamics")
+        t_rigid = _time.perf_counter()
+        state = leg.kinematic_state(traj)
         ours = inverse_dynamics(leg, state, leg.plate_frame, traj.pose, load)
+        rigid_seconds += _time.perf_counter() - t_rigid
+        rigid_samples += len(traj)
         theirs = mujoco_inverse_dynamics(
             mj_tight[side], traj, load, leg=leg, state=state
         )
@@ -378,6 +382,13 @@ def run_validation(
     col.summary["headline"] = _headline(col.summary)
     col.summary["figures"] = col.figures
     col.summary["replay"] = _replay(out, params, results, sides)
+    col.summary["throughput"] = {
+        "rigid_inverse_dynamics_leg_samples_per_s": rigid_samples / rigid_seconds,
+        "note": (
+            "kinematic state, actuator forces and every reaction, all motions of "
+            "this run, first calls included; scripts/bench.py is the benchmark"
+        ),
+    }
     col.summary["elapsed_s"] = _time.perf_counter() - t_start
     (out / "summary.json").write_text(json.dumps(col.summary, indent=2) + "\n")
     (out / "report.md").write_text(_report_md(col.summary))
@@ -795,6 +806,14 @@ def _report_md(s: dict) -> str:
         ]
     lines += ["", "## The seed's claims (MECHANISM.md section 7)", ""]
     lines += [f"- {k}: {v}" for k, v in s["seed_claims"].items()]
+    if "throughput" in s:
+        rate = s["throughput"]["rigid_inverse_dynamics_leg_samples_per_s"]
+        lines += [
+            "",
+            f"ski_pin in this run: rigid inverse dynamics with every joint reaction "
+            f"at {rate / 1e3:.1f} k leg-samples/s, {rate / 2e3:.1f} kHz for the "
+            f"12-DOF machine ({s['throughput']['note']}).",
+        ]
     lines += ["", f"Elapsed: {s['elapsed_s']:.1f} s.", ""]
     return "\n".join(lines)
 

@@ -40,6 +40,16 @@ if TYPE_CHECKING:
 #: Below this many samples the per-sample route is faster (the batch route's
 #: cost is mostly a fixed few hundred numpy calls).
 BATCH_MIN_SAMPLES = 16
+#: Longer batches are cut into chunks of this many samples: beyond a few
+#: thousand samples the temporaries leave the caches and every sample costs
+#: twice as much (measured: 30 us per leg-sample in chunks, 65-78 us whole, for
+#: 20,001 samples).
+BATCH_CHUNK = 1024
+
+
+def chunks(n: int, size: int = BATCH_CHUNK) -> list[slice]:
+    """``range(n)`` cut into slices of at most ``size`` samples."""
+    return [slice(s, min(s + size, n)) for s in range(0, n, size)]
 
 
 def use_batch(mech: Mechanism, n_samples: int) -> bool:
@@ -120,6 +130,24 @@ class TreeSamples:
     rotation: NDArray[np.float64]
     position: NDArray[np.float64]
     jacobian_rate: NDArray[np.float64] | None = None
+
+    def take(self, sl: slice) -> TreeSamples:
+        """The samples ``sl`` (views)."""
+        rate = None if self.jacobian_rate is None else self.jacobian_rate[:, sl]
+        return TreeSamples(
+            self.jacobian[:, sl], self.rotation[:, :, sl], self.position[:, sl], rate
+        )
+
+    @staticmethod
+    def concatenate(parts: list[TreeSamples]) -> TreeSamples:
+        """The samples of ``parts`` one after the other."""
+        rates = [p.jacobian_rate for p in parts]
+        return TreeSamples(
+            np.concatenate([p.jacobian for p in parts], axis=1),
+            np.concatenate([p.rotation for p in parts], axis=2),
+            np.concatenate([p.position for p in parts], axis=1),
+            None if any(r is None for r in rates) else np.concatenate(rates, axis=1),  # type: ignore[arg-type]
+        )
 
     def placements(self) -> NDArray[np.float64]:
         """``(N, nj, 4, 4)`` homogeneous joint placements."""

@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from ski_pin.batch import (
     TreeSamples,
+    chunks,
     cross,
     rotate,
     rotate_back,
@@ -293,57 +294,72 @@ def inverse_dynamics(
     a_dyn = state.a if terms.inertia else np.zeros_like(state.a)
     rnea_check = None
     if use_batch(mech, n):
-        # Batch route: Pinocchio's RNEA of all samples in one call, the joint
-        # wrenches from the subtree Newton-Euler sums (ski_pin.batch).
-        batch = tree_batch(mech)
-        tree = state.tree
-        if tree is None or tree.jacobian_rate is None:
-            tree = batch.with_rates(batch.samples(state.q), state.q, state.v)
-        if not np.any(v_dyn):
-            tree = TreeSamples(
-                tree.jacobian,
-                tree.rotation,
-                tree.position,
-                np.zeros_like(tree.jacobian),
+        # Batch route, chunk by chunk: Pinocchio's RNEA of each chunk in one
+        # call, the joint wrenches from the subtree Newton-Euler sums.
+        parts = [
+            _batch_chunk(
+                mech,
+                model,
+                state.take(sl),
+                v_dyn[sl],
+                a_dyn[sl],
+                plate_joint,
+                None if f_load is None else f_load[sl],
             )
-        external = None if f_load is None else {plate_joint: f_load}
-        f0, world = batch.joint_wrenches(model, tree, v_dyn, a_dyn, external)
-        tau = batch.rnea(model, state.q, v_dyn, a_dyn)
+            for sl in chunks(n)
+        ]
+        u = np.concatenate([p[0] for p in parts])
+        lam = np.concatenate([p[1] for p in parts])
+        residual = np.concatenate([p[2] for p in parts])
+        f0 = np.concatenate([p[3] for p in parts])
+        placements = np.concatenate([p[4] for p in parts])
+        rnea_check = np.concatenate([p[5] for p in parts])
+        reactions = {
+            name: JointReaction(
+                name,
+                np.concatenate([p[6][name].joint for p in parts]),
+                np.concatenate([p[6][name].world for p in parts]),
+            )
+            for name in parts[0][6]
+        }
+        return InverseDynamicsResult(
+            u,
+            mech.actuator_names,
+            reactions,
+            lam,
+            "min_norm",
+            residual,
+            state.closure_velocity_error,
+            state.closure_acceleration_error,
+            state.time,
+            terms,
+            state,
+            tree_wrenches=f0,
+            joint_placements=placements,
+            newton_euler_residual=rnea_check,
+        )
+    fext = pin.StdVec_Force()
+    for _ in range(model.njoints):
+        fext.append(pin.Force.Zero())
+    tau = np.zeros((n, nv))
+    nj = model.njoints - 1
+    f0 = np.zeros((n, nj, 6))
+    placements = np.zeros((n, nj, 4, 4))
+    for i in range(n):
         if f_load is not None:
-            # RNEA's -J^T fext: the load's world wrench on the plate's supports.
-            Rj = tree.rotation[..., plate_joint - 1]
-            pj = tree.position[..., plate_joint - 1]
-            fw = rotate(Rj, f_load[:, :3].T)
-            w_load = np.concatenate([fw, rotate(Rj, f_load[:, 3:].T) + cross(pj, fw)])
-            J_plate = tree.jacobian * batch.support[plate_joint - 1]
-            tau -= np.sum(J_plate * w_load[..., None], axis=0)
-        rnea_check = np.max(np.abs(batch.joint_torques(tree, world) - tau), axis=1)
-        placements = tree.placements()
-        frames: Frames | None = (tree.rotation, tree.position)
-    else:
-        frames = None
-        fext = pin.StdVec_Force()
-        for _ in range(model.njoints):
-            fext.append(pin.Force.Zero())
-        tau = np.zeros((n, nv))
-        nj = model.njoints - 1
-        f0 = np.zeros((n, nj, 6))
-        placements = np.zeros((n, nj, 4, 4))
-        for i in range(n):
-            if f_load is not None:
-                fext[plate_joint] = pin.Force(f_load[i])
-            tau[i] = pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
-            pin.updateGlobalPlacements(model, data)  # rnea fills liMi, not oMi
-            # Joint wrenches of the tree without the closures, and placements.
-            f0[i] = [f.vector for f in data.f[1:]]
-            placements[i] = [M.homogeneous for M in data.oMi[1:]]
+            fext[plate_joint] = pin.Force(f_load[i])
+        tau[i] = pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
+        pin.updateGlobalPlacements(model, data)  # rnea fills liMi, not oMi
+        # Joint wrenches of the tree without the closures, and placements.
+        f0[i] = [f.vector for f in data.f[1:]]
+        placements[i] = [M.homogeneous for M in data.oMi[1:]]
     J = state.closure_jacobians
     if J is None:
         J = np.array([mech.closure_jacobian(q) for q in state.q])
     u, lam, residual = solve_actuation(
         mech.selection, J, tau, state.independent_rows, state.passive_inverse
     )
-    reactions = reactions_from(mech, f0, placements, lam, frames)
+    reactions = reactions_from(mech, f0, placements, lam)
     return InverseDynamicsResult(
         u,
         mech.actuator_names,
@@ -360,6 +376,45 @@ def inverse_dynamics(
         joint_placements=placements,
         newton_euler_residual=rnea_check,
     )
+
+
+def _batch_chunk(mech, model, state, v_dyn, a_dyn, plate_joint, f_load):
+    """The batch route on one chunk of samples.
+
+    Returns ``(u, lambda, residual, tree wrenches, placements, RNEA check,
+    reactions)``.
+    """
+    batch = tree_batch(mech)
+    tree = state.tree
+    if tree is None or tree.jacobian_rate is None:
+        tree = batch.with_rates(batch.samples(state.q), state.q, state.v)
+    if not np.any(v_dyn):
+        tree = TreeSamples(
+            tree.jacobian, tree.rotation, tree.position, np.zeros_like(tree.jacobian)
+        )
+    external = None if f_load is None else {plate_joint: f_load}
+    f0, world = batch.joint_wrenches(model, tree, v_dyn, a_dyn, external)
+    tau = batch.rnea(model, state.q, v_dyn, a_dyn)
+    if f_load is not None:
+        # RNEA's -J^T fext: the load's world wrench on the plate's supports.
+        Rj = tree.rotation[..., plate_joint - 1]
+        pj = tree.position[..., plate_joint - 1]
+        fw = rotate(Rj, f_load[:, :3].T)
+        w_load = np.concatenate([fw, rotate(Rj, f_load[:, 3:].T) + cross(pj, fw)])
+        J_plate = tree.jacobian * batch.support[plate_joint - 1]
+        tau -= np.sum(J_plate * w_load[..., None], axis=0)
+    rnea_check = np.max(np.abs(batch.joint_torques(tree, world) - tau), axis=1)
+    J = state.closure_jacobians
+    if J is None:
+        J = np.array([mech.closure_jacobian(q) for q in state.q])
+    u, lam, residual = solve_actuation(
+        mech.selection, J, tau, state.independent_rows, state.passive_inverse
+    )
+    placements = tree.placements()
+    reactions = reactions_from(
+        mech, f0, placements, lam, (tree.rotation, tree.position)
+    )
+    return u, lam, residual, f0, placements, rnea_check, reactions
 
 
 Frames = tuple[NDArray[np.float64], NDArray[np.float64]]

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ski_pin.batch import TreeSamples, rotate_back, tree_batch, use_batch
+from ski_pin.batch import TreeSamples, chunks, rotate_back, tree_batch, use_batch
 
 if TYPE_CHECKING:
     from ski_pin.mechanism import Mechanism
@@ -115,6 +115,58 @@ class KinematicState:
     tree: TreeSamples | None = field(default=None, repr=False)
     passive_inverse: NDArray[np.float64] | None = field(default=None, repr=False)
 
+    def take(self, sl: slice) -> KinematicState:
+        """The samples ``sl`` of the state (views)."""
+
+        def cut(x):
+            return None if x is None else x[sl]
+
+        return KinematicState(
+            self.q[sl],
+            self.v[sl],
+            self.a[sl],
+            self.actuators[sl],
+            self.actuator_velocities[sl],
+            self.actuator_accelerations[sl],
+            self.closure_position_error[sl],
+            self.closure_velocity_error[sl],
+            self.closure_acceleration_error[sl],
+            cut(self.time),
+            cut(self.closure_jacobians),
+            self.independent_rows,
+            None if self.tree is None else self.tree.take(sl),
+            cut(self.passive_inverse),
+        )
+
+    @staticmethod
+    def concatenate(parts: list[KinematicState]) -> KinematicState:
+        """The samples of ``parts`` (from one route) one after the other."""
+
+        def cat(name):
+            xs = [getattr(p, name) for p in parts]
+            return None if any(x is None for x in xs) else np.concatenate(xs)
+
+        trees = [p.tree for p in parts]
+        tree = (
+            None if any(t is None for t in trees) else TreeSamples.concatenate(trees)  # type: ignore[arg-type]
+        )
+        return KinematicState(
+            cat("q"),
+            cat("v"),
+            cat("a"),
+            cat("actuators"),
+            cat("actuator_velocities"),
+            cat("actuator_accelerations"),
+            cat("closure_position_error"),
+            cat("closure_velocity_error"),
+            cat("closure_acceleration_error"),
+            cat("time"),
+            cat("closure_jacobians"),
+            parts[0].independent_rows,
+            tree,
+            cat("passive_inverse"),
+        )
+
     @property
     def max_closure_error(self) -> float:
         """Largest closure error of any kind over all samples."""
@@ -148,8 +200,20 @@ def solve_state(
     plate_vel, plate_acc
         ``(N, 6)`` world [linear; angular] velocity and classical acceleration.
     """
-    if mech.closures and use_batch(mech, q.shape[0]):
-        return _solve_state_batch(mech, q, plate_frame, plate_vel, plate_acc, time)
+    n = q.shape[0]
+    if mech.closures and use_batch(mech, n):
+        parts = [
+            _solve_state_batch(
+                mech,
+                q[sl],
+                plate_frame,
+                plate_vel[sl],
+                plate_acc[sl],
+                None if time is None else time[sl],
+            )
+            for sl in chunks(n)
+        ]
+        return parts[0] if len(parts) == 1 else KinematicState.concatenate(parts)
     model, data = mech.model, mech.data
     fid = mech.frame_id(plate_frame)
     n, nv = q.shape[0], model.nv

@@ -173,3 +173,22 @@ def test_compliant_split_is_the_same_below_and_above_the_batch_threshold():
     assert np.abs(a.plate_deflection).max() > 1e-4  # a real deflection
     np.testing.assert_allclose(b.multipliers, a.multipliers[:5], atol=1e-9)
     np.testing.assert_allclose(b.plate_deflection, a.plate_deflection[:5], atol=1e-15)
+
+
+def test_chunked_batches_equal_one_batch(monkeypatch):
+    import ski_pin.batch as batch_module
+
+    mech = problems.leg("left")
+    traj = Trajectory.carving(500.0)
+    traj = Trajectory(traj.time[:80], traj.pose[:80], traj.twist[:80], traj.accel[:80])
+    load = Load.carving_skier(traj)
+    whole = mech.inverse_dynamics(traj, load=load, reaction_split="compliant")
+    monkeypatch.setattr(batch_module, "BATCH_CHUNK", 32)  # chunks of 32, 32, 16
+    cut = mech.inverse_dynamics(traj, load=load, reaction_split="compliant")
+    np.testing.assert_allclose(cut.actuator_forces, whole.actuator_forces, atol=1e-10)
+    np.testing.assert_allclose(cut.multipliers, whole.multipliers, atol=1e-9)
+    np.testing.assert_allclose(cut.state.a, whole.state.a, atol=1e-12)
+    np.testing.assert_allclose(cut.plate_deflection, whole.plate_deflection, atol=1e-15)
+    for name, r in whole.reactions.items():
+        np.testing.assert_allclose(cut.reaction(name).world, r.world, atol=1e-9)
+    assert cut.state.tree is not None and cut.state.tree.jacobian.shape[1] == 80

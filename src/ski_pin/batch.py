@@ -47,8 +47,9 @@ BATCH_MIN_SAMPLES = 16
 BATCH_CHUNK = 1024
 
 
-def chunks(n: int, size: int = BATCH_CHUNK) -> list[slice]:
-    """``range(n)`` cut into slices of at most ``size`` samples."""
+def chunks(n: int, size: int | None = None) -> list[slice]:
+    """``range(n)`` cut into slices of at most ``size`` (:data:`BATCH_CHUNK`)."""
+    size = BATCH_CHUNK if size is None else size
     return [slice(s, min(s + size, n)) for s in range(0, n, size)]
 
 

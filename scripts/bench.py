@@ -130,6 +130,10 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     r["rigid_id_machine_batch_per_sample_s"] = (
         median_time(lambda: sim.inverse_dynamics(bl, br), max(1, repeat // 2)) / n_batch
     )
+    # The same over the whole paper trajectory (20,001 samples, cut in chunks).
+    r["rigid_id_machine_long_batch_per_sample_s"] = median_time(
+        lambda: sim.inverse_dynamics(paper_l, paper_r), 3
+    ) / len(paper_l)
 
     # The floor: bare Pinocchio calls of one 12-DOF sample.
     comb = sim.combined()

@@ -33,6 +33,7 @@ def test_benchmark_quick_mode_gives_positive_finite_figures(tmp_path):
         "kinematic_state_per_leg_sample_s",
         "rigid_id_machine_single_call_s",
         "rigid_id_machine_batch_per_sample_s",
+        "rigid_id_machine_long_batch_per_sample_s",
         "floor_per_sample_s",
         "mujoco_id_machine_per_sample_s",
         "mujoco_step_machine_s",

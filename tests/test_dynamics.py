@@ -433,3 +433,24 @@ def test_machine_simulation_rejects_mismatched_times():
     right = Trajectory.paper(0.01, 500.0, side="right")
     with pytest.raises(ValueError, match="same times"):
         sim.simulate(left, right)
+
+
+def test_five_solver_iterations_give_the_motion_of_twenty():
+    # The default proximal iteration count must not change the physics: the
+    # carving motion under the skier load, RK4, against 20 iterations.
+    from ski_pin.dynamics import tracking_controller
+
+    leg = problems.leg("right")
+    full = Trajectory.carving(1000.0, side="right")
+    traj = Trajectory(
+        full.time[:301], full.pose[:301], full.twist[:301], full.accel[:301]
+    )
+    load = Load.carving_skier(traj)
+    ctl = tracking_controller(leg, leg.inverse_dynamics(traj, load=load), 2e4, 300.0)
+    runs = [leg.simulate(traj, ctl, load=load, solver_iterations=k) for k in (5, 20)]
+    moved = np.abs(runs[1].q[-1] - runs[1].q[0]).max()
+    assert moved > 1e-2
+    np.testing.assert_allclose(runs[0].q, runs[1].q, atol=1e-12)
+    np.testing.assert_allclose(runs[0].a, runs[1].a, atol=1e-8)
+    with pytest.raises(ValueError, match="solver_iterations must be >= 1"):
+        leg.simulate(traj, ctl, solver_iterations=0)

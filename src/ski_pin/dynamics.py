@@ -713,6 +713,7 @@ def simulate(
     baumgarte_kp: float = 400.0,
     baumgarte_kd: float = 40.0,
     mu: float = 1e-8,
+    solver_iterations: int = 5,
     t0: float = 0.0,
     integrator: str = "rk4",
     progress: bool = False,
@@ -746,6 +747,12 @@ def simulate(
         Closure stabilisation gains [1/s^2, 1/s].
     mu
         Proximal regularisation of the constraint solver.
+    solver_iterations
+        Proximal iterations per solve. With ``mu = 1e-8`` the accelerations
+        settle in two or three; the solver's own stopping test also waits for
+        the undetermined (redundant) multipliers and would use all 20
+        (measured: 5 and 20 iterations give the same motion to 1e-16 m, and 5
+        is 11 % faster per step).
     integrator
         ``"rk4"`` (classical Runge-Kutta on the manifold, four dynamics calls
         per step; the accurate default), ``"midpoint"`` (explicit midpoint,
@@ -789,7 +796,9 @@ def simulate(
         loads.append((mech.frame_id(plate_frame), load_fn))
     # One settings object for the run: constraintDynamics only writes its
     # outputs (iterations, residual) into it.
-    prox = pin.ProximalSettings(1e-12, mu, 20)
+    if solver_iterations < 1:
+        raise ValueError(f"solver_iterations must be >= 1, got {solver_iterations}")
+    prox = pin.ProximalSettings(1e-12, mu, int(solver_iterations))
 
     tau_buf = np.zeros(nv)  # reused: constraintDynamics reads it during the call
 

@@ -40,12 +40,13 @@ import tracemalloc  # noqa: E402
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
-from ski_pin import Load, SkiSimulator, Trajectory  # noqa: E402
-from ski_pin.crosscheck import (  # noqa: E402
+from ski_pin import SkiSimulator, Trajectory  # noqa: E402
+from ski_pin.engine.simulation import tracking_controller  # noqa: E402
+from ski_pin.machines.ski.motions import carving, carving_skier, paper  # noqa: E402
+from ski_pin.validation.mujoco import (  # noqa: E402
     build_mujoco_model,
     mujoco_inverse_dynamics,
 )
-from ski_pin.dynamics import tracking_controller  # noqa: E402
 
 TARGETS = {
     "ik_paper_both_legs_s": 5e-3,
@@ -98,11 +99,11 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     n_batch = 40 if quick else 2001
     n_comp = 5 if quick else 501
     n_sim = 20 if quick else 501
-    paper_l, paper_r = Trajectory.paper(), Trajectory.paper(side="right")
+    paper_l, paper_r = paper(), paper(side="right")
     if quick:
         paper_l, paper_r = head(paper_l, 200), head(paper_r, 200)
-    fast_l = Trajectory.paper(0.01, 1000.0)
-    fast_r = Trajectory.paper(0.01, 1000.0, side="right")
+    fast_l = paper(0.01, 1000.0)
+    fast_r = paper(0.01, 1000.0, side="right")
     r = {}
 
     # Closed-form IK, both legs, the whole paper trajectory.
@@ -177,10 +178,10 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     )
 
     # Compliant inverse dynamics per machine sample, with and without iteration.
-    cl = Trajectory.carving(1000.0)
-    cr = Trajectory.carving(1000.0, side="right")
+    cl = carving(1000.0)
+    cr = carving(1000.0, side="right")
     cl, cr = head(cl, n_comp), head(cr, n_comp)
-    loads = (Load.carving_skier(cl), Load.carving_skier(cr))
+    loads = (carving_skier(cl), carving_skier(cr))
     r["compliant_id_machine_per_sample_s"] = (
         median_time(
             lambda: [

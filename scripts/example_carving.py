@@ -9,18 +9,18 @@ from pathlib import Path
 import numpy as np
 
 import ski_pin as sp
-from ski_pin.replay import record_html
+from ski_pin.viz.replay import record_html
 
 
 def main(out_dir: str = "out") -> dict:
     leg = sp.Leg("left")
-    carving = sp.Trajectory.carving(rate_hz=200.0)
-    load = sp.Load.carving_skier(carving)
+    turn = sp.carving(rate_hz=200.0)
+    load = sp.carving_skier(turn)
 
     # Closed-form inverse kinematics, then the rigid and the compliant dynamics.
-    actuators = leg.inverse_kinematics(carving.pose, carving.time)
-    rigid = leg.inverse_dynamics(carving, load=load)
-    compliant = leg.inverse_dynamics(carving, load=load, reaction_split="compliant")
+    actuators = leg.inverse_kinematics(turn.pose, turn.time)
+    rigid = leg.inverse_dynamics(turn, load=load)
+    compliant = leg.inverse_dynamics(turn, load=load, reaction_split="compliant")
 
     peak_force = np.abs(rigid.actuator_forces).max(axis=0)
     hinge = rigid.reaction("pru_front_hinge").force_world
@@ -33,7 +33,7 @@ def main(out_dir: str = "out") -> dict:
     print(f"peak front-hinge reaction: {np.linalg.norm(hinge, axis=1).max():.1f} N")
     print(f"peak plate deflection under the skier: {sag_mm:.3f} mm")
     path = Path(out_dir) / "example_carving.html"
-    record_html(leg, carving, path, forces=rigid, overwrite=True)
+    record_html(leg, turn, path, forces=rigid, overwrite=True)
     print(f"replay: {path}")
     return {
         "actuators": actuators,

@@ -5,7 +5,7 @@ from functools import lru_cache
 import numpy as np
 
 from ski_pin import Leg, SkiSimulator
-from ski_pin.analysis import random_reachable_poses
+from ski_pin.machines.ski.workspace import random_reachable_poses
 
 
 @lru_cache(maxsize=None)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import problems
-from ski_pin.analysis import RANK_TOL, mobility, numerical_rank
+from ski_pin.engine.structure import RANK_TOL, mobility, numerical_rank
 
 
 @pytest.mark.parametrize("side", ["left", "right"])

@@ -11,16 +11,18 @@ import pinocchio as pin
 import pytest
 
 import problems
-import ski_pin.dynamics as dynamics_module
-import ski_pin.kinematics as kinematics_module
-from ski_pin import Load, Trajectory
-from ski_pin.batch import supports_batch, tree_batch
-from ski_pin.dynamics import inverse_dynamics
+import ski_pin.engine.dynamics as dynamics_module
+import ski_pin.engine.kinematics as kinematics_module
+from ski_pin import Trajectory
+from ski_pin.engine.batch import supports_batch, tree_batch
+from ski_pin.engine.dynamics import inverse_dynamics
+from ski_pin.machines.ski.motions import carving, carving_skier, paper
+from ski_pin.validation.metrics import ABLATIONS
 
 
 def _state_inputs(mech, n=60, rng=None):
     rng = np.random.default_rng(3) if rng is None else rng
-    traj = Trajectory.paper(0.01, 1000.0, side=getattr(mech, "side", "left"))
+    traj = paper(0.01, 1000.0, side=getattr(mech, "side", "left"))
     traj = Trajectory(traj.time[:n], traj.pose[:n], traj.twist[:n], traj.accel[:n])
     state = mech.kinematic_state(traj)
     v = state.v + 0.3 * rng.standard_normal(state.v.shape)  # any velocity
@@ -88,9 +90,9 @@ def _per_sample_route(monkeypatch):
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_batch_inverse_dynamics_equals_the_per_sample_route(side, monkeypatch):
     mech = problems.leg(side)
-    traj = Trajectory.carving(500.0, side=side)
+    traj = carving(500.0, side=side)
     traj = Trajectory(traj.time[:80], traj.pose[:80], traj.twist[:80], traj.accel[:80])
-    load = Load.carving_skier(traj)
+    load = carving_skier(traj)
     fast = mech.inverse_dynamics(traj, load=load)
     assert fast.newton_euler_residual is not None
     assert fast.newton_euler_residual.max() < 1e-9
@@ -111,7 +113,7 @@ def test_batch_inverse_dynamics_equals_the_per_sample_route(side, monkeypatch):
 def test_batch_ablation_variants_equal_the_per_sample_route(monkeypatch):
     mech = problems.leg("left")
     traj, state, _, _ = _state_inputs(mech)
-    variants = list(dynamics_module.ABLATIONS.values())
+    variants = list(ABLATIONS.values())
     fast = [
         inverse_dynamics(
             mech, state, mech.plate_frame, traj.pose, None, t
@@ -140,7 +142,7 @@ def test_minimum_norm_multipliers_match_the_pseudo_inverse():
 
 def test_a_single_sample_takes_the_per_sample_route_and_agrees():
     mech = problems.leg("right")
-    traj = Trajectory.carving(500.0, side="right")
+    traj = carving(500.0, side="right")
     k = 37
     batch = mech.inverse_dynamics(traj)
     assert batch.newton_euler_residual is not None  # the batch route ran
@@ -157,17 +159,15 @@ def test_a_single_sample_takes_the_per_sample_route_and_agrees():
 
 def test_compliant_split_is_the_same_below_and_above_the_batch_threshold():
     mech = problems.leg("left")
-    full = Trajectory.carving(1000.0)
+    full = carving(1000.0)
 
     def head(n):
         return Trajectory(full.time[:n], full.pose[:n], full.twist[:n], full.accel[:n])
 
     big, small = head(60), head(5)
-    a = mech.inverse_dynamics(
-        big, load=Load.carving_skier(big), reaction_split="compliant"
-    )
+    a = mech.inverse_dynamics(big, load=carving_skier(big), reaction_split="compliant")
     b = mech.inverse_dynamics(
-        small, load=Load.carving_skier(small), reaction_split="compliant"
+        small, load=carving_skier(small), reaction_split="compliant"
     )
     assert a.newton_euler_residual is not None and b.newton_euler_residual is None
     assert np.abs(a.plate_deflection).max() > 1e-4  # a real deflection
@@ -176,12 +176,12 @@ def test_compliant_split_is_the_same_below_and_above_the_batch_threshold():
 
 
 def test_chunked_batches_equal_one_batch(monkeypatch):
-    import ski_pin.batch as batch_module
+    import ski_pin.engine.batch as batch_module
 
     mech = problems.leg("left")
-    traj = Trajectory.carving(500.0)
+    traj = carving(500.0)
     traj = Trajectory(traj.time[:80], traj.pose[:80], traj.twist[:80], traj.accel[:80])
-    load = Load.carving_skier(traj)
+    load = carving_skier(traj)
     whole = mech.inverse_dynamics(traj, load=load, reaction_split="compliant")
     monkeypatch.setattr(batch_module, "BATCH_CHUNK", 32)  # chunks of 32, 32, 16
     cut = mech.inverse_dynamics(traj, load=load, reaction_split="compliant")

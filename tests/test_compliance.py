@@ -4,16 +4,17 @@ import numpy as np
 import pytest
 
 import problems
-from ski_pin import Leg, Load, Trajectory
-from ski_pin.compliance import (  # noqa: I001
+from ski_pin import Leg, Load
+from ski_pin.engine.beams import (
     Segment,
     Stiffness,
     compatible_coefficients,
-    compliant_inverse_dynamics,
     end_deformation,
     internal_forces,
 )
-from ski_pin.flexible import static_equilibrium
+from ski_pin.engine.compliance import compliant_inverse_dynamics
+from ski_pin.machines.ski.flexible import static_equilibrium
+from ski_pin.machines.ski.motions import carving, carving_skier
 
 E = 210e9
 STEEL = 7850.0
@@ -84,8 +85,8 @@ def test_statically_indeterminate_three_bar_truss(theta_deg):
 
 def test_compliant_split_keeps_equilibrium_and_actuator_forces():
     leg = problems.leg("left")
-    traj = Trajectory.carving(40.0)
-    load = Load.carving_skier(traj)
+    traj = carving(40.0)
+    load = carving_skier(traj)
     rigid = leg.inverse_dynamics(traj, load=load)
     comp = leg.inverse_dynamics(traj, load=load, reaction_split="compliant")
     assert comp.reaction_split == "compliant"
@@ -112,8 +113,8 @@ def test_compliant_split_keeps_equilibrium_and_actuator_forces():
 
 def test_geometric_iteration_converges_and_reports_the_correction():
     leg = problems.leg("left")
-    traj = Trajectory.carving(20.0)
-    load = Load.carving_skier(traj)
+    traj = carving(20.0)
+    load = carving_skier(traj)
     res = leg.inverse_dynamics(
         traj, load=load, reaction_split="compliant", geometric_correction=True
     )
@@ -207,9 +208,9 @@ def test_cli_dynamics_with_the_compliant_split(tmp_path):
     assert "left_plate_deflection_y[m]" in header
     assert "left_pru_front_rod_N_station0[N]" in header
     data = np.loadtxt(out, delimiter=",", skiprows=1)
-    traj = Trajectory.carving(20.0)
+    traj = carving(20.0)
     ref = problems.leg("left").inverse_dynamics(
-        traj, load=Load.carving_skier(traj), reaction_split="compliant"
+        traj, load=carving_skier(traj), reaction_split="compliant"
     )
     col = header.index("left_plate_deflection_y[m]")
     np.testing.assert_allclose(

@@ -4,8 +4,10 @@ import pinocchio as pin
 import pytest
 
 import problems
-from ski_pin import Load, Trajectory
-from ski_pin.crosscheck import (
+from ski_pin import Trajectory
+from ski_pin.machines.ski.motions import carving, carving_skier, paper
+from ski_pin.validation.metrics import peak_normalised_error
+from ski_pin.validation.mujoco import (
     MJ_ACTUATED,
     build_mujoco_model,
     joint_map,
@@ -13,7 +15,6 @@ from ski_pin.crosscheck import (
     mujoco_inverse_dynamics,
     mujoco_tracking,
 )
-from ski_pin.dynamics import peak_normalised_error
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -33,8 +34,8 @@ def test_mass_matrices_agree_at_random_closed_configurations(side):
 
 
 def test_mujoco_inverse_dynamics_without_a_leg_uses_the_models_side():
-    traj = Trajectory.carving(50.0, side="right")
-    load = Load.carving_skier(traj)
+    traj = carving(50.0, side="right")
+    load = carving_skier(traj)
     theirs = mujoco_inverse_dynamics(build_mujoco_model(side="right"), traj, load)
     ours = problems.leg("right").inverse_dynamics(traj, load=load)
     assert (
@@ -50,11 +51,11 @@ def test_two_leg_mujoco_model_has_both_legs_by_name():
 
 
 CASES = [
-    ("left", lambda side: Trajectory.paper(1.0, 100.0, side=side), False),
-    ("left", lambda side: Trajectory.paper(0.01, 1000.0, side=side), False),
-    ("right", lambda side: Trajectory.paper(0.01, 1000.0, side=side), False),
-    ("left", lambda side: Trajectory.carving(1000.0, side=side), True),
-    ("right", lambda side: Trajectory.carving(1000.0, side=side), True),
+    ("left", lambda side: paper(1.0, 100.0, side=side), False),
+    ("left", lambda side: paper(0.01, 1000.0, side=side), False),
+    ("right", lambda side: paper(0.01, 1000.0, side=side), False),
+    ("left", lambda side: carving(1000.0, side=side), True),
+    ("right", lambda side: carving(1000.0, side=side), True),
 ]
 
 
@@ -62,7 +63,7 @@ CASES = [
 def test_actuator_forces_agree_with_mujoco(side, make, loaded):
     leg = problems.leg(side)
     traj = make(side)
-    load = Load.carving_skier(traj) if loaded else None
+    load = carving_skier(traj) if loaded else None
     ours = leg.inverse_dynamics(traj, load=load)
     theirs = mujoco_inverse_dynamics(
         build_mujoco_model(side=side), traj, load, leg=leg, state=ours.state
@@ -76,7 +77,7 @@ def test_actuator_forces_agree_with_mujoco(side, make, loaded):
 
 def test_mujoco_forward_cosimulation_tracks_within_its_softness():
     leg = problems.leg("left")
-    full = Trajectory.paper(0.01, 1000.0)
+    full = paper(0.01, 1000.0)
     traj = Trajectory(
         full.time[:501], full.pose[:501], full.twist[:501], full.accel[:501]
     )

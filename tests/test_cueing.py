@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import problems
-from ski_pin.cueing import (
+from ski_pin.cueing.washout import (
     SimulatedMotion,
     WashoutParameters,
     cue,
@@ -93,7 +93,7 @@ def test_simulated_motion_validates_its_input():
 
 
 def test_fidelity_metrics_on_a_hand_computed_case():
-    from ski_pin.cueing import fidelity
+    from ski_pin.cueing.fidelity import fidelity
 
     t = np.arange(0.0, 10.0, 0.01)
     ref = np.zeros((t.size, 6))
@@ -120,7 +120,7 @@ def test_fidelity_metrics_on_a_hand_computed_case():
 
 def test_felt_motion_of_a_tilted_plate_is_gravity():
     from ski_pin import Trajectory
-    from ski_pin.cueing import felt_motion
+    from ski_pin.cueing.fidelity import felt_motion
 
     t = np.arange(5.0)
     pose = np.tile([0.0, 0.32, 0.92, 0.1, 0.0, 0.0], (5, 1))
@@ -179,7 +179,7 @@ def test_cli_cue_writes_platform_csv_plot_and_replay(tmp_path):
 
 def test_cue_respects_actuator_ratings():
     from ski_pin import Leg
-    from ski_pin.parameters import Rating
+    from ski_pin.machines.ski.parameters import Rating
 
     leg0 = problems.leg("left")
     motion = SimulatedMotion.ski_run(turns=2, rate_hz=20.0)

@@ -4,8 +4,10 @@ import pytest
 
 import problems
 from ski_pin import Leg, Load, Trajectory
-from ski_pin.dynamics import ABLATIONS, ablation_study, closure_forces, plate_velocity
-from ski_pin.kinematics import euler_rate_matrix
+from ski_pin.engine.kinematics import euler_rate_matrix, plate_velocity
+from ski_pin.engine.reactions import closure_forces
+from ski_pin.machines.ski.motions import carving, carving_skier, paper
+from ski_pin.validation.metrics import ABLATIONS, ablation_study
 
 
 def d4(x, h):
@@ -44,14 +46,14 @@ def _power_balance(leg, traj, load):
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_power_balance_paper_fast(side):
     leg = problems.leg(side)
-    assert _power_balance(leg, Trajectory.paper(0.01, 1000.0, side=side), None) < 1e-6
+    assert _power_balance(leg, paper(0.01, 1000.0, side=side), None) < 1e-6
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_power_balance_carving_with_skier_load(side):
     leg = problems.leg(side)
-    traj = Trajectory.carving(1000.0, side=side)
-    assert _power_balance(leg, traj, Load.carving_skier(traj)) < 1e-6
+    traj = carving(1000.0, side=side)
+    assert _power_balance(leg, traj, carving_skier(traj)) < 1e-6
 
 
 def _pose_jacobian_of_ik(leg, pose, h=1e-6):
@@ -106,8 +108,8 @@ def test_massless_links_map_the_plate_wrench_by_power_equivalence():
 
 def test_constraint_dynamics_returns_the_prescribed_accelerations():
     leg = problems.leg("left")
-    traj = Trajectory.carving(100.0)
-    load = Load.carving_skier(traj)
+    traj = carving(100.0)
+    load = carving_skier(traj)
     res = leg.inverse_dynamics(traj, load=load)
     model, data = leg.model, leg.model.createData()
     cms = pin.StdVec_RigidConstraintModel()
@@ -134,12 +136,12 @@ def test_constraint_dynamics_returns_the_prescribed_accelerations():
 
 def test_reactions_satisfy_every_bodys_newton_euler_equation():
     leg = problems.leg("left")
-    traj = Trajectory.carving(50.0)
-    load = Load.carving_skier(traj)
+    traj = carving(50.0)
+    load = carving_skier(traj)
     res = leg.inverse_dynamics(traj, load=load)
     model, data = leg.model, leg.model.createData()
     g = np.array([0, 0, -leg.params.gravity])
-    from ski_pin.dynamics import plate_load_local
+    from ski_pin.engine.dynamics import plate_load_local
 
     f_load = plate_load_local(leg, leg.plate_frame, traj.pose, load)
     plate_joint = leg.frame(leg.plate_frame).parentJoint
@@ -171,7 +173,7 @@ def test_reactions_satisfy_every_bodys_newton_euler_equation():
 
 def test_actuated_joint_reaction_along_the_axis_is_the_actuator_force():
     leg = problems.leg("left")
-    res = leg.inverse_dynamics(Trajectory.paper(0.01, 200.0))
+    res = leg.inverse_dynamics(paper(0.01, 200.0))
     data = leg.model.createData()
     pin.computeJointJacobians(leg.model, data, res.state.q[0])
     for k, name in enumerate(leg.actuated_joints):
@@ -185,8 +187,8 @@ def test_actuated_joint_reaction_along_the_axis_is_the_actuator_force():
 
 def test_actuator_forces_do_not_depend_on_the_reaction_split():
     leg = problems.leg("left")
-    traj = Trajectory.carving(20.0)
-    res = leg.inverse_dynamics(traj, load=Load.carving_skier(traj))
+    traj = carving(20.0)
+    res = leg.inverse_dynamics(traj, load=carving_skier(traj))
     rng = np.random.default_rng(1)
     assert res.reaction_split == "min_norm"
     for i in range(len(traj)):
@@ -213,8 +215,8 @@ def test_actuator_forces_do_not_depend_on_the_reaction_split():
 
 def test_machine_inverse_dynamics_matches_the_combined_model():
     sim = problems.machine()
-    left, right = Trajectory.carving(50.0), Trajectory.carving(50.0, side="right")
-    loads = (Load.carving_skier(left), Load.carving_skier(right))
+    left, right = carving(50.0), carving(50.0, side="right")
+    loads = (carving_skier(left), carving_skier(right))
     res = sim.inverse_dynamics(left, right, loads)
     comb = sim.combined()
     data = comb.model.createData()
@@ -241,10 +243,10 @@ def test_machine_inverse_dynamics_matches_the_combined_model():
 
 
 def test_forward_simulation_drift_and_tracking():
-    from ski_pin.dynamics import tracking_controller
+    from ski_pin.engine.simulation import tracking_controller
 
     leg = problems.leg("left")
-    traj = Trajectory.paper(0.01, 1000.0)
+    traj = paper(0.01, 1000.0)
     ref = leg.inverse_dynamics(traj)
     # Light PD (2000 N/m, 100 N s/m; same in N m/rad for the motors).
     sim = leg.simulate(traj, tracking_controller(leg, ref, kp=2000.0, kd=100.0))
@@ -260,7 +262,7 @@ def test_open_loop_replay_follows_the_reference_at_first():
     # Without feedback the replay is unstable in the long run, but over the
     # first 0.2 s the inverse-dynamics forces alone must reproduce the motion.
     leg = problems.leg("left")
-    full = Trajectory.paper(0.01, 1000.0)
+    full = paper(0.01, 1000.0)
     traj = Trajectory(
         full.time[:201], full.pose[:201], full.twist[:201], full.accel[:201]
     )
@@ -271,7 +273,7 @@ def test_open_loop_replay_follows_the_reference_at_first():
 
 def test_simulate_rejects_a_bad_schedule():
     leg = problems.leg("left")
-    traj = Trajectory.paper(0.01, 1000.0)
+    traj = paper(0.01, 1000.0)
     with pytest.raises(ValueError, match="schedule must have shape"):
         leg.simulate(traj, np.zeros((3, 6)))
 
@@ -329,8 +331,8 @@ def test_cli_dynamics_writes_forces_and_reactions(tmp_path):
     assert "left_pru_front_hinge_Fz_world[N]" in header
     assert "left_closure_rear_u_Mx_joint[N*m]" in header
     data = np.loadtxt(out, delimiter=",", skiprows=1)
-    traj = Trajectory.carving()
-    ref = problems.leg("left").inverse_dynamics(traj, load=Load.carving_skier(traj))
+    traj = carving()
+    ref = problems.leg("left").inverse_dynamics(traj, load=carving_skier(traj))
     np.testing.assert_allclose(data[:, 1:7], ref.actuator_forces, rtol=1e-10, atol=1e-9)
     col = header.index("left_pru_front_hinge_Fz_world[N]")
     np.testing.assert_allclose(
@@ -346,7 +348,7 @@ def test_member_axial_forces_balance_the_rod_statics():
     # force at the rod base minus the one at its top equals the rod's weight
     # component along the rod (the U joint and the hinge carry no moment about
     # the hinge axis, so the rod's axial equilibrium is exact).
-    from ski_pin.dynamics import member_axial_forces
+    from ski_pin.machines.ski.members import member_axial_forces
 
     leg = problems.leg("left")
     pose = problems.poses("left", 1, seed=5)[0]
@@ -373,12 +375,12 @@ def test_member_axial_forces_balance_the_rod_statics():
 def test_cheaper_integrators_converge_to_rk4_at_their_order(integrator, order):
     # Open loop over 0.1 s from the reference forces: the error against RK4
     # at the same step must fall by 2**order when the step halves.
-    from ski_pin.dynamics import simulate
+    from ski_pin.engine.simulation import simulate
 
     leg = problems.leg("left")
     errors = []
     for rate in (1000.0, 2000.0, 4000.0):
-        full = Trajectory.paper(0.01, rate)
+        full = paper(0.01, rate)
         n = int(round(0.1 * rate)) + 1
         traj = Trajectory(full.time[:n], full.pose[:n], full.twist[:n], full.accel[:n])
         u = leg.inverse_dynamics(traj).actuator_forces
@@ -395,7 +397,7 @@ def test_cheaper_integrators_converge_to_rk4_at_their_order(integrator, order):
 
 def test_simulate_rejects_an_unknown_integrator():
     leg = problems.leg("left")
-    traj = Trajectory.paper(0.01, 1000.0)
+    traj = paper(0.01, 1000.0)
     with pytest.raises(ValueError, match="unknown integrator 'verlet'"):
         leg.simulate(traj, integrator="verlet")
 
@@ -403,15 +405,15 @@ def test_simulate_rejects_an_unknown_integrator():
 def test_machine_simulation_in_one_model_equals_each_legs_own():
     # The legs share only the fixed base: simulating the 12-DOF model must
     # give each leg's own simulation (same PD, same loads, same steps).
-    from ski_pin.dynamics import tracking_controller
+    from ski_pin.engine.simulation import tracking_controller
 
     sim = problems.machine()
     trajs, loads = [], []
     for side in ("left", "right"):
-        full = Trajectory.carving(1000.0, side=side)
+        full = carving(1000.0, side=side)
         t = Trajectory(full.time[:81], full.pose[:81], full.twist[:81], full.accel[:81])
         trajs.append(t)
-        loads.append(Load.carving_skier(t))
+        loads.append(carving_skier(t))
     both = sim.simulate(*trajs, loads=tuple(loads), kp=2e4, kd=300.0, one_model=True)
     legs = sim.simulate(*trajs, loads=tuple(loads), kp=2e4, kd=300.0)
     for leg, traj, load in zip(sim.legs, trajs, loads):
@@ -429,8 +431,8 @@ def test_machine_simulation_in_one_model_equals_each_legs_own():
 
 def test_machine_simulation_rejects_mismatched_times():
     sim = problems.machine()
-    left = Trajectory.paper(0.01, 1000.0)
-    right = Trajectory.paper(0.01, 500.0, side="right")
+    left = paper(0.01, 1000.0)
+    right = paper(0.01, 500.0, side="right")
     with pytest.raises(ValueError, match="same times"):
         sim.simulate(left, right)
 
@@ -438,14 +440,14 @@ def test_machine_simulation_rejects_mismatched_times():
 def test_five_solver_iterations_give_the_motion_of_twenty():
     # The default proximal iteration count must not change the physics: the
     # carving motion under the skier load, RK4, against 20 iterations.
-    from ski_pin.dynamics import tracking_controller
+    from ski_pin.engine.simulation import tracking_controller
 
     leg = problems.leg("right")
-    full = Trajectory.carving(1000.0, side="right")
+    full = carving(1000.0, side="right")
     traj = Trajectory(
         full.time[:301], full.pose[:301], full.twist[:301], full.accel[:301]
     )
-    load = Load.carving_skier(traj)
+    load = carving_skier(traj)
     ctl = tracking_controller(leg, leg.inverse_dynamics(traj, load=load), 2e4, 300.0)
     runs = [leg.simulate(traj, ctl, load=load, solver_iterations=k) for k in (5, 20)]
     moved = np.abs(runs[1].q[-1] - runs[1].q[0]).max()

@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 from ski_pin import Mechanism
-from ski_pin.analysis import mobility
+from ski_pin.engine.structure import mobility
 
 # Crank-rocker (Grashof: 0.3 + 1.0 <= 1.0 + 0.8), hinges about y, links along
 # x, gravity in the plane of motion.
@@ -119,11 +119,11 @@ def test_power_balance_along_a_crank_motion(fourbar):
 
 
 def test_fourbar_against_mujoco(fourbar):
-    from ski_pin.crosscheck import (
+    from ski_pin.validation.metrics import peak_normalised_error
+    from ski_pin.validation.mujoco import (
         mujoco_model_from_mechanism,
         projected_inverse_dynamics,
     )
-    from ski_pin.dynamics import peak_normalised_error
 
     mech, q0 = fourbar
     t = np.linspace(0.0, 1.0, 201)

@@ -1,3 +1,4 @@
+import json
 from importlib.metadata import files
 
 import numpy as np
@@ -5,8 +6,9 @@ import pinocchio as pin
 import pytest
 
 import problems
-from ski_pin import Mechanism
-from ski_pin.urdf import default_urdf_dir
+from ski_pin import InputError, Mechanism
+from ski_pin.machines.catalog import default_urdf_dir
+from ski_pin.machines.ski.motions import carving, carving_skier
 
 
 def _erd_urdf(name: str) -> str:
@@ -44,18 +46,37 @@ def test_generic_numeric_ik_equals_the_closed_form_on_the_ski_leg():
 
 
 def test_generic_code_paths_reproduce_the_legs_dynamics():
-    from ski_pin import Load, Trajectory
 
     generic = Mechanism.from_files(default_urdf_dir() / "left_leg.urdf")
     leg = problems.leg("left")
-    traj = Trajectory.carving(20.0)
-    load = Load.carving_skier(traj)
+    traj = carving(20.0)
+    load = carving_skier(traj)
     generic.q_guess = leg.closed_configuration(traj.pose[0]) + 0.01
     ours = leg.inverse_dynamics(traj, load=load)
     theirs = generic.inverse_dynamics(traj, load=load)
     np.testing.assert_allclose(theirs.actuator_forces, ours.actuator_forces, atol=1e-8)
-    with pytest.raises(NotImplementedError, match="compliant split"):
-        generic.inverse_dynamics(traj, load=load, reaction_split="compliant")
+    # The sidecar carries the elastic members, so the compliant split of the
+    # files alone is the leg's (same members, numeric IK instead of closed form).
+    ours_c = leg.inverse_dynamics(traj, load=load, reaction_split="compliant")
+    theirs_c = generic.inverse_dynamics(traj, load=load, reaction_split="compliant")
+    np.testing.assert_allclose(
+        theirs_c.plate_deflection, ours_c.plate_deflection, rtol=1e-7, atol=1e-15
+    )
+    np.testing.assert_allclose(
+        theirs_c.multipliers, ours_c.multipliers, rtol=1e-7, atol=1e-6
+    )
+    # A mechanism whose description declares no members refuses the split.
+    bare = Mechanism.from_urdf(
+        default_urdf_dir() / "left_leg.urdf",
+        {**generic_sidecar(), "members": []},
+    )
+    bare.q_guess = generic.q_guess
+    with pytest.raises(InputError, match="declares none"):
+        bare.inverse_dynamics(traj, load=load, reaction_split="compliant")
+
+
+def generic_sidecar() -> dict:
+    return json.loads((default_urdf_dir() / "left_leg.closures.json").read_text())
 
 
 @pytest.mark.parametrize("n", [10, 40])  # below and above BATCH_MIN_SAMPLES
@@ -85,8 +106,12 @@ def test_double_pendulum_closed_at_its_tip():
     # closure: a planar triangle, so 0 DOF and one redundant (out-of-plane) row.
     import mujoco
 
-    from ski_pin.analysis import mobility
-    from ski_pin.crosscheck import joint_map, mass_matrix, mujoco_model_from_mechanism
+    from ski_pin.engine.structure import mobility
+    from ski_pin.validation.mujoco import (
+        joint_map,
+        mass_matrix,
+        mujoco_model_from_mechanism,
+    )
 
     text = open(_erd_urdf("double_pendulum.urdf")).read()
     base = Mechanism.from_urdf(

@@ -10,7 +10,8 @@ from ski_pin import (
     StrokeLimitError,
     UnreachablePoseError,
 )
-from ski_pin.trajectory import Trajectory
+from ski_pin.engine.trajectory import Trajectory
+from ski_pin.machines.ski.motions import carving, paper
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -63,7 +64,7 @@ def test_right_leg_mirrors_the_left():
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_kinematic_state_satisfies_closure_and_ik_derivatives(side):
     leg = problems.leg(side)
-    traj = Trajectory.carving(rate_hz=2000.0, side=side)
+    traj = carving(rate_hz=2000.0, side=side)
     st = leg.kinematic_state(traj)
     assert st.closure_position_error.max() < 1e-12
     assert st.closure_velocity_error.max() < 1e-10
@@ -86,7 +87,7 @@ def test_kinematic_state_satisfies_closure_and_ik_derivatives(side):
 
 def test_body_kinematics_against_finite_differences_of_com_positions():
     leg = problems.leg("left")
-    traj = Trajectory.carving(rate_hz=4000.0)
+    traj = carving(rate_hz=4000.0)
     idx = slice(0, 10001, 125)  # sampled across the turn
     bodies = leg.body_kinematics(traj)
     assert set(bodies) == set(b.name for b in leg.params.bodies)
@@ -113,7 +114,7 @@ def test_body_angular_velocity_against_rotation_finite_differences():
     import pinocchio as pin
 
     leg = problems.leg("left")
-    traj = Trajectory.carving(rate_hz=4000.0)
+    traj = carving(rate_hz=4000.0)
     st = leg.kinematic_state(
         Trajectory(
             traj.time[100:103],
@@ -133,8 +134,8 @@ def test_stroke_limit_error_names_actuator_sample_time_and_limits():
     leg = problems.leg("left")
     with pytest.raises(StrokeLimitError) as err:
         leg.inverse_kinematics(
-            Trajectory.paper(literal_pitch=True).pose,
-            times=Trajectory.paper(literal_pitch=True).time,
+            paper(literal_pitch=True).pose,
+            times=paper(literal_pitch=True).time,
         )
     e = err.value
     assert e.actuator == "pitch" and e.index == 0 and e.time == 0.0
@@ -177,7 +178,7 @@ def test_forward_kinematics_refuses_bad_actuators():
     from dataclasses import replace
 
     from ski_pin import Leg
-    from ski_pin.parameters import Stroke
+    from ski_pin.machines.ski.parameters import Stroke
 
     p = leg.params
     wide = Leg(

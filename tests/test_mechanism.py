@@ -4,7 +4,7 @@ import pytest
 
 import problems
 from ski_pin import ConvergenceError, Mechanism, SingularConfigurationError
-from ski_pin.urdf import default_urdf_dir
+from ski_pin.machines.catalog import default_urdf_dir
 
 
 @pytest.mark.parametrize("side", ["left", "right"])

@@ -6,9 +6,11 @@ import pinocchio as pin
 import pytest
 
 from ski_pin import MechanismParameters, ParameterError
-from ski_pin.parameters import ACTUATOR_NAMES
+from ski_pin.machines.ski.parameters import ACTUATOR_NAMES
 
-DEFAULT_TEXT = resources.files("ski_pin").joinpath("data/default.toml").read_text()
+DEFAULT_TEXT = (
+    resources.files("ski_pin.machines.ski").joinpath("data/default.toml").read_text()
+)
 
 
 def test_default_holds_mechanism_md_values():

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import problems
-from ski_pin import Trajectory
-from ski_pin.replay import RecordingWindow, record_html
+from ski_pin.machines.ski.motions import carving, paper
+from ski_pin.viz.replay import RecordingWindow, record_html
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -20,8 +20,8 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 @pytest.fixture(scope="module")
 def replay(tmp_path_factory):
     sim = problems.machine()
-    left = Trajectory.paper(0.01, 200.0)
-    right = Trajectory.paper(0.01, 200.0, side="right")
+    left = paper(0.01, 200.0)
+    right = paper(0.01, 200.0, side="right")
     forces = sim.inverse_dynamics(left, right)
     path = tmp_path_factory.mktemp("replay") / "replay.html"
     record_html(sim, left, path, right_trajectory=right, forces=forces)
@@ -34,9 +34,7 @@ def test_recording_opens_no_socket(tmp_path, monkeypatch):
 
     for name in ("bind", "listen", "connect"):
         monkeypatch.setattr(socket.socket, name, refuse)
-    path = record_html(
-        problems.leg("left"), Trajectory.carving(100.0), tmp_path / "r.html"
-    )
+    path = record_html(problems.leg("left"), carving(100.0), tmp_path / "r.html")
     assert path.stat().st_size > 800_000
 
 
@@ -59,16 +57,16 @@ def test_page_is_self_contained(replay):
 
 def test_existing_file_is_not_overwritten_silently(replay):
     with pytest.raises(FileExistsError, match="exists"):
-        record_html(problems.leg("left"), Trajectory.carving(50.0), replay)
+        record_html(problems.leg("left"), carving(50.0), replay)
 
 
 def test_long_motion_stays_under_the_size_cap(tmp_path):
     sim = problems.machine()
     path = record_html(
         sim,
-        Trajectory.paper(),
+        paper(),
         tmp_path / "long.html",
-        right_trajectory=Trajectory.paper(side="right"),
+        right_trajectory=paper(side="right"),
         fps=30.0,
     )
     assert path.stat().st_size < 15_000_000

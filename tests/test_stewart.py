@@ -3,9 +3,9 @@ import pinocchio as pin
 import pytest
 
 from ski_pin import Load, Mechanism, StrokeLimitError, Trajectory
-from ski_pin.analysis import mobility
-from ski_pin.stewart import StewartParameters, StewartPlatform
-from ski_pin.urdf import default_urdf_dir
+from ski_pin.engine.structure import mobility
+from ski_pin.machines.catalog import default_urdf_dir
+from ski_pin.machines.stewart.platform import StewartParameters, StewartPlatform
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +98,7 @@ def test_power_balance(stewart):
     )
     h = traj.time[1] - traj.time[0]
     dE = (E[:-4] - 8 * E[1:-3] + 8 * E[3:-1] - E[4:]) / (12 * h)
-    from ski_pin.dynamics import plate_velocity
+    from ski_pin.engine.kinematics import plate_velocity
 
     power = (
         np.sum(res.actuator_forces * st.actuator_velocities, axis=1)
@@ -138,13 +138,13 @@ def test_virtual_work_at_static_poses(stewart):
 def test_mujoco_agreement_through_the_generic_converter(stewart):
     import mujoco
 
-    from ski_pin.crosscheck import (
+    from ski_pin.validation.metrics import peak_normalised_error
+    from ski_pin.validation.mujoco import (
         joint_map,
         mass_matrix,
         mujoco_model_from_mechanism,
         projected_inverse_dynamics,
     )
-    from ski_pin.dynamics import peak_normalised_error
 
     model = mujoco_model_from_mechanism(stewart)
     jm = joint_map(model, stewart.joint_names, stewart.actuated_joints)
@@ -175,8 +175,8 @@ def test_mujoco_agreement_through_the_generic_converter(stewart):
 
 
 def test_forward_simulation_tracks_the_test_motion(stewart):
-    from ski_pin.dynamics import tracking_controller
-    from ski_pin.stewart import surge_pitch_step
+    from ski_pin.engine.simulation import tracking_controller
+    from ski_pin.machines.stewart.platform import surge_pitch_step
 
     traj = surge_pitch_step(rate_hz=1000.0, duration=1.0)
     ref = stewart.inverse_dynamics(traj)
@@ -240,7 +240,7 @@ def test_validate_and_replay_the_stewart_platform(tmp_path):
 
 
 def test_generic_conditioning(stewart):
-    from ski_pin.analysis import conditioning
+    from ski_pin.engine.structure import conditioning
 
     c = conditioning(stewart, stewart.stewart.neutral_pose)
     assert c.status == "regular" and 1 <= c.condition_number < 100

@@ -7,13 +7,14 @@ import pytest
 
 import problems
 from ski_pin import TrajectoryFormatError
-from ski_pin.trajectory import Trajectory
+from ski_pin.engine.trajectory import Trajectory
+from ski_pin.machines.ski.motions import carving, for_right_leg, paper
 
 DEG = math.pi / 180
 
 
 def test_paper_matches_eq_27_at_known_instants():
-    tr = Trajectory.paper()
+    tr = paper()
     assert len(tr) == 20001 and tr.duration == pytest.approx(200.0)
     i = int(np.argmin(np.abs(tr.time - 50.0)))  # pi tau / 100 = pi / 2
     np.testing.assert_allclose(
@@ -28,16 +29,16 @@ def test_paper_matches_eq_27_at_known_instants():
         ],
         atol=1e-15,
     )
-    fast = Trajectory.paper(time_scale=0.01, rate_hz=1000.0)
+    fast = paper(time_scale=0.01, rate_hz=1000.0)
     assert fast.duration == pytest.approx(2.0) and len(fast) == 2001
 
 
 @pytest.mark.parametrize(
     "traj",
     [
-        Trajectory.paper(0.01, 1000.0),
-        Trajectory.carving(1000.0),
-        Trajectory.paper(0.01, 1000.0, side="right"),
+        paper(0.01, 1000.0),
+        carving(1000.0),
+        paper(0.01, 1000.0, side="right"),
     ],
 )
 def test_analytic_derivatives_match_finite_differences(traj):
@@ -52,17 +53,17 @@ def test_analytic_derivatives_match_finite_differences(traj):
 
 
 def test_right_leg_schedules():
-    left = Trajectory.paper(0.01, 1000.0)
-    right = Trajectory.paper(0.01, 1000.0, side="right")
+    left = paper(0.01, 1000.0)
+    right = paper(0.01, 1000.0, side="right")
     # Half a period (1 s) behind, mirrored.
     mirror = np.array([1, -1, 1, -1, 1, -1])
     np.testing.assert_allclose(right.pose[1500], left.pose[500] * mirror, atol=1e-14)
     np.testing.assert_allclose(
-        left.for_right_leg(delay=1.0).pose[1500], right.pose[1500], atol=1e-12
+        for_right_leg(left, delay=1.0).pose[1500], right.pose[1500], atol=1e-12
     )
     # Carving: in phase, both skis moving, edged and steered the same way in
     # the world; only the rest position is mirrored.
-    carv_l, carv_r = Trajectory.carving(), Trajectory.carving(side="right")
+    carv_l, carv_r = carving(), carving(side="right")
     np.testing.assert_allclose(carv_r.pose[:, 1], carv_l.pose[:, 1] - 0.64, atol=1e-15)
     np.testing.assert_array_equal(
         carv_r.pose[:, [0, 2, 3, 4, 5]], carv_l.pose[:, [0, 2, 3, 4, 5]]
@@ -71,7 +72,7 @@ def test_right_leg_schedules():
 
 
 def test_csv_round_trip_and_spline_derivatives(tmp_path):
-    tr = Trajectory.carving(rate_hz=400.0)
+    tr = carving(rate_hz=400.0)
     path = tr.to_csv(tmp_path / "carving.csv")
     with pytest.raises(FileExistsError):
         tr.to_csv(path)
@@ -156,14 +157,14 @@ def test_cli_ik_writes_both_legs(tmp_path):
     )
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     ref = problems.leg("right").inverse_kinematics(
-        Trajectory.paper(0.01, 1000.0, side="right").pose
+        paper(0.01, 1000.0, side="right").pose
     )
     np.testing.assert_allclose(data[:, 7:], ref, rtol=1e-11, atol=1e-12)
 
 
 def test_cli_ik_reports_stroke_errors(tmp_path):
     f = tmp_path / "lit.csv"
-    Trajectory.paper(literal_pitch=True, rate_hz=1.0).to_csv(f)
+    paper(literal_pitch=True, rate_hz=1.0).to_csv(f)
     run = subprocess.run(
         [
             sys.executable,

@@ -9,7 +9,8 @@ import pytest
 import yourdfpy
 
 from ski_pin import Leg, MechanismParameters
-from ski_pin.urdf import FILE_STEMS, default_urdf_dir, generate
+from ski_pin.machines.catalog import default_urdf_dir, generate
+from ski_pin.machines.ski.description import FILE_STEMS
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -8,13 +8,12 @@ import pytest
 
 import problems
 from ski_pin import Leg, SkiPinError, Trajectory
-from ski_pin.analysis import (
-    actuator_report,
-    conditioning,
-    time_scaled,
-    workspace_map,
-)
-from ski_pin.parameters import Rating, Stroke
+from ski_pin.engine.structure import conditioning
+from ski_pin.engine.trajectory import time_scaled
+from ski_pin.machines.ski.motions import carving
+from ski_pin.machines.ski.parameters import Rating, Stroke
+from ski_pin.machines.ski.sizing import actuator_report
+from ski_pin.machines.ski.workspace import workspace_map
 
 
 def test_regular_pose_and_transmission_angles():
@@ -98,7 +97,7 @@ def test_sizing_matches_hand_computation_for_constant_acceleration():
 
 def test_bisection_finds_the_time_scale_where_a_limit_is_active():
     leg = problems.leg("left")
-    traj = Trajectory.carving(100.0)
+    traj = carving(100.0)
     res = leg.inverse_dynamics(traj)
     peak_steer_speed = np.abs(res.state.actuator_velocities[:, 5]).max()
     # Generous ratings everywhere except the steer speed: speeds scale as 1/s,

@@ -161,3 +161,22 @@ class TrajectoryFormatError(SkiPinError, ValueError):
 
 class ClosureFileError(SkiPinError, ValueError):
     """A loop-closure sidecar file is malformed or names unknown frames."""
+
+
+class InputError(SkiPinError, ValueError):
+    """An argument of a call is malformed or out of range.
+
+    The message names the argument, what was wrong with it, where (sample,
+    step, time) and the allowed range.
+    """
+
+
+class UnknownNameError(SkiPinError, KeyError):
+    """A joint, frame, body, closure or member name the model does not have."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class SimulationDivergedError(SkiPinError, FloatingPointError):
+    """A forward simulation left the finite numbers (names the step and time)."""

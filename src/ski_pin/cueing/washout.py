@@ -17,7 +17,7 @@ Classical washout, per channel (parameters in :class:`WashoutParameters`):
 - rotational channels: the angular velocity passes a first-order high-pass
   ``s / (s + w_r)``; the angle is ``1 / (s + w_r)`` of the rate.
 
-The result is a :class:`~ski_pin.trajectory.Trajectory` per leg around the
+The result is a :class:`~ski_pin.engine.trajectory.Trajectory` per leg around the
 neutral pose, scaled down until it stays inside every stroke.
 """
 
@@ -25,13 +25,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
+import tomllib
 from numpy.typing import NDArray
 from scipy import signal
 from scipy.interpolate import CubicSpline
 
-from ski_pin.trajectory import Trajectory
+from ski_pin._tables import checked_series, read_series
+from ski_pin.engine.trajectory import Trajectory
+from ski_pin.exceptions import (
+    InputError,
+    ParameterError,
+    SkiPinError,
+    StrokeLimitError,
+)
+from ski_pin.machines.ski.sizing import actuator_report
 
 G = 9.81
 
@@ -58,24 +68,21 @@ class SimulatedMotion:
     attitude: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
-        t = np.asarray(self.time, dtype=float)
-        f = np.asarray(self.specific_force, dtype=float)
-        w = np.asarray(self.angular_velocity, dtype=float)
-        if t.ndim != 1 or f.shape != (t.size, 3) or w.shape != (t.size, 3):
-            raise ValueError("time (N,), specific_force and angular_velocity (N, 3)")
-        for name, a in (("time", t), ("specific_force", f), ("angular_velocity", w)):
-            if not np.all(np.isfinite(a)):
-                i = int(np.argmax(~np.isfinite(a).reshape(t.size, -1).all(axis=1)))
-                raise ValueError(f"{name} is not finite at sample {i}")
-        if np.any(np.diff(t) <= 0):
-            raise ValueError("time must be strictly increasing")
+        t, arrays = checked_series(
+            self.time,
+            {
+                "specific_force": self.specific_force,
+                "angular_velocity": self.angular_velocity,
+            },
+            3,
+        )
         object.__setattr__(self, "time", t)
-        object.__setattr__(self, "specific_force", f)
-        object.__setattr__(self, "angular_velocity", w)
+        for name, a in arrays.items():
+            object.__setattr__(self, name, a)
         if self.attitude is not None:
             att = np.asarray(self.attitude, dtype=float)
             if att.shape != (t.size, 3) or not np.all(np.isfinite(att)):
-                raise ValueError("attitude must be finite, shape (N, 3)")
+                raise InputError(f"attitude must be finite, shape ({t.size}, 3)")
             object.__setattr__(self, "attitude", att)
 
     @classmethod
@@ -215,7 +222,7 @@ class CueResult:
     ----------
     trajectory
         The left leg's plate trajectory (the right leg's is
-        ``trajectory.for_right_leg()`` moved like carving, see :meth:`right`).
+        ``for_right_leg(trajectory)`` moved like carving, see :meth:`right`).
     scale
         The overall scaling applied to stay inside the strokes (1 = none).
     parameters
@@ -243,8 +250,6 @@ def cue(
     stays infeasible at ``min_scale`` raises the
     :class:`~ski_pin.exceptions.SkiPinError` of the first violation.
     """
-    from ski_pin.exceptions import SkiPinError
-
     params = WashoutParameters() if params is None else params
     side_y = 0.32 if leg.side == "left" else -0.32
     base = (
@@ -306,9 +311,6 @@ def cue(
         except SkiPinError as exc:
             return exc
         if ratings is not None:  # forces, speeds and powers within the ratings
-            from ski_pin.analysis import actuator_report
-            from ski_pin.exceptions import StrokeLimitError
-
             rep = actuator_report(leg.inverse_dynamics(traj), ratings, leg=leg)
             for a in rep.actuators:
                 for kind in ("force", "speed", "power"):
@@ -341,171 +343,12 @@ SIM_CSV_COLUMNS = ("t", "fx", "fy", "fz", "wx", "wy", "wz")
 
 
 def _motion_from_csv(path) -> SimulatedMotion:
-    import csv
-    from pathlib import Path
-
-    from ski_pin.exceptions import TrajectoryFormatError
-
-    path = Path(path)
-    try:
-        rows = list(csv.reader(path.read_text().splitlines()))
-    except OSError as exc:
-        raise TrajectoryFormatError(
-            str(path), None, None, f"cannot be read: {exc}"
-        ) from exc
-    if not rows or [h.strip() for h in rows[0]] != list(SIM_CSV_COLUMNS):
-        raise TrajectoryFormatError(
-            str(path), 1, None, f"header must be {','.join(SIM_CSV_COLUMNS)}"
-        )
-    values: list[list[float]] = []
-    for lineno, row in enumerate(rows[1:], start=2):
-        if not row:
-            continue
-        if len(row) != len(SIM_CSV_COLUMNS):
-            raise TrajectoryFormatError(
-                str(path), lineno, None, f"expected {len(SIM_CSV_COLUMNS)} fields"
-            )
-        rec = []
-        for col, cell in zip(SIM_CSV_COLUMNS, row):
-            try:
-                x = float(cell)
-            except ValueError:
-                raise TrajectoryFormatError(
-                    str(path), lineno, col, f"{cell.strip()!r} is not a number"
-                ) from None
-            if not math.isfinite(x):
-                raise TrajectoryFormatError(str(path), lineno, col, "not finite")
-            rec.append(x)
-        if values and rec[0] <= values[-1][0]:
-            raise TrajectoryFormatError(
-                str(path), lineno, "t", "time is not increasing"
-            )
-        values.append(rec)
-    if len(values) < 4:
-        raise TrajectoryFormatError(str(path), None, None, "needs at least 4 samples")
-    d = np.array(values)
+    d = read_series(path, SIM_CSV_COLUMNS)
     return SimulatedMotion(d[:, 0], d[:, 1:4], d[:, 4:7])
-
-
-# ----------------------------------------------------------- fidelity metrics
-def felt_motion(
-    trajectory: Trajectory,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Specific force and angular velocity felt on the plate, plate frame.
-
-    ``f = R^T (a_E - g)`` with the plate's classical acceleration and gravity
-    (0, 0, -g), and ``w = R^T w_world``: tilt shows up as a gravity component.
-    """
-    from scipy.spatial.transform import Rotation
-
-    from ski_pin.kinematics import plate_spatial_targets
-
-    vel, acc = plate_spatial_targets(
-        trajectory.pose, trajectory.twist, trajectory.accel
-    )
-    Rt = Rotation.from_euler("XYZ", trajectory.pose[:, 3:]).inv()
-    f = Rt.apply(acc[:, :3] + np.array([0.0, 0.0, G]))
-    return f, Rt.apply(vel[:, 3:])
-
-
-@dataclass(frozen=True)
-class Fidelity:
-    """Per-channel fidelity of a cue: input against felt.
-
-    Attributes
-    ----------
-    rms_error, correlation
-        ``(6,)`` for fx, fy, fz [m/s^2] and wx, wy, wz [rad/s].
-    false_cue_count, false_cue_duration
-        ``(6,)`` felt cues of the wrong sign above ``threshold`` (count, [s]).
-    phase_lag
-        ``(6,)`` lag of the felt signal at the best cross-correlation [s].
-    dominant_frequency
-        ``(6,)`` the reference's dominant frequency [Hz] (FFT peak).
-    phase_deg
-        ``(6,)`` the lag as a phase at that frequency [deg] (negative: lead).
-    """
-
-    rms_error: NDArray[np.float64]
-    correlation: NDArray[np.float64]
-    false_cue_count: NDArray[np.int_]
-    false_cue_duration: NDArray[np.float64]
-    phase_lag: NDArray[np.float64]
-    dominant_frequency: NDArray[np.float64]
-    phase_deg: NDArray[np.float64]
-
-    def table(self) -> str:
-        """Plain-text table."""
-        names = ("fx", "fy", "fz", "wx", "wy", "wz")
-        rows = [
-            f"{'channel':<8}{'rms err':>10}{'corr':>8}{'false':>7}{'[s]':>8}"
-            f"{'lag [s]':>9}{'phase':>8}"
-        ]
-        for k, n in enumerate(names):
-            rows.append(
-                f"{n:<8}{self.rms_error[k]:>10.3g}{self.correlation[k]:>8.3f}"
-                f"{self.false_cue_count[k]:>7d}{self.false_cue_duration[k]:>8.2f}"
-                f"{self.phase_lag[k]:>9.3f}{self.phase_deg[k]:>7.1f}d"
-            )
-        return "\n".join(rows)
-
-
-def fidelity(
-    time: NDArray[np.float64],
-    reference: NDArray[np.float64],
-    felt: NDArray[np.float64],
-    thresholds: tuple[float, float] = (0.1, math.radians(1.0)),
-) -> Fidelity:
-    """Compare ``felt`` with ``reference`` ``(N, 6)`` (forces then rates).
-
-    A false cue is a maximal run of samples where the felt value exceeds the
-    threshold (0.1 m/s^2 for forces, 1 deg/s for rates) with the opposite sign
-    of the reference. The lag maximises the cross-correlation.
-    """
-    dt = np.diff(time)
-    dt = np.append(dt, dt[-1] if dt.size else 0.0)
-    err = felt - reference
-    rms = np.sqrt(np.mean(err**2, axis=0))
-    corr = np.zeros(6)
-    count = np.zeros(6, dtype=int)
-    dur = np.zeros(6)
-    lag = np.zeros(6)
-    h = float(np.median(np.diff(time))) if time.size > 1 else 0.0
-    for k in range(6):
-        a, b = reference[:, k], felt[:, k]
-        # A channel that does not vary (to rounding) has no correlation or lag.
-        sa = a.std() if a.std() > 1e-9 * (1.0 + abs(a.mean())) else 0.0
-        sb = b.std() if b.std() > 1e-9 * (1.0 + abs(b.mean())) else 0.0
-        corr[k] = (
-            float(np.mean((a - a.mean()) * (b - b.mean())) / (sa * sb))
-            if sa > 0 and sb > 0
-            else 0.0
-        )
-        thr = thresholds[0] if k < 3 else thresholds[1]
-        wrong = (np.abs(b) > thr) & (np.sign(b) == -np.sign(a)) & (a != 0)
-        starts = np.flatnonzero(wrong & ~np.concatenate([[False], wrong[:-1]]))
-        count[k] = starts.size
-        dur[k] = float(np.sum(dt[wrong]))
-        if sa > 0 and sb > 0:
-            xc = signal.correlate(b - b.mean(), a - a.mean(), mode="full")
-            shift = int(np.argmax(xc)) - (a.size - 1)
-            lag[k] = shift * h
-    freq = np.zeros(6)
-    if time.size > 2 and h > 0:
-        spectrum = np.abs(np.fft.rfft(reference - reference.mean(axis=0), axis=0))
-        bins = np.fft.rfftfreq(time.size, h)
-        freq = bins[np.argmax(spectrum[1:], axis=0) + 1]
-    return Fidelity(rms, corr, count, dur, lag, freq, 360.0 * lag * freq)
 
 
 def washout_from_toml(path) -> WashoutParameters:
     """Washout parameters from a TOML file's ``[washout]`` table (SI units)."""
-    from pathlib import Path
-
-    import tomllib
-
-    from ski_pin.exceptions import ParameterError
-
     data = tomllib.loads(Path(path).read_text()).get("washout", {})
     known = set(WashoutParameters.__dataclass_fields__)
     for key, value in data.items():
@@ -518,22 +361,3 @@ def washout_from_toml(path) -> WashoutParameters:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
             raise ParameterError(f"washout.{key}", value, "must be a number >= 0")
     return WashoutParameters(**{k: float(v) for k, v in data.items()})
-
-
-def cue_plot(path, title: str, time, reference, felt) -> list[dict[str, str]]:
-    """Input against felt specific force and angular velocity, per channel."""
-    from ski_pin.plots import _pyplot, _save
-
-    plt = _pyplot()
-    fig, axes = plt.subplots(2, 3, figsize=(14, 6), sharex=True)
-    names = ("fx", "fy", "fz", "wx", "wy", "wz")
-    for k, ax in enumerate(axes.ravel()):
-        ax.plot(time, reference[:, k], label="simulated (input)")
-        ax.plot(time, felt[:, k], "--", label="felt on the plate")
-        ax.set_title(names[k])
-        ax.set_ylabel("specific force [m/s^2]" if k < 3 else "angular velocity [rad/s]")
-        ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
-    axes[0, 0].legend(fontsize=8)
-    return _save(fig, path, title)

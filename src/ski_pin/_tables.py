@@ -1,0 +1,155 @@
+"""Tables: reading and writing time-series CSV files, checking time series.
+
+Every CSV that ski_pin reads has a header line naming its columns; every CSV
+it writes names the unit of each column in the header (``pinocchio_L1[N]``),
+see ``docs/formats.md``. Reading errors name the file, the line and the
+column; time-series errors name the array, the sample and its time.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ski_pin.exceptions import InputError, TrajectoryFormatError
+
+
+def read_series(
+    path: str | Path, columns: Sequence[str], min_samples: int = 4
+) -> NDArray[np.float64]:
+    """Read a CSV of numbers with exactly ``columns`` as header, time first.
+
+    Returns ``(N, len(columns))``. Blank lines are skipped; the first column
+    must increase strictly. Raises :class:`TrajectoryFormatError` naming the
+    file, line and column of the first problem.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise TrajectoryFormatError(
+            str(path), None, None, f"cannot be read: {exc}"
+        ) from exc
+    rows = list(csv.reader(text.splitlines()))
+    if not rows:
+        raise TrajectoryFormatError(str(path), 1, None, "file is empty")
+    header = [h.strip() for h in rows[0]]
+    if header != list(columns):
+        raise TrajectoryFormatError(
+            str(path),
+            1,
+            None,
+            f"header must be {','.join(columns)}, got {','.join(header)}",
+        )
+    values: list[list[float]] = []
+    for lineno, row in enumerate(rows[1:], start=2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) != len(columns):
+            raise TrajectoryFormatError(
+                str(path),
+                lineno,
+                None,
+                f"expected {len(columns)} fields, got {len(row)}",
+            )
+        rec = []
+        for col, cell in zip(columns, row):
+            try:
+                x = float(cell)
+            except ValueError:
+                raise TrajectoryFormatError(
+                    str(path), lineno, col, f"{cell.strip()!r} is not a number"
+                ) from None
+            if not math.isfinite(x):
+                raise TrajectoryFormatError(
+                    str(path), lineno, col, f"{cell.strip()!r} is not finite"
+                )
+            rec.append(x)
+        if values and rec[0] <= values[-1][0]:
+            raise TrajectoryFormatError(
+                str(path),
+                lineno,
+                columns[0],
+                f"time {rec[0]!r} is not after the previous {values[-1][0]!r}",
+            )
+        values.append(rec)
+    if len(values) < min_samples:
+        raise TrajectoryFormatError(
+            str(path),
+            None,
+            None,
+            f"needs at least {min_samples} samples, got {len(values)}",
+        )
+    return np.array(values)
+
+
+def write_table(
+    path: str | Path,
+    columns: Sequence[str],
+    table: NDArray[np.float64],
+    overwrite: bool = True,
+) -> Path:
+    """Write ``table (N, len(columns))`` as CSV with full precision.
+
+    ``columns`` should carry units (``t[s]``, ``L1[N]``). With
+    ``overwrite=False`` an existing file raises ``FileExistsError``.
+    """
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(
+        path,
+        np.asarray(table, dtype=float),
+        delimiter=",",
+        header=",".join(columns),
+        comments="",
+        fmt="%.17g",
+    )
+    return path
+
+
+def checked_series(
+    time: NDArray[np.float64] | Sequence[float],
+    series: Mapping[str, object],
+    width: int,
+    min_samples: int = 1,
+) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+    """Validate a time series: ``time (N,)`` and each array ``(N, width)``.
+
+    Returns the arrays as float. Raises :class:`InputError` naming the array,
+    the first bad sample and its time: wrong shape, non-finite values, or
+    times that do not increase strictly.
+    """
+    t = np.asarray(time, dtype=float)
+    if t.ndim != 1 or t.size < min_samples:
+        raise InputError(
+            f"time must have shape (N,), N >= {min_samples}; got {np.shape(time)}"
+        )
+    out = {}
+    for name, value in series.items():
+        a = np.asarray(value, dtype=float)
+        if a.shape != (t.size, width):
+            raise InputError(
+                f"{name} must have shape ({t.size}, {width}) to match time; "
+                f"got {a.shape}"
+            )
+        out[name] = a
+    for name, a in (("time", t[:, None]), *out.items()):
+        bad = ~np.isfinite(a.reshape(t.size, -1)).all(axis=1)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise InputError(f"{name} is not finite at sample {i} (t = {t[i]!r})")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        i = int(np.argmax(dt <= 0)) + 1
+        raise InputError(
+            f"time must be strictly increasing; sample {i} has "
+            f"t = {t[i]!r} after {t[i - 1]!r}"
+        )
+    return t, out

@@ -1,0 +1,1 @@
+"""The engine: closed-chain kinematics, dynamics and compliance of any machine."""

@@ -1,0 +1,398 @@
+"""Rigid closed-chain dynamics: actuator forces, joint reactions, simulation.
+
+Inverse dynamics
+----------------
+Pinocchio's RNEA on the spanning tree gives ``tau = M a + h - J_E^T w`` (w
+the plate load). The closed chain satisfies ``tau = S u + J^T lambda`` with
+``J`` the closure Jacobian (see :mod:`ski_pin.engine.model`), so ``[S, J^T]
+[u; lambda] = tau``. The actuator forces ``u`` are unique; ``lambda`` is not
+(3 redundant closure rows per leg) and the minimum-norm one is returned,
+labelled ``reaction_split = "min_norm"``.
+
+Reactions
+---------
+A second RNEA with the closure wrenches applied as external forces gives,
+in ``data.f[i]``, the wrench that the parent body exerts on the child body
+through joint i, at the joint frame. For an actuated joint its component
+along the joint axis is the actuator force.
+
+Term ablation
+-------------
+:class:`Terms` switches terms off in the same computation: velocity products
+(Coriolis, gyroscopic), the rotational inertia of the end-effector subsystem
+(the bodies the mechanism's description names), or all inertia
+(quasi-static).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ski_pin.engine.actuation import solve_actuation
+from ski_pin.engine.batch import (
+    TreeSamples,
+    chunks,
+    cross,
+    rotate,
+    tree_batch,
+    use_batch,
+)
+from ski_pin.engine.kinematics import KinematicState
+from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.reactions import JointReaction, reactions_from
+from ski_pin.engine.trajectory import Load
+from ski_pin.exceptions import UnknownNameError
+
+
+@dataclass(frozen=True)
+class Terms:
+    """Which terms of the exact model to keep (all True = the full model).
+
+    Attributes
+    ----------
+    velocity_products
+        Coriolis, centrifugal and gyroscopic terms (v-dependent part of h).
+    end_effector_rotational_inertia
+        ``I w_dot + w x I w`` of the end-effector bodies (their mass stays).
+    inertia
+        All inertial terms; False is the quasi-static model (gravity + load).
+    """
+
+    velocity_products: bool = True
+    end_effector_rotational_inertia: bool = True
+    inertia: bool = True
+
+    def dynamic_rates(
+        self, v: NDArray[np.float64], a: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The velocities and accelerations the kept terms see.
+
+        Without velocity products (or without inertia) the velocities are
+        zero; without inertia the accelerations are zero too.
+        """
+        v_dyn = v if (self.velocity_products and self.inertia) else np.zeros_like(v)
+        a_dyn = a if self.inertia else np.zeros_like(a)
+        return v_dyn, a_dyn
+
+    @property
+    def label(self) -> str:
+        """Short name of the variant."""
+        if not self.inertia:
+            return "quasi_static"
+        off = []
+        if not self.velocity_products:
+            off.append("no_velocity_products")
+        if not self.end_effector_rotational_inertia:
+            off.append("no_end_effector_rotation")
+        return "+".join(off) or "full"
+
+
+FULL = Terms()
+
+
+@dataclass(frozen=True)
+class InverseDynamicsResult:
+    """Actuator forces and reactions along a trajectory.
+
+    Attributes
+    ----------
+    actuator_forces
+        ``(N, n_act)`` in actuator order [N for prismatic, N m for revolute
+        actuators].
+    actuator_names
+        Column names of ``actuator_forces``.
+    reactions
+        Joint or closure name -> :class:`JointReaction`.
+    multipliers
+        ``(N, 6 n_closures)`` closure multipliers lambda (wrench on the child
+        side, c1 axes, [force; moment] per weld).
+    reaction_split
+        How the redundant reactions were split: ``"min_norm"`` (rigid model).
+    equation_residual
+        ``(N,)`` ``||[S, J^T] x - tau||`` [N, N m].
+    closure_velocity_error, closure_acceleration_error
+        ``(N,)`` from the kinematic state.
+    time
+        ``(N,)`` [s] or ``None``.
+    terms
+        The :class:`Terms` used.
+    state
+        The kinematic state the forces were computed at.
+    members
+        With the compliant split: member name -> internal-force diagrams and
+        end deformations (:class:`ski_pin.engine.compliance.MemberResult`).
+    plate_deflection
+        With the compliant split: ``(N, 6)`` small end-effector displacement,
+        translation [m] then rotation [rad], world axes.
+    split_coefficients
+        With the compliant split: ``(N, k)`` move along the null space of
+        ``J^T`` from the minimum-norm multipliers.
+    geometric_iterations
+        With ``geometric_correction``: iterations of the fixed point.
+    force_correction
+        With ``geometric_correction``: ``(6,)`` peak-normalised change of the
+        actuator forces from the rigid ones.
+    tree_wrenches, joint_placements
+        RNEA's joint wrenches without the closures ``(N, nj, 6)`` and the
+        joints' world placements ``(N, nj, 4, 4)``, from which
+        :func:`reactions_from` rebuilds the reactions for any split.
+    newton_euler_residual
+        Batch route only: ``(N,)`` max-abs difference between Pinocchio's RNEA
+        torques and the joint-axis components of the Newton-Euler joint
+        wrenches the reactions come from [N, N m] (a self-check).
+    """
+
+    actuator_forces: NDArray[np.float64]
+    actuator_names: tuple[str, ...]
+    reactions: Mapping[str, JointReaction]
+    multipliers: NDArray[np.float64]
+    reaction_split: str
+    equation_residual: NDArray[np.float64]
+    closure_velocity_error: NDArray[np.float64]
+    closure_acceleration_error: NDArray[np.float64]
+    time: NDArray[np.float64] | None
+    terms: Terms
+    state: KinematicState = field(repr=False)
+    members: Mapping[str, Any] | None = field(default=None, repr=False)
+    plate_deflection: NDArray[np.float64] | None = None
+    split_coefficients: NDArray[np.float64] | None = field(default=None, repr=False)
+    geometric_iterations: int | None = None
+    force_correction: NDArray[np.float64] | None = None
+    tree_wrenches: NDArray[np.float64] | None = field(default=None, repr=False)
+    joint_placements: NDArray[np.float64] | None = field(default=None, repr=False)
+    newton_euler_residual: NDArray[np.float64] | None = None
+
+    def reaction(self, name: str) -> JointReaction:
+        """The reaction of joint (or closure) ``name``."""
+        try:
+            return self.reactions[name]
+        except KeyError:
+            raise UnknownNameError(
+                f"no joint or closure {name!r}; known: {sorted(self.reactions)}"
+            ) from None
+
+    @property
+    def max_residual(self) -> float:
+        """Largest equation or closure residual over all samples."""
+        return float(
+            max(
+                self.equation_residual.max(),
+                self.closure_velocity_error.max(),
+                self.closure_acceleration_error.max(),
+            )
+        )
+
+
+class _Variant:
+    """A model (possibly with some rotational inertias zeroed) and its data."""
+
+    def __init__(self, mech: ClosedChain, terms: Terms) -> None:
+        self.model = mech.model
+        if not terms.end_effector_rotational_inertia:
+            self.model = mech.model.copy()
+            for body in mech.end_effector_bodies:
+                j = mech.frame(body).parentJoint
+                I = self.model.inertias[j]
+                self.model.inertias[j] = pin.Inertia(I.mass, I.lever, np.zeros((3, 3)))
+        self.data = self.model.createData()
+
+
+def variant(mech: ClosedChain, terms: Terms) -> _Variant:
+    """The model of ``mech`` with ``terms``' inertias, and its data (cached)."""
+    cache = mech.__dict__.setdefault("_dynamics_variants", {})
+    if terms not in cache:
+        cache[terms] = _Variant(mech, terms)
+    return cache[terms]
+
+
+def plate_load_local(
+    mech: ClosedChain, plate_frame: str, poses: NDArray[np.float64], load: Load | None
+) -> NDArray[np.float64] | None:
+    """The plate load as ``(N, 6)`` forces in the plate joint's local frame."""
+    if load is None:
+        return None
+    from scipy.spatial.transform import Rotation
+
+    n = poses.shape[0]
+    f, m = load.samples(n)
+    Rt = Rotation.from_euler("XYZ", poses[:, 3:]).as_matrix().transpose(0, 2, 1)
+    f_plate = np.hstack(
+        [np.einsum("nij,nj->ni", Rt, f), np.einsum("nij,nj->ni", Rt, m)]
+    )
+    X = mech.frame(plate_frame).placement.toDualActionMatrix()
+    return f_plate @ X.T
+
+
+def inverse_dynamics(
+    mech: ClosedChain,
+    state: KinematicState,
+    plate_frame: str,
+    plate_poses: NDArray[np.float64],
+    load: Load | None = None,
+    terms: Terms = FULL,
+) -> InverseDynamicsResult:
+    """Actuator forces and reactions of a closed chain along a kinematic state.
+
+    Parameters
+    ----------
+    mech
+        The mechanism.
+    state
+        Closed-loop q, v, a ``(N, ...)``.
+    plate_frame
+        Frame E where the load acts.
+    plate_poses
+        ``(N, 6)`` poses of E (used to rotate the load).
+    load
+        External load on E, or ``None``.
+    terms
+        Terms of the model to keep.
+    """
+    var = variant(mech, terms)
+    model, data = var.model, var.data
+    n, nv = state.q.shape[0], model.nv
+    plate_joint = mech.frame(plate_frame).parentJoint
+    f_load = plate_load_local(mech, plate_frame, plate_poses, load)
+    v_dyn, a_dyn = terms.dynamic_rates(state.v, state.a)
+    rnea_check = None
+    if use_batch(mech, n):
+        # Batch route, chunk by chunk: Pinocchio's RNEA of each chunk in one
+        # call, the joint wrenches from the subtree Newton-Euler sums.
+        parts = [
+            _batch_chunk(
+                mech,
+                model,
+                state.take(sl),
+                v_dyn[sl],
+                a_dyn[sl],
+                plate_joint,
+                None if f_load is None else f_load[sl],
+            )
+            for sl in chunks(n)
+        ]
+        u = np.concatenate([p[0] for p in parts])
+        lam = np.concatenate([p[1] for p in parts])
+        residual = np.concatenate([p[2] for p in parts])
+        f0 = np.concatenate([p[3] for p in parts])
+        placements = np.concatenate([p[4] for p in parts])
+        rnea_check = np.concatenate([p[5] for p in parts])
+        reactions = {
+            name: JointReaction(
+                name,
+                np.concatenate([p[6][name].joint for p in parts]),
+                np.concatenate([p[6][name].world for p in parts]),
+            )
+            for name in parts[0][6]
+        }
+        return _rigid_result(
+            mech,
+            state,
+            terms,
+            u,
+            lam,
+            residual,
+            reactions,
+            f0,
+            placements,
+            rnea_check,
+        )
+    fext = pin.StdVec_Force()
+    for _ in range(model.njoints):
+        fext.append(pin.Force.Zero())
+    tau = np.zeros((n, nv))
+    nj = model.njoints - 1
+    f0 = np.zeros((n, nj, 6))
+    placements = np.zeros((n, nj, 4, 4))
+    for i in range(n):
+        if f_load is not None:
+            fext[plate_joint] = pin.Force(f_load[i])
+        tau[i] = pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
+        pin.updateGlobalPlacements(model, data)  # rnea fills liMi, not oMi
+        # Joint wrenches of the tree without the closures, and placements.
+        f0[i] = [f.vector for f in data.f[1:]]
+        placements[i] = [M.homogeneous for M in data.oMi[1:]]
+    J = state.closure_jacobians
+    if J is None:
+        J = np.array([mech.closure_jacobian(q) for q in state.q])
+    u, lam, residual = solve_actuation(
+        mech.selection, J, tau, state.independent_rows, state.passive_inverse
+    )
+    reactions = reactions_from(mech, f0, placements, lam)
+    return _rigid_result(
+        mech, state, terms, u, lam, residual, reactions, f0, placements, rnea_check
+    )
+
+
+def _batch_chunk(mech, model, state, v_dyn, a_dyn, plate_joint, f_load):
+    """The batch route on one chunk of samples.
+
+    Returns ``(u, lambda, residual, tree wrenches, placements, RNEA check,
+    reactions)``.
+    """
+    batch = tree_batch(mech)
+    tree = state.tree
+    if tree is None or tree.jacobian_rate is None:
+        tree = batch.with_rates(batch.samples(state.q), state.q, state.v)
+    if not np.any(v_dyn):
+        tree = TreeSamples(
+            tree.jacobian, tree.rotation, tree.position, np.zeros_like(tree.jacobian)
+        )
+    external = None if f_load is None else {plate_joint: f_load}
+    f0, world = batch.joint_wrenches(model, tree, v_dyn, a_dyn, external)
+    tau = batch.rnea(model, state.q, v_dyn, a_dyn)
+    if f_load is not None:
+        # RNEA's -J^T fext: the load's world wrench on the plate's supports.
+        Rj = tree.rotation[..., plate_joint - 1]
+        pj = tree.position[..., plate_joint - 1]
+        fw = rotate(Rj, f_load[:, :3].T)
+        w_load = np.concatenate([fw, rotate(Rj, f_load[:, 3:].T) + cross(pj, fw)])
+        J_plate = tree.jacobian * batch.support[plate_joint - 1]
+        tau -= np.sum(J_plate * w_load[..., None], axis=0)
+    rnea_check = np.max(np.abs(batch.joint_torques(tree, world) - tau), axis=1)
+    J = state.closure_jacobians
+    if J is None:
+        J = np.array([mech.closure_jacobian(q) for q in state.q])
+    u, lam, residual = solve_actuation(
+        mech.selection, J, tau, state.independent_rows, state.passive_inverse
+    )
+    placements = tree.placements()
+    reactions = reactions_from(
+        mech, f0, placements, lam, (tree.rotation, tree.position)
+    )
+    return u, lam, residual, f0, placements, rnea_check, reactions
+
+
+def _rigid_result(
+    mech: ClosedChain,
+    state: KinematicState,
+    terms: Terms,
+    u: NDArray[np.float64],
+    lam: NDArray[np.float64],
+    residual: NDArray[np.float64],
+    reactions: dict[str, JointReaction],
+    tree_wrenches: NDArray[np.float64],
+    placements: NDArray[np.float64],
+    rnea_check: NDArray[np.float64] | None,
+) -> InverseDynamicsResult:
+    """The rigid model's result (minimum-norm split) of either route."""
+    return InverseDynamicsResult(
+        u,
+        mech.actuator_names,
+        reactions,
+        lam,
+        "min_norm",
+        residual,
+        state.closure_velocity_error,
+        state.closure_acceleration_error,
+        state.time,
+        terms,
+        state,
+        tree_wrenches=tree_wrenches,
+        joint_placements=placements,
+        newton_euler_residual=rnea_check,
+    )

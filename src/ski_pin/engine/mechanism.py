@@ -1,0 +1,426 @@
+"""The mechanism: a closed chain with its kinematic and dynamic queries.
+
+:class:`Mechanism` is the public face of the engine for any machine given
+by a URDF tree and its closure sidecar: numeric inverse and forward
+kinematics, the closed-loop kinematic state, inverse dynamics with every
+joint's reaction (rigid or compliant split), and forward simulation. A
+machine subclasses it to add what it knows about itself (a closed-form IK,
+say); the engine never asks which machine it has.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ski_pin.engine import assembly
+from ski_pin.engine import kinematics as kin
+from ski_pin.engine.compliance import compliant_inverse_dynamics, geometric_iteration
+from ski_pin.engine.dynamics import FULL, InverseDynamicsResult, Terms, inverse_dynamics
+from ski_pin.engine.kinematics import (
+    BodyKinematics,
+    KinematicState,
+    body_kinematics,
+    plate_spatial_targets,
+    solve_state,
+)
+from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.simulation import (
+    ActuatorInput,
+    SimulationResult,
+    held_load,
+    simulate,
+)
+from ski_pin.engine.trajectory import Load, Trajectory, as_trajectory
+from ski_pin.exceptions import ClosureFileError, InputError
+
+
+class Mechanism(ClosedChain):
+    """A closed chain with its queries (constructor: see :class:`ClosedChain`)."""
+
+    # ------------------------------------------------------------ construction
+    @classmethod
+    def from_files(
+        cls,
+        urdf_path: str | Path,
+        sidecar_path: str | Path | None = None,
+        gravity: float = 9.81,
+    ) -> "Mechanism":
+        """Load a mechanism from a URDF and its ``.closures.json`` sidecar."""
+        urdf_path = Path(urdf_path)
+        if sidecar_path is None:
+            sidecar_path = urdf_path.with_suffix(".closures.json")
+        return cls(
+            urdf_path.read_text(),
+            read_sidecar(sidecar_path),
+            gravity,
+            source=str(urdf_path),
+        )
+
+    @classmethod
+    def from_urdf(
+        cls,
+        urdf: str | Path,
+        closures: str | Path | Mapping[str, Any],
+        actuated: Sequence[str] | None = None,
+        end_effector: str | None = None,
+        gravity: float = 9.81,
+    ) -> "Mechanism":
+        """Any closed-chain machine: a URDF tree plus a closure sidecar.
+
+        Parameters
+        ----------
+        urdf
+            URDF file or XML text.
+        closures
+            The sidecar (file or parsed mapping; format in ``docs/formats.md``).
+        actuated
+            Actuated joints, overriding the sidecar's.
+        end_effector
+            The frame whose pose is prescribed, overriding the sidecar's.
+        gravity
+            Along -z [m/s^2].
+        """
+        text = str(urdf)
+        source = "<urdf text>"
+        if not text.lstrip().startswith("<"):
+            source = text
+            text = Path(urdf).read_text()
+        if not isinstance(closures, Mapping):
+            closures = read_sidecar(closures)
+        sidecar = dict(closures)  # type: ignore[arg-type]
+        if actuated is not None:
+            sidecar["actuated_joints"] = list(actuated)
+            sidecar["actuator_names"] = list(actuated)
+        if end_effector is not None:
+            sidecar["end_effector_frames"] = [end_effector]
+        return cls(text, sidecar, gravity, source=source)
+
+    # ------------------------------------------------------------- assembly
+    def close_loops(
+        self,
+        q_guess: NDArray[np.float64],
+        actuators: NDArray[np.float64] | None = None,
+        **options: Any,
+    ) -> NDArray[np.float64]:
+        """Close the loops with the actuators held: :func:`assembly.close_loops`."""
+        return assembly.close_loops(self, q_guess, actuators, **options)
+
+    def solve_pose(
+        self,
+        pose: ArrayLike,
+        q_guess: NDArray[np.float64] | None = None,
+        tol: float = 1e-12,
+        max_iter: int = 50,
+    ) -> NDArray[np.float64]:
+        """Numeric IK of one pose: :func:`assembly.solve_pose`."""
+        return assembly.solve_pose(self, pose, q_guess, tol, max_iter)
+
+    def closed_configuration(
+        self, poses: ArrayLike, times=None, check_limits: bool = True
+    ) -> NDArray[np.float64]:
+        """Closed configurations of poses, by :meth:`solve_pose` with continuation.
+
+        Each sample starts from the previous solution, the first from
+        :attr:`q_guess` (set it to an assembled configuration near the first
+        pose; default: the neutral configuration). Returns ``(nq,)`` for a
+        pose, ``(N, nq)`` for a batch. ``check_limits`` checks the actuated
+        joints against the model's position limits.
+        """
+        P = np.atleast_2d(np.asarray(poses, dtype=float))
+        out = np.zeros((P.shape[0], self.model.nq))
+        q = self.q_guess
+        for i, pose in enumerate(P):
+            q = self.solve_pose(pose, q)
+            out[i] = q
+        if check_limits:
+            self.check_strokes(out[:, self.actuated_q], times)
+        return out[0] if np.ndim(poses) == 1 else out
+
+    def inverse_kinematics(
+        self, poses: ArrayLike, times=None, check_limits: bool = True
+    ) -> NDArray[np.float64]:
+        """Actuator coordinates of poses (numeric route; the Leg has a closed form)."""
+        q = np.atleast_2d(self.closed_configuration(poses, times, check_limits))
+        act = q[:, self.actuated_q]
+        return act[0] if np.ndim(poses) == 1 else act
+
+    def forward_kinematics(
+        self, actuators: ArrayLike, q_guess: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """End-effector pose for actuator coordinates, by Newton on the closures.
+
+        Starts from ``q_guess`` (default :attr:`q_guess`, else neutral): the
+        assembly mode found is the one nearest the guess.
+        """
+        guess = q_guess if q_guess is not None else self.q_guess
+        q0 = self.neutral() if guess is None else np.asarray(guess, dtype=float)
+        q = self.close_loops(q0, np.asarray(actuators, dtype=float))
+        return self.plate_pose(q)
+
+    def actuated_state(
+        self,
+        actuators: ArrayLike,
+        rates: ArrayLike,
+        accels: ArrayLike,
+        q_guess: ArrayLike | None = None,
+        time=None,
+    ) -> KinematicState:
+        """Closed-loop q, v, a from actuator trajectories ``(N, n_act)``."""
+        guess = self.q_guess if q_guess is None else np.asarray(q_guess, dtype=float)
+        if guess is None:
+            guess = self.neutral()
+        return kin.actuated_state(
+            self,
+            np.asarray(actuators, dtype=float),
+            np.asarray(rates, dtype=float),
+            np.asarray(accels, dtype=float),
+            guess,
+            time,
+        )
+
+    def state_inverse_dynamics(
+        self, state: KinematicState, terms: Terms = FULL
+    ) -> InverseDynamicsResult:
+        """Inverse dynamics at a given kinematic state (no external load)."""
+        frame = self.end_effector_frames[0] if self.end_effector_frames else "universe"
+        return inverse_dynamics(
+            self, state, frame, np.zeros((state.q.shape[0], 6)), None, terms
+        )
+
+    def joint_inverse_dynamics(
+        self, q: ArrayLike, v: ArrayLike, a: ArrayLike, terms: Terms = FULL
+    ) -> InverseDynamicsResult:
+        """Inverse dynamics from joint trajectories ``(N, nv)`` (no pose needed).
+
+        For trees (no closures) with every joint actuated this is RNEA.
+        """
+        Q, V, A = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
+        n = Q.shape[0]
+        nc = self.n_closure_rows
+        J = np.array([self.closure_jacobian(qi) for qi in Q]).reshape(
+            n, nc, self.model.nv
+        )
+        err = np.zeros(n)
+        state = KinematicState(
+            Q,
+            V,
+            A,
+            Q[:, self.actuated_q],
+            V[:, self.actuated_v],
+            A[:, self.actuated_v],
+            err,
+            err,
+            err,
+            None,
+            J,
+            None,
+        )
+        return inverse_dynamics(
+            self,
+            state,
+            self.end_effector_frames[0] if self.end_effector_frames else "universe",
+            np.zeros((n, 6)),
+            None,
+            terms,
+        )
+
+    # ------------------------------------------------------------ kinematics
+    def kinematic_state(
+        self,
+        pose: ArrayLike | Trajectory,
+        twist: ArrayLike | None = None,
+        accel: ArrayLike | None = None,
+    ) -> KinematicState:
+        """Joint positions, velocities and accelerations of the whole tree.
+
+        Parameters
+        ----------
+        pose
+            ``(6,)`` or ``(N, 6)`` end-effector pose, or a :class:`Trajectory`
+            (then ``twist`` and ``accel`` come from it).
+        twist, accel
+            First and second time derivatives of the pose vector
+            [m/s, rad/s; m/s^2, rad/s^2]; zero if omitted.
+
+        Returns
+        -------
+        KinematicState with ``J v = 0`` and ``J a + Jdot v = 0``.
+        """
+        traj = self._as_trajectory(pose, twist, accel)
+        times = traj.time if isinstance(pose, Trajectory) else None
+        q = np.atleast_2d(self.closed_configuration(traj.pose, times))
+        vel, acc = plate_spatial_targets(traj.pose, traj.twist, traj.accel)
+        return solve_state(self, q, self.plate_frame, vel, acc, times)
+
+    def body_kinematics(
+        self,
+        pose: ArrayLike | Trajectory | KinematicState,
+        twist: ArrayLike | None = None,
+        accel: ArrayLike | None = None,
+    ) -> dict[str, BodyKinematics]:
+        """World-frame CoM velocity and acceleration of every body, by name.
+
+        Accepts the same inputs as :meth:`kinematic_state`, or its result.
+        """
+        state = (
+            pose
+            if isinstance(pose, KinematicState)
+            else self.kinematic_state(pose, twist, accel)
+        )
+        return body_kinematics(self, state)
+
+    # -------------------------------------------------------------- dynamics
+    def inverse_dynamics(
+        self,
+        trajectory: Trajectory | ArrayLike,
+        twist: ArrayLike | None = None,
+        accel: ArrayLike | None = None,
+        load: Load | None = None,
+        terms: Terms = FULL,
+        reaction_split: str = "min_norm",
+        geometric_correction: bool = False,
+    ) -> InverseDynamicsResult:
+        """Actuator forces and every joint's reaction wrench.
+
+        Parameters
+        ----------
+        trajectory
+            A :class:`Trajectory`, or a pose ``(6,)``/``(N, 6)`` with
+            ``twist`` and ``accel`` (zero if omitted).
+        load
+            External load on the end-effector frame, or ``None``.
+        terms
+            Terms of the model to keep (see :class:`ski_pin.engine.dynamics.Terms`).
+        reaction_split
+            ``"min_norm"`` (rigid model: minimum-norm closure multipliers) or
+            ``"compliant"`` (the compatible split of the elastic bars, with
+            member forces, deformations and the plate deflection; see
+            :mod:`ski_pin.engine.compliance`).
+        geometric_correction
+            With ``"compliant"``: re-solve at the deflected plate pose until
+            the forces change by less than 1e-9 (the seed's Fig. 10).
+
+        Returns
+        -------
+        InverseDynamicsResult with ``actuator_forces (N, n_act)`` [N, N m] and
+        ``reactions`` by joint name.
+        """
+        if reaction_split not in ("min_norm", "compliant"):
+            raise InputError(
+                f"unknown reaction_split {reaction_split!r}; expected "
+                "'min_norm' or 'compliant'"
+            )
+        if geometric_correction and reaction_split != "compliant":
+            raise InputError("geometric_correction needs reaction_split='compliant'")
+        if reaction_split == "compliant" and not self.members:
+            raise InputError(
+                f"{self.source}: the compliant split needs elastic members, and "
+                "this mechanism's description declares none (see the sidecar's "
+                "'members' in docs/formats.md)"
+            )
+        traj = self._as_trajectory(trajectory, twist, accel)
+        state = self.kinematic_state(
+            trajectory if isinstance(trajectory, Trajectory) else traj
+        )
+        rigid = inverse_dynamics(self, state, self.plate_frame, traj.pose, load, terms)
+        if reaction_split == "min_norm":
+            return rigid
+        comp = compliant_inverse_dynamics(
+            self, state, traj.pose, load, terms, rigid=rigid
+        )
+        if geometric_correction:
+            return geometric_iteration(
+                self, self.kinematic_state, traj, load, terms, comp
+            )
+        return comp
+
+    def simulate(
+        self,
+        trajectory: Trajectory,
+        actuator_input: ActuatorInput | NDArray[np.float64] | None = None,
+        load: Load | None = None,
+        **options,
+    ) -> SimulationResult:
+        """Forward-simulate from the trajectory's first state.
+
+        Parameters
+        ----------
+        trajectory
+            Gives the initial state and the step: its samples must be evenly
+            spaced; the simulation runs over its whole duration.
+        actuator_input
+            ``(N, n_act)`` force schedule, a callable ``u(t, q, v)``, or ``None``
+            for the trajectory's own inverse-dynamics forces (open loop).
+        load
+            Load on the plate, sampled at the trajectory's times (held within
+            a step).
+        **options
+            Passed to :func:`ski_pin.engine.simulation.simulate` (Baumgarte gains,
+            ``mu``, ``integrator``, ``progress``).
+        """
+        dt = np.diff(trajectory.time)
+        if not np.allclose(dt, dt[0], rtol=1e-9, atol=0):
+            i = int(np.argmax(~np.isclose(dt, dt[0], rtol=1e-9, atol=0))) + 1
+            raise InputError(
+                "simulate needs evenly spaced trajectory samples; the step at "
+                f"sample {i} (t = {trajectory.time[i]:.6g} s) is {dt[i - 1]:.6g} s, "
+                f"not {dt[0]:.6g} s"
+            )
+        state0 = self.kinematic_state(
+            trajectory.pose[0], trajectory.twist[0], trajectory.accel[0]
+        )
+        if actuator_input is None:
+            actuator_input = self.inverse_dynamics(
+                trajectory, load=load
+            ).actuator_forces
+        load_fn = None if load is None else held_load(load, trajectory)
+        return simulate(
+            self,
+            state0.q[0],
+            state0.v[0],
+            actuator_input,
+            float(dt[0]),
+            len(trajectory) - 1,
+            plate_frame=self.plate_frame,
+            load_fn=load_fn,
+            t0=float(trajectory.time[0]),
+            **options,
+        )
+
+    def transmission(
+        self, pose: NDArray[np.float64], q: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], float, str] | None:
+        """The machine's transmission angles at a closed configuration.
+
+        Returns ``(rod angles [rad], cylinder angle [rad], reason)``, with a
+        non-empty ``reason`` when an angle is near singular, or ``None`` (the
+        default) for a machine that reports none. Used by
+        :func:`ski_pin.engine.structure.conditioning`.
+        """
+        return None
+
+    @staticmethod
+    def _as_trajectory(pose, twist, accel) -> Trajectory:
+        if isinstance(pose, Trajectory):
+            if twist is not None or accel is not None:
+                raise InputError("pass either a Trajectory or pose/twist/accel arrays")
+            return pose
+        return as_trajectory(pose, twist, accel)
+
+
+def read_sidecar(path: str | Path) -> dict[str, Any]:
+    """Parse a closure sidecar file; :class:`ClosureFileError` names the line."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except OSError as exc:
+        raise ClosureFileError(f"{path}: cannot be read: {exc}") from exc
+    except json.JSONDecodeError as exc:
+        raise ClosureFileError(
+            f"{path}, line {exc.lineno}, column {exc.colno}: not JSON: {exc.msg}"
+        ) from exc

@@ -1,0 +1,1 @@
+"""Machines built on the engine: the ski simulator and the Stewart platform."""

@@ -1,0 +1,1 @@
+"""The 6-UPS Stewart-Gough platform, the second machine."""

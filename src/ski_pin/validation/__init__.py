@@ -1,0 +1,1 @@
+"""Validation: error measures, the MuJoCo cross-check and the reports."""

@@ -1,0 +1,560 @@
+"""MuJoCo as an independent engine: its own model writer and inverse dynamics.
+
+The MuJoCo model is built with ``mujoco.MjSpec`` straight from
+:class:`~ski_pin.parameters.MechanismParameters`, with its own joint table
+and its own mirroring, not from our URDF: an error in the URDF writer or in
+the dynamics shows up as a disagreement. Joint names are those of
+MECHANISM.md section 3 (prefixed ``left_`` / ``right_`` in the machine).
+
+``mj_inverse`` alone gives no actuator forces for a closed chain (with the
+welds satisfied, ``efc_force`` is zero), so the inverse dynamics here
+projects: ``tau = M qdd + qfrc_bias - qfrc(load)`` with MuJoCo's mass matrix
+(``mj_fullM``), bias forces and dense constraint Jacobian (``efc_J``), and
+solves ``[S, J^T] [u; lambda] = tau``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ski_pin.engine.trajectory import Load
+from ski_pin.machines.ski.parameters import MechanismParameters
+
+#: Tight weld settings (default MuJoCo welds keep loops closed to ~1e-4 m only).
+TIGHT_SOLREF = (0.005, 1.0)
+TIGHT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+#: Actuated joints in actuator order.
+MJ_ACTUATED = ("L1", "L2", "L3", "pulley", "pitch", "steer")
+
+
+def _mujoco():
+    try:
+        import mujoco
+    except ImportError as exc:  # pragma: no cover - mujoco is a dependency
+        raise ImportError("the MuJoCo cross-check needs `pip install mujoco`") from exc
+    return mujoco
+
+
+def _leg_table(params: MechanismParameters):
+    """(joint, type, axis, parent body, position, child body) of the left leg.
+
+    Written from MECHANISM.md section 3 independently of :mod:`ski_pin.urdf`.
+    """
+    g = params.geometry
+    c, b, zr = g.rod_length, g.platform_half_size, g.rail_height
+    X, Y, Z = (1, 0, 0), (0, 1, 0), (0, 0, 1)
+    return (
+        ("pulley", "slide", Y, None, (0, 0, 0), "carriage"),
+        ("L1", "slide", X, "carriage", (0, 0, zr), "pru_front_slider"),
+        ("pru_front_hinge", "hinge", Y, "pru_front_slider", (0, 0, 0), "pru_front_rod"),
+        ("pru_front_u_y", "hinge", Y, "pru_front_rod", (0, 0, c), "pru_front_cross"),
+        ("pru_front_u_x", "hinge", X, "pru_front_cross", (0, 0, 0), "platform"),
+        ("pitch", "hinge", Y, "platform", (-b, 0, 0), "pitch_yoke"),
+        ("steer", "hinge", Z, "pitch_yoke", (0, 0, 0), "ski_plate"),
+        ("L3", "slide", X, "carriage", (0, 0, zr), "pru_rear_slider"),
+        ("pru_rear_hinge", "hinge", Y, "pru_rear_slider", (0, 0, 0), "pru_rear_rod"),
+        ("pru_rear_u_y", "hinge", Y, "pru_rear_rod", (0, 0, c), "pru_rear_cross"),
+        ("pru_rear_u_x", "hinge", X, "pru_rear_cross", (0, 0, 0), "pru_rear_closure"),
+        (
+            "prpr_slider",
+            "slide",
+            X,
+            "carriage",
+            (0, g.cylinder_base_y, g.cylinder_base_z),
+            "prpr_slider_block",
+        ),
+        (
+            "prpr_base_hinge",
+            "hinge",
+            X,
+            "prpr_slider_block",
+            (0, 0, 0),
+            "cylinder_barrel",
+        ),
+        ("L2", "slide", Z, "cylinder_barrel", (0, 0, 0), "cylinder_rod"),
+        ("prpr_top_hinge", "hinge", X, "cylinder_rod", (0, 0, 0), "prpr_closure"),
+    )
+
+
+def _add_leg(
+    spec,
+    params: MechanismParameters,
+    side: str,
+    prefix: str,
+    solref: Sequence[float],
+    solimp: Sequence[float],
+) -> None:
+    mujoco = _mujoco()
+    sy = -1.0 if side == "right" else 1.0
+
+    def pos(p):  # mirror a point about the x-z plane for the right leg
+        return [p[0], sy * p[1], p[2]]
+
+    def axis(a, kind):  # a slide axis is a vector, a hinge axis a pseudo-vector
+        if side == "left":
+            return list(a)
+        return [a[0], -a[1], a[2]] if kind == "slide" else [-a[0], a[1], -a[2]]
+
+    bodies: dict[str | None, Any] = {None: spec.worldbody}
+    for joint, kind, ax, parent, p, child in _leg_table(params):
+        body = bodies[parent].add_body(name=prefix + child, pos=pos(p))
+        bp = params.body(child)
+        body.mass = bp.mass
+        body.ipos = pos(bp.com)
+        body.inertia = list(np.diag(bp.inertia()))  # diagonal: mirroring keeps it
+        body.explicitinertial = True
+        j = body.add_joint(name=prefix + joint, axis=axis(ax, kind))
+        j.type = (
+            mujoco.mjtJoint.mjJNT_SLIDE
+            if kind == "slide"
+            else mujoco.mjtJoint.mjJNT_HINGE
+        )
+        bodies[child] = body
+    g = params.geometry
+    b = g.platform_half_size
+    bodies["platform"].add_site(
+        name=prefix + "platform_rear_u", pos=pos((-2 * b, 0, 0))
+    )
+    bodies["platform"].add_site(
+        name=prefix + "platform_cylinder_top", pos=pos((-b, g.cylinder_top_offset, 0))
+    )
+    bodies["platform"].add_site(name=prefix + "platform_center", pos=pos((-b, 0, 0)))
+    bodies["ski_plate"].add_site(
+        name=prefix + "ski_plate_E", pos=(0, 0, g.plate_height)
+    )
+    bodies["pru_rear_closure"].add_site(name=prefix + "pru_rear_closure", pos=(0, 0, 0))
+    bodies["prpr_closure"].add_site(name=prefix + "prpr_closure", pos=(0, 0, 0))
+    for name, s1, s2 in (
+        ("closure_rear_u", "platform_rear_u", "pru_rear_closure"),
+        ("closure_cylinder_top", "platform_cylinder_top", "prpr_closure"),
+    ):
+        eq = spec.add_equality(name=prefix + name)
+        eq.type = mujoco.mjtEq.mjEQ_WELD
+        eq.objtype = mujoco.mjtObj.mjOBJ_SITE
+        eq.name1, eq.name2 = prefix + s1, prefix + s2
+        data = np.zeros(mujoco.mjNEQDATA)
+        data[10] = 1.0  # torquescale
+        eq.data = data
+        eq.solref = list(solref)
+        eq.solimp = list(solimp)
+
+
+def _configured(model, gravity, timestep: float):
+    """Gravity, step, dense Jacobians, RK4 and no contacts (dynamics only)."""
+    mujoco = _mujoco()
+    model.opt.gravity[:] = np.asarray(gravity, dtype=float)
+    model.opt.timestep = timestep
+    model.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    return model
+
+
+def build_mujoco_model(
+    params: MechanismParameters | None = None,
+    side: str = "left",
+    solref: Sequence[float] = TIGHT_SOLREF,
+    solimp: Sequence[float] = TIGHT_SOLIMP,
+    timestep: float = 5e-4,
+):
+    """Build the MuJoCo model of one leg (``"left"``/``"right"``) or ``"both"``.
+
+    Parameters
+    ----------
+    params
+        Mechanism parameters (default: MECHANISM.md).
+    side
+        ``"left"``, ``"right"`` or ``"both"`` (joint names prefixed then).
+    solref, solimp
+        Weld softness (see :data:`TIGHT_SOLREF`, :data:`TIGHT_SOLIMP`).
+    timestep
+        Integration step [s].
+
+    Returns
+    -------
+    mujoco.MjModel with dense Jacobians and RK4 integration.
+    """
+    mujoco = _mujoco()
+    params = MechanismParameters.default() if params is None else params
+    if side not in ("left", "right", "both"):
+        raise ValueError(f"unknown side {side!r}; expected 'left', 'right' or 'both'")
+    spec = mujoco.MjSpec()
+    spec.modelname = "ski_simulator" if side == "both" else f"{side}_leg"
+    sides = ("left", "right") if side == "both" else (side,)
+    for s in sides:
+        _add_leg(spec, params, s, f"{s}_" if side == "both" else "", solref, solimp)
+    return _configured(spec.compile(), (0.0, 0.0, -params.gravity), timestep)
+
+
+@dataclass(frozen=True)
+class JointMap:
+    """Index maps between our joint order and a MuJoCo model's, by name."""
+
+    qpos: NDArray[np.intp]  #: MuJoCo qpos address of each of our joints
+    dof: NDArray[np.intp]  #: MuJoCo dof address of each of our joints
+    actuated_dof: NDArray[np.intp]  #: MuJoCo dofs of the actuators, in order
+
+
+def joint_map(model, joint_names: Sequence[str], actuated: Sequence[str]) -> JointMap:
+    """Map joint names (ours) to a MuJoCo model's addresses."""
+    mujoco = _mujoco()
+
+    def jid(name):
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if i < 0:
+            raise KeyError(f"MuJoCo model has no joint {name!r}")
+        return i
+
+    ids = [jid(n) for n in joint_names]
+    return JointMap(
+        np.array([model.jnt_qposadr[i] for i in ids]),
+        np.array([model.jnt_dofadr[i] for i in ids]),
+        np.array([model.jnt_dofadr[jid(n)] for n in actuated]),
+    )
+
+
+def mass_matrix(model, data, qpos: NDArray[np.float64]) -> NDArray[np.float64]:
+    """MuJoCo's joint-space mass matrix ``(nv, nv)`` at ``qpos``."""
+    mujoco = _mujoco()
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    return M
+
+
+@dataclass(frozen=True)
+class MujocoInverseDynamics:
+    """Actuator forces from MuJoCo's own dynamics.
+
+    Attributes
+    ----------
+    actuator_forces
+        ``(N, 6)`` [N, N m] in order L1, L2, L3, L4, pitch, steer.
+    residual
+        ``(N,)`` ``||[S, J^T] x - tau||``.
+    """
+
+    actuator_forces: NDArray[np.float64]
+    residual: NDArray[np.float64]
+
+
+def mujoco_inverse_dynamics(
+    model,
+    trajectory,
+    load: Load | None = None,
+    *,
+    leg=None,
+    prefix: str = "",
+    state=None,
+) -> MujocoInverseDynamics:
+    """Actuator forces of a leg's trajectory computed by MuJoCo.
+
+    The joint trajectory (q, v, a) comes from ``leg.kinematic_state``; the
+    mass matrix, bias forces, constraint Jacobian and the load's generalised
+    force all come from MuJoCo.
+
+    Parameters
+    ----------
+    model
+        From :func:`build_mujoco_model`.
+    trajectory
+        A :class:`~ski_pin.trajectory.Trajectory` of the leg's ski plate.
+    load
+        Load on frame E, or ``None``.
+    leg
+        The :class:`~ski_pin.leg.Leg` that gives the joint trajectory. By
+        default the default-parameter leg of the model's side (``left_leg`` /
+        ``right_leg``); pass it for other parameters or for the two-leg model.
+    prefix
+        Joint-name prefix in ``model`` (``"left_"`` in the two-leg model).
+    state
+        ``leg.kinematic_state(trajectory)`` if already computed.
+    """
+    _mujoco()  # a clear ImportError early if mujoco is missing
+    if leg is None:
+        from ski_pin.machines.ski.leg import Leg
+
+        model_name = bytes(model.names).split(b"\0", 1)[0].decode()
+        side = {"left_leg": "left", "right_leg": "right"}.get(model_name)
+        if side is None:
+            raise ValueError("pass leg= for a model that is not a single leg")
+        leg = Leg(side)
+    state = leg.kinematic_state(trajectory) if state is None else state
+    return projected_inverse_dynamics(
+        model,
+        leg,
+        state,
+        load,
+        joint_names=[prefix + n for n in leg.joint_names],
+        actuated=[prefix + n for n in MJ_ACTUATED],
+        equalities=[prefix + nm for nm in ("closure_rear_u", "closure_cylinder_top")],
+        plate_site=prefix + "ski_plate_E",
+    )
+
+
+def projected_inverse_dynamics(
+    model,
+    mech,
+    state,
+    load: Load | None,
+    *,
+    joint_names,
+    actuated,
+    equalities,
+    plate_site,
+) -> MujocoInverseDynamics:
+    """MuJoCo's projected inverse dynamics of ``mech``'s kinematic state.
+
+    ``tau = M qdd + qfrc_bias - qfrc(load)`` from MuJoCo, then
+    ``[S, J^T] [u; lambda] = tau`` with the rows of the named equalities.
+    ``joint_names`` are MuJoCo's names of ``mech.joint_names`` (same order).
+    """
+    mujoco = _mujoco()
+    data = mujoco.MjData(model)
+    jm = joint_map(model, list(joint_names), list(actuated))
+    our_v = np.array([mech.v_index(n) for n in mech.joint_names])
+    our_q = np.array([mech.q_index(n) for n in mech.joint_names])
+    n, nv, na = state.q.shape[0], model.nv, len(actuated)
+    loaded = load is not None
+    if load is not None:
+        f, m = load.samples(n)
+        site_e = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, plate_site)
+        body_e = model.site_bodyid[site_e]
+    S = np.zeros((nv, na))
+    S[jm.actuated_dof, np.arange(na)] = 1.0
+    eq_ids = [
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, nm) for nm in equalities
+    ]
+    u = np.zeros((n, na))
+    res = np.zeros(n)
+    M = np.zeros((nv, nv))
+    qfrc = np.zeros(nv)
+    for i in range(n):
+        data.qpos[:] = 0.0
+        data.qvel[:] = 0.0
+        data.qpos[jm.qpos] = state.q[i, our_q]
+        data.qvel[jm.dof] = state.v[i, our_v]
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, M)
+        qacc = np.zeros(nv)
+        qacc[jm.dof] = state.a[i, our_v]
+        tau = M @ qacc + data.qfrc_bias
+        if loaded:
+            qfrc[:] = 0.0
+            mujoco.mj_applyFT(
+                model, data, f[i], m[i], data.site_xpos[site_e], body_e, qfrc
+            )
+            tau = tau - qfrc
+        rows = [
+            r
+            for r in range(data.nefc)
+            if data.efc_type[r] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+            and data.efc_id[r] in eq_ids
+        ]
+        J = data.efc_J.reshape(data.nefc, nv)[rows]
+        A = np.hstack([S, J.T])[jm.dof]
+        x, *_ = np.linalg.lstsq(A, tau[jm.dof], rcond=None)
+        u[i] = x[:na]
+        res[i] = np.linalg.norm(A @ x - tau[jm.dof])
+    return MujocoInverseDynamics(u, res)
+
+
+def mujoco_model_from_mechanism(
+    mech,
+    solref: Sequence[float] = TIGHT_SOLREF,
+    solimp: Sequence[float] = TIGHT_SOLIMP,
+    timestep: float = 5e-4,
+):
+    """Convert any :class:`~ski_pin.mechanism.Mechanism` to MuJoCo.
+
+    MuJoCo reads the URDF tree itself (static links kept, not fused); sites
+    are added at every closure frame and at the end effector, and the
+    closures become ``weld`` (6D) or ``connect`` (3D point) equalities.
+    Joint names are kept.
+    """
+    import pinocchio as pin
+
+    mujoco = _mujoco()
+    from lxml import etree
+
+    # Dynamics only: drop visuals and collisions (meshes need not exist here).
+    root = etree.fromstring(mech.urdf_text.encode())
+    for el in root.xpath("//visual | //collision"):
+        el.getparent().remove(el)
+    root.append(
+        etree.fromstring(
+            '<mujoco><compiler fusestatic="false" discardvisual="true"/></mujoco>'
+        )
+    )
+    urdf = etree.tostring(root).decode()
+    spec = mujoco.MjSpec.from_string(urdf)
+    model_pin = mech.model
+
+    def add_site(frame_name: str) -> str:
+        f = mech.frame(frame_name)
+        # The body moved by the frame's joint is the link of that joint.
+        link = (
+            next(
+                fr.name
+                for fr in model_pin.frames
+                if fr.type == pin.FrameType.BODY
+                and fr.parentJoint == f.parentJoint
+                and model_pin.frames[fr.parentFrame].type == pin.FrameType.JOINT
+            )
+            if f.parentJoint > 0
+            else "world"
+        )
+        body = spec.worldbody if link == "world" else spec.body(link)
+        name = f"site_{frame_name}"
+        if spec.site(name) is None:
+            M = f.placement
+            quat = pin.Quaternion(M.rotation)
+            body.add_site(
+                name=name,
+                pos=list(M.translation),
+                quat=[quat.w, quat.x, quat.y, quat.z],
+            )
+        return name
+
+    for c in mech.closures:
+        s1, s2 = add_site(c.parent_frame), add_site(c.child_frame)
+        eq = spec.add_equality(name=c.name)
+        eq.type = mujoco.mjtEq.mjEQ_WELD if c.rows == 6 else mujoco.mjtEq.mjEQ_CONNECT
+        eq.objtype = mujoco.mjtObj.mjOBJ_SITE
+        eq.name1, eq.name2 = s1, s2
+        data = np.zeros(mujoco.mjNEQDATA)
+        if c.rows == 6:
+            data[10] = 1.0  # torquescale
+        eq.data = data
+        eq.solref = list(solref)
+        eq.solimp = list(solimp)
+    for frame in mech.end_effector_frames:
+        add_site(frame)
+    return _configured(spec.compile(), mech.model.gravity.linear, timestep)
+
+
+@dataclass(frozen=True)
+class MujocoTracking:
+    """MuJoCo forward co-simulation of one leg.
+
+    Attributes
+    ----------
+    time
+        ``(N,)`` [s] at the trajectory samples.
+    plate_position_error
+        ``(N,)`` |E_mujoco - E_ref| [m].
+    plate_angle_error
+        ``(N,)`` rotation angle between the plate orientations [rad].
+    closure_gap
+        ``(N,)`` largest weld-site distance [m] (constraint softness).
+    """
+
+    time: NDArray[np.float64]
+    plate_position_error: NDArray[np.float64]
+    plate_angle_error: NDArray[np.float64]
+    closure_gap: NDArray[np.float64]
+
+
+def mujoco_tracking(
+    model,
+    leg,
+    trajectory,
+    reference,
+    load: Load | None = None,
+    kp: float = 2000.0,
+    kd: float = 100.0,
+) -> MujocoTracking:
+    """Drive MuJoCo with our inverse-dynamics forces plus the light PD.
+
+    ``reference`` is our :class:`~ski_pin.dynamics.InverseDynamicsResult` for
+    ``trajectory``; forces are interpolated linearly to MuJoCo's step, and the
+    PD acts on the actuator errors (gains as in the rigid-dynamics issue).
+    """
+    import pinocchio as pin
+
+    mujoco = _mujoco()
+    data = mujoco.MjData(model)
+    jm = joint_map(model, list(leg.joint_names), list(MJ_ACTUATED))
+    our_q = np.array([leg.q_index(n) for n in leg.joint_names])
+    our_v = np.array([leg.v_index(n) for n in leg.joint_names])
+    st = reference.state
+    data.qpos[jm.qpos] = st.q[0, our_q]
+    data.qvel[jm.dof] = st.v[0, our_v]
+    mujoco.mj_forward(model, data)
+    t_ref = trajectory.time
+    site_e = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "ski_plate_E")
+    body_e = model.site_bodyid[site_e]
+    pairs = [
+        (
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, a),
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, b),
+        )
+        for a, b in (
+            ("platform_rear_u", "pru_rear_closure"),
+            ("platform_cylinder_top", "prpr_closure"),
+        )
+    ]
+    loaded = load is not None
+    f, m = (
+        load.samples(len(trajectory))
+        if load is not None
+        else (np.zeros((len(trajectory), 3)), np.zeros((len(trajectory), 3)))
+    )
+    dt = model.opt.timestep
+    steps = int(round((t_ref[-1] - t_ref[0]) / dt))
+    out_pos, out_ang, out_gap, out_t = [], [], [], []
+    next_sample = 0
+    ref_poses = trajectory.pose
+    from scipy.spatial.transform import Rotation
+
+    R_ref = Rotation.from_euler("XYZ", ref_poses[:, 3:]).as_matrix()
+
+    def interp(t, table):
+        return np.array([np.interp(t, t_ref, col) for col in table.T])
+
+    for k in range(steps + 1):
+        t = t_ref[0] + k * dt
+        if next_sample < len(t_ref) and t >= t_ref[next_sample] - 1e-12:
+            i = next_sample
+            pe = data.site_xpos[site_e]
+            Re = data.site_xmat[site_e].reshape(3, 3)
+            out_t.append(t_ref[i])
+            out_pos.append(np.linalg.norm(pe - ref_poses[i, :3]))
+            out_ang.append(np.linalg.norm(pin.log3(R_ref[i].T @ Re)))
+            out_gap.append(
+                max(
+                    np.linalg.norm(data.site_xpos[a] - data.site_xpos[b])
+                    for a, b in pairs
+                )
+            )
+            next_sample += 1
+        if k == steps:
+            break
+        u = (
+            interp(t, reference.actuator_forces)
+            + kp * (interp(t, st.actuators) - data.qpos[jm.qpos][leg.actuated_q])
+            + kd
+            * (interp(t, st.actuator_velocities) - data.qvel[jm.dof][leg.actuated_v])
+        )
+        data.qfrc_applied[:] = 0.0
+        data.qfrc_applied[jm.actuated_dof] = u
+        if loaded:
+            j = min(int(np.searchsorted(t_ref, t)), len(t_ref) - 1)
+            mujoco.mj_applyFT(
+                model,
+                data,
+                f[j],
+                m[j],
+                data.site_xpos[site_e],
+                body_e,
+                data.qfrc_applied,
+            )
+        mujoco.mj_step(model, data)
+    return MujocoTracking(
+        np.array(out_t), np.array(out_pos), np.array(out_ang), np.array(out_gap)
+    )

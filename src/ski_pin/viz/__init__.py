@@ -1,0 +1,1 @@
+"""Views: matplotlib figures and self-contained meshcat replays."""

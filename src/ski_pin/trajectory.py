@@ -17,7 +17,7 @@ from ski_pin.machines.ski import motions as _motions
 from ski_pin.machines.ski.motions import *  # noqa: F401,F403
 
 
-class Trajectory(_Trajectory):
+class Trajectory(_Trajectory):  # type: ignore[no-redef]
     """The engine's Trajectory with the old ski constructors (deprecated)."""
 
     paper = staticmethod(_motions.paper)
@@ -28,7 +28,7 @@ class Trajectory(_Trajectory):
         return _motions.for_right_leg(self, delay)
 
 
-class Load(_Load):
+class Load(_Load):  # type: ignore[no-redef]
     """The engine's Load with the old skier constructor (deprecated)."""
 
     carving_skier = staticmethod(_motions.carving_skier)

@@ -338,6 +338,19 @@ def cue(
     return CueResult(build(lo), lo, params)
 
 
+def cue_table(
+    motion: SimulatedMotion, cues: dict[str, CueResult]
+) -> tuple[list[str], NDArray[np.float64]]:
+    """Columns (with units) and rows of the cued poses of each leg, time first."""
+    cols = ["t[s]"] + [
+        f"{side}_{c}"
+        for side in cues
+        for c in ("x[m]", "y[m]", "z[m]", "alpha[rad]", "beta[rad]", "gamma[rad]")
+    ]
+    table = np.column_stack([motion.time] + [c.trajectory.pose for c in cues.values()])
+    return cols, table
+
+
 # ------------------------------------------------------------------ CSV input
 SIM_CSV_COLUMNS = ("t", "fx", "fy", "fz", "wx", "wy", "wz")
 

@@ -166,6 +166,43 @@ class InverseDynamicsResult:
     tree_wrenches: NDArray[np.float64] | None = field(default=None, repr=False)
     joint_placements: NDArray[np.float64] | None = field(default=None, repr=False)
     newton_euler_residual: NDArray[np.float64] | None = None
+    #: Unit of each column of ``actuator_forces`` (``"N"`` or ``"N*m"``).
+    actuator_units: tuple[str, ...] = ()
+
+    def table(
+        self, prefix: str = "", reactions: bool = False
+    ) -> tuple[list[str], NDArray[np.float64]]:
+        """Columns (with units) and ``(N, k)`` values, time excluded.
+
+        The actuator forces; with ``reactions`` every joint's and closure's
+        wrench in joint and world axes; with the compliant split the plate
+        deflection and each member's axial force at its stations.
+        """
+        units = self.actuator_units or ("",) * len(self.actuator_names)
+        columns = [f"{prefix}{n}[{u}]" for n, u in zip(self.actuator_names, units)]
+        blocks = [self.actuator_forces]
+        comps = ("Fx[N]", "Fy[N]", "Fz[N]", "Mx[N*m]", "My[N*m]", "Mz[N*m]")
+        if reactions:
+            for name, r in self.reactions.items():
+                for frame, w in (("joint", r.joint), ("world", r.world)):
+                    blocks.append(w)
+                    columns += [
+                        f"{prefix}{name}_{c.split('[')[0]}_{frame}[{c.split('[')[1]}"
+                        for c in comps
+                    ]
+        if self.plate_deflection is not None:
+            blocks.append(self.plate_deflection)
+            columns += [
+                f"{prefix}plate_deflection_{c}"
+                for c in ("x[m]", "y[m]", "z[m]", "rx[rad]", "ry[rad]", "rz[rad]")
+            ]
+            for mname, mres in (self.members or {}).items():
+                blocks.append(mres.axial_force)
+                columns += [
+                    f"{prefix}{mname}_N_station{k}[N]"
+                    for k in range(mres.axial_force.shape[1])
+                ]
+        return columns, np.hstack(blocks)
 
     def reaction(self, name: str) -> JointReaction:
         """The reaction of joint (or closure) ``name``."""
@@ -395,4 +432,5 @@ def _rigid_result(
         tree_wrenches=tree_wrenches,
         joint_placements=placements,
         newton_euler_residual=rnea_check,
+        actuator_units=mech.actuator_units,
     )

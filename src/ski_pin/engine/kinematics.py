@@ -20,8 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from ski_pin.engine.assembly import close_loops
 from ski_pin.engine.batch import (
     TreeSamples,
     chunks,
@@ -30,54 +31,8 @@ from ski_pin.engine.batch import (
     use_batch,
 )
 from ski_pin.engine.model import ClosedChain
-from ski_pin.engine.trajectory import Trajectory
 
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-def euler_rate_matrix(angles: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``E (N, 3, 3)`` with omega_world = E @ [alpha, beta, gamma]_dot (XYZ)."""
-    a, b = angles[:, 0], angles[:, 1]
-    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
-    E = np.zeros((angles.shape[0], 3, 3))
-    E[:, 0, 0] = 1.0
-    E[:, 1, 1], E[:, 2, 1] = ca, sa
-    E[:, 0, 2], E[:, 1, 2], E[:, 2, 2] = sb, -sa * cb, ca * cb
-    return E
-
-
-def euler_rate_matrix_dot(
-    angles: NDArray[np.float64], rates: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Time derivative of :func:`euler_rate_matrix` ``(N, 3, 3)``."""
-    a, b = angles[:, 0], angles[:, 1]
-    ad, bd = rates[:, 0], rates[:, 1]
-    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
-    Ed = np.zeros((angles.shape[0], 3, 3))
-    Ed[:, 1, 1], Ed[:, 2, 1] = -sa * ad, ca * ad
-    Ed[:, 0, 2] = cb * bd
-    Ed[:, 1, 2] = -ca * cb * ad + sa * sb * bd
-    Ed[:, 2, 2] = -sa * cb * ad - ca * sb * bd
-    return Ed
-
-
-def plate_spatial_targets(pose, twist, accel) -> tuple[NDArray[np.float64], ...]:
-    """World linear/angular velocity and acceleration of E from pose derivatives.
-
-    Returns ``(vel (N, 6), acc (N, 6))`` as [linear; angular]; the linear
-    acceleration is the classical one (second derivative of the position).
-    """
-    ang, rate, racc = pose[:, 3:], twist[:, 3:], accel[:, 3:]
-    E = euler_rate_matrix(ang)
-    Ed = euler_rate_matrix_dot(ang, rate)
-    omega = np.einsum("nij,nj->ni", E, rate)
-    omega_dot = np.einsum("nij,nj->ni", E, racc) + np.einsum("nij,nj->ni", Ed, rate)
-    return (np.hstack([twist[:, :3], omega]), np.hstack([accel[:, :3], omega_dot]))
-
-
-def plate_velocity(traj: Trajectory) -> NDArray[np.float64]:
-    """World [linear; angular] velocity ``(N, 6)`` of E along a trajectory."""
-    return plate_spatial_targets(traj.pose, traj.twist, traj.accel)[0]
 
 
 @dataclass(frozen=True)
@@ -528,6 +483,28 @@ def body_kinematics(
     return {name: BodyKinematics(*b) for name, b in buf.items()}
 
 
+def joint_state(
+    mech: ClosedChain, q: ArrayLike, v: ArrayLike, a: ArrayLike
+) -> KinematicState:
+    """A kinematic state from joint trajectories ``(N, nq)``, ``(N, nv)`` as given.
+
+    No closure is solved; the state carries the closure residuals of the
+    given q, v, a (zero for a tree with no closures).
+    """
+    Q, V, A = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
+    n = Q.shape[0]
+    J = np.array([mech.closure_jacobian(qi) for qi in Q]).reshape(
+        n, mech.n_closure_rows, mech.model.nv
+    )
+    pos_err = np.array(
+        [np.max(np.abs(mech.closure_residual(qi)), initial=0.0) for qi in Q]
+    )
+    drift = np.array([mech.closure_drift(qi, vi) for qi, vi in zip(Q, V)]).reshape(
+        n, mech.n_closure_rows
+    )
+    return _state(mech, Q, V, A, pos_err, J, drift, None, None)
+
+
 def actuated_state(
     mech: ClosedChain,
     actuators: NDArray[np.float64],
@@ -561,7 +538,7 @@ def actuated_state(
     guess = np.asarray(q_guess, dtype=float)
     pos_err = np.zeros(n)
     for i in range(n):
-        q[i] = guess = mech.close_loops(guess, act[i])
+        q[i] = guess = close_loops(mech, guess, act[i])
         Jc, rel = mech._closure_pass(q[i])
         A[i, :nc] = Jc
         r = mech._residual(rel)

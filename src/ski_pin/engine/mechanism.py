@@ -25,17 +25,22 @@ from ski_pin.engine.kinematics import (
     BodyKinematics,
     KinematicState,
     body_kinematics,
-    plate_spatial_targets,
     solve_state,
 )
 from ski_pin.engine.model import ClosedChain
 from ski_pin.engine.simulation import (
     ActuatorInput,
     SimulationResult,
+    check_even_steps,
     held_load,
     simulate,
 )
-from ski_pin.engine.trajectory import Load, Trajectory, as_trajectory
+from ski_pin.engine.trajectory import (
+    Load,
+    Trajectory,
+    as_trajectory,
+    plate_spatial_targets,
+)
 from ski_pin.exceptions import ClosureFileError, InputError
 
 
@@ -85,40 +90,14 @@ class Mechanism(ClosedChain):
         gravity
             Along -z [m/s^2].
         """
-        text = str(urdf)
-        source = "<urdf text>"
-        if not text.lstrip().startswith("<"):
-            source = text
-            text = Path(urdf).read_text()
-        if not isinstance(closures, Mapping):
-            closures = read_sidecar(closures)
-        sidecar = dict(closures)  # type: ignore[arg-type]
-        if actuated is not None:
-            sidecar["actuated_joints"] = list(actuated)
-            sidecar["actuator_names"] = list(actuated)
-        if end_effector is not None:
-            sidecar["end_effector_frames"] = [end_effector]
+        text, sidecar, source = read_description(urdf, closures, actuated, end_effector)
         return cls(text, sidecar, gravity, source=source)
 
     # ------------------------------------------------------------- assembly
-    def close_loops(
-        self,
-        q_guess: NDArray[np.float64],
-        actuators: NDArray[np.float64] | None = None,
-        **options: Any,
-    ) -> NDArray[np.float64]:
-        """Close the loops with the actuators held: :func:`assembly.close_loops`."""
-        return assembly.close_loops(self, q_guess, actuators, **options)
-
-    def solve_pose(
-        self,
-        pose: ArrayLike,
-        q_guess: NDArray[np.float64] | None = None,
-        tol: float = 1e-12,
-        max_iter: int = 50,
-    ) -> NDArray[np.float64]:
-        """Numeric IK of one pose: :func:`assembly.solve_pose`."""
-        return assembly.solve_pose(self, pose, q_guess, tol, max_iter)
+    #: Close the loops with the actuators held (:func:`assembly.close_loops`).
+    close_loops = assembly.close_loops
+    #: Numeric inverse kinematics of one pose (:func:`assembly.solve_pose`).
+    solve_pose = assembly.solve_pose
 
     def closed_configuration(
         self, poses: ArrayLike, times=None, check_limits: bool = True
@@ -199,35 +178,8 @@ class Mechanism(ClosedChain):
 
         For trees (no closures) with every joint actuated this is RNEA.
         """
-        Q, V, A = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
-        n = Q.shape[0]
-        nc = self.n_closure_rows
-        J = np.array([self.closure_jacobian(qi) for qi in Q]).reshape(
-            n, nc, self.model.nv
-        )
-        err = np.zeros(n)
-        state = KinematicState(
-            Q,
-            V,
-            A,
-            Q[:, self.actuated_q],
-            V[:, self.actuated_v],
-            A[:, self.actuated_v],
-            err,
-            err,
-            err,
-            None,
-            J,
-            None,
-        )
-        return inverse_dynamics(
-            self,
-            state,
-            self.end_effector_frames[0] if self.end_effector_frames else "universe",
-            np.zeros((n, 6)),
-            None,
-            terms,
-        )
+        state = kin.joint_state(self, q, v, a)
+        return self.state_inverse_dynamics(state, terms)
 
     # ------------------------------------------------------------ kinematics
     def kinematic_state(
@@ -310,19 +262,7 @@ class Mechanism(ClosedChain):
         InverseDynamicsResult with ``actuator_forces (N, n_act)`` [N, N m] and
         ``reactions`` by joint name.
         """
-        if reaction_split not in ("min_norm", "compliant"):
-            raise InputError(
-                f"unknown reaction_split {reaction_split!r}; expected "
-                "'min_norm' or 'compliant'"
-            )
-        if geometric_correction and reaction_split != "compliant":
-            raise InputError("geometric_correction needs reaction_split='compliant'")
-        if reaction_split == "compliant" and not self.members:
-            raise InputError(
-                f"{self.source}: the compliant split needs elastic members, and "
-                "this mechanism's description declares none (see the sidecar's "
-                "'members' in docs/formats.md)"
-            )
+        _check_split(self, reaction_split, geometric_correction)
         traj = self._as_trajectory(trajectory, twist, accel)
         state = self.kinematic_state(
             trajectory if isinstance(trajectory, Trajectory) else traj
@@ -363,14 +303,7 @@ class Mechanism(ClosedChain):
             Passed to :func:`ski_pin.engine.simulation.simulate` (Baumgarte gains,
             ``mu``, ``integrator``, ``progress``).
         """
-        dt = np.diff(trajectory.time)
-        if not np.allclose(dt, dt[0], rtol=1e-9, atol=0):
-            i = int(np.argmax(~np.isclose(dt, dt[0], rtol=1e-9, atol=0))) + 1
-            raise InputError(
-                "simulate needs evenly spaced trajectory samples; the step at "
-                f"sample {i} (t = {trajectory.time[i]:.6g} s) is {dt[i - 1]:.6g} s, "
-                f"not {dt[0]:.6g} s"
-            )
+        dt = check_even_steps(trajectory)
         state0 = self.kinematic_state(
             trajectory.pose[0], trajectory.twist[0], trajectory.accel[0]
         )
@@ -378,16 +311,15 @@ class Mechanism(ClosedChain):
             actuator_input = self.inverse_dynamics(
                 trajectory, load=load
             ).actuator_forces
-        load_fn = None if load is None else held_load(load, trajectory)
         return simulate(
             self,
             state0.q[0],
             state0.v[0],
             actuator_input,
-            float(dt[0]),
+            dt,
             len(trajectory) - 1,
             plate_frame=self.plate_frame,
-            load_fn=load_fn,
+            load_fn=None if load is None else held_load(load, trajectory),
             t0=float(trajectory.time[0]),
             **options,
         )
@@ -411,6 +343,48 @@ class Mechanism(ClosedChain):
                 raise InputError("pass either a Trajectory or pose/twist/accel arrays")
             return pose
         return as_trajectory(pose, twist, accel)
+
+
+def _check_split(
+    mech: Mechanism, reaction_split: str, geometric_correction: bool
+) -> None:
+    """Refuse an unknown split, or a compliant one without members."""
+    if reaction_split not in ("min_norm", "compliant"):
+        raise InputError(
+            f"unknown reaction_split {reaction_split!r}; expected "
+            "'min_norm' or 'compliant'"
+        )
+    if geometric_correction and reaction_split != "compliant":
+        raise InputError("geometric_correction needs reaction_split='compliant'")
+    if reaction_split == "compliant" and not mech.members:
+        raise InputError(
+            f"{mech.source}: the compliant split needs elastic members, and "
+            "this mechanism's description declares none (see the sidecar's "
+            "'members' in docs/formats.md)"
+        )
+
+
+def read_description(
+    urdf: str | Path,
+    closures: str | Path | Mapping[str, Any],
+    actuated: Sequence[str] | None = None,
+    end_effector: str | None = None,
+) -> tuple[str, dict[str, Any], str]:
+    """URDF text, sidecar and source name of a description (see ``from_urdf``)."""
+    text = str(urdf)
+    source = "<urdf text>"
+    if not text.lstrip().startswith("<"):
+        source = text
+        text = Path(urdf).read_text()
+    if not isinstance(closures, Mapping):
+        closures = read_sidecar(closures)
+    sidecar = dict(closures)  # type: ignore[arg-type]
+    if actuated is not None:
+        sidecar["actuated_joints"] = list(actuated)
+        sidecar["actuator_names"] = list(actuated)
+    if end_effector is not None:
+        sidecar["end_effector_frames"] = [end_effector]
+    return text, sidecar, source
 
 
 def read_sidecar(path: str | Path) -> dict[str, Any]:

@@ -122,9 +122,9 @@ class ClosedChain:
         self.model: pin.Model = pin.buildModelFromXML(urdf_text)
         self.model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity]), np.zeros(3))
         self.data: pin.Data = self.model.createData()
-        self._check_sidecar(sidecar)
+        _check_sidecar(self, sidecar)
         self.closures: tuple[Closure, ...] = tuple(
-            self._closure(c) for c in sidecar["closures"]
+            _closure(self, c) for c in sidecar["closures"]
         )
         self.actuated_joints: tuple[str, ...] = tuple(sidecar["actuated_joints"])
         self.actuator_names: tuple[str, ...] = tuple(
@@ -148,7 +148,7 @@ class ClosedChain:
         self.members: tuple[MemberSpec, ...] = tuple(
             MemberSpec.from_json(m, self.source) for m in sidecar.get("members", ())
         )
-        self._check_members()
+        _check_members(self)
         #: Who raises stroke errors (a leg's side, say), or ``None``.
         self.label: str | None = None
         #: The parallel module of the mobility analysis, if the machine has one.
@@ -178,75 +178,16 @@ class ClosedChain:
         #: Selection matrix S (nv, n_actuators): tau = S u.
         self.selection = np.zeros((self.model.nv, len(self.actuated_joints)))
         self.selection[self.actuated_v, np.arange(len(self.actuated_joints))] = 1.0
-
-        # ------------------------------------------------------------ construction
+        #: Unit of each actuator's force: ``"N"`` (prismatic) or ``"N*m"``.
+        self.actuator_units: tuple[str, ...] = tuple(
+            "N*m"
+            if self.model.joints[self.joint_id(j)].shortname().startswith("JointModelR")
+            else "N"
+            for j in self.actuated_joints
+        )
         #: Actuator bounds ``(n_act,)`` [m, rad]: the URDF limits of the joints.
         self.actuator_lower = self.model.lowerPositionLimit[self.actuated_q].copy()
         self.actuator_upper = self.model.upperPositionLimit[self.actuated_q].copy()
-
-    def _check_sidecar(self, sidecar: Mapping[str, Any]) -> None:
-        if sidecar.get("format") != SIDECAR_FORMAT:
-            raise ClosureFileError(
-                f"{self.source}: sidecar format {sidecar.get('format')!r}, "
-                f"expected {SIDECAR_FORMAT!r}"
-            )
-        for key in ("closures", "actuated_joints"):
-            if key not in sidecar:
-                raise ClosureFileError(f"{self.source}: sidecar has no {key!r}")
-
-    def _closure(self, entry: Mapping[str, Any]) -> Closure:
-        if entry.get("type") not in CLOSURE_KINDS:
-            raise ClosureFileError(
-                f"{self.source}: closure {entry.get('name')!r} has type "
-                f"{entry.get('type')!r}; expected one of {CLOSURE_KINDS}"
-            )
-        f1, f2 = (self.frame(entry["parent_frame"]), self.frame(entry["child_frame"]))
-        return Closure(
-            entry["name"],
-            entry["parent_frame"],
-            entry["child_frame"],
-            f1.parentJoint,
-            f2.parentJoint,
-            f1.placement.copy(),
-            f2.placement.copy(),
-            self.frame_id(entry["parent_frame"]),
-            self.frame_id(entry["child_frame"]),
-            entry["type"],
-        )
-
-    def _check_members(self) -> None:
-        for m in self.members:
-            where = f"{self.source}: member {m.name!r}"
-            for key in ("joint", "known_joint", "free_length_joint"):
-                name = m.joint if key == "joint" else getattr(m, key)
-                if name is not None and not self.model.existJointName(name):
-                    raise ClosureFileError(f"{where}: {key} {name!r} is not a joint")
-            jid = self.model.getJointId(m.joint)
-            if m.known_end == "end":
-                kid = self.model.getJointId(m.loaded_by)
-                if self.model.parents[kid] != jid:
-                    raise ClosureFileError(
-                        f"{where}: known_joint {m.loaded_by!r} must be a child "
-                        f"joint of {m.joint!r} when known_end is 'end'"
-                    )
-                xyz = self.model.jointPlacements[kid].translation
-                if abs(xyz[0]) > 1e-12 or abs(xyz[1]) > 1e-12:
-                    raise ClosureFileError(
-                        f"{where}: known_joint {m.loaded_by!r} origin {xyz} is "
-                        f"off the member's axis (z of {m.joint!r})"
-                    )
-            elif m.loaded_by != m.joint:
-                raise ClosureFileError(
-                    f"{where}: with known_end 'start' the known joint is the "
-                    f"member's own joint {m.joint!r}, got {m.loaded_by!r}"
-                )
-            if m.free_length_joint is not None:
-                fid = self.model.getJointId(m.free_length_joint)
-                if self.model.joints[fid].nq != 1:
-                    raise ClosureFileError(
-                        f"{where}: free_length joint {m.free_length_joint!r} "
-                        "must be a 1-DOF joint"
-                    )
 
     # ------------------------------------------------------------------ naming
     def frame(self, name: str) -> pin.Frame:
@@ -446,6 +387,74 @@ class ClosedChain:
             times,
             self.label,
         )
+
+
+# ------------------------------------------------------- reading the sidecar
+def _check_sidecar(chain: ClosedChain, sidecar: Mapping[str, Any]) -> None:
+    if sidecar.get("format") != SIDECAR_FORMAT:
+        raise ClosureFileError(
+            f"{chain.source}: sidecar format {sidecar.get('format')!r}, "
+            f"expected {SIDECAR_FORMAT!r}"
+        )
+    for key in ("closures", "actuated_joints"):
+        if key not in sidecar:
+            raise ClosureFileError(f"{chain.source}: sidecar has no {key!r}")
+
+
+def _closure(chain: ClosedChain, entry: Mapping[str, Any]) -> Closure:
+    if entry.get("type") not in CLOSURE_KINDS:
+        raise ClosureFileError(
+            f"{chain.source}: closure {entry.get('name')!r} has type "
+            f"{entry.get('type')!r}; expected one of {CLOSURE_KINDS}"
+        )
+    f1, f2 = (chain.frame(entry["parent_frame"]), chain.frame(entry["child_frame"]))
+    return Closure(
+        entry["name"],
+        entry["parent_frame"],
+        entry["child_frame"],
+        f1.parentJoint,
+        f2.parentJoint,
+        f1.placement.copy(),
+        f2.placement.copy(),
+        chain.frame_id(entry["parent_frame"]),
+        chain.frame_id(entry["child_frame"]),
+        entry["type"],
+    )
+
+
+def _check_members(chain: ClosedChain) -> None:
+    for m in chain.members:
+        where = f"{chain.source}: member {m.name!r}"
+        for key in ("joint", "known_joint", "free_length_joint"):
+            name = m.joint if key == "joint" else getattr(m, key)
+            if name is not None and not chain.model.existJointName(name):
+                raise ClosureFileError(f"{where}: {key} {name!r} is not a joint")
+        jid = chain.model.getJointId(m.joint)
+        if m.known_end == "end":
+            kid = chain.model.getJointId(m.loaded_by)
+            if chain.model.parents[kid] != jid:
+                raise ClosureFileError(
+                    f"{where}: known_joint {m.loaded_by!r} must be a child "
+                    f"joint of {m.joint!r} when known_end is 'end'"
+                )
+            xyz = chain.model.jointPlacements[kid].translation
+            if abs(xyz[0]) > 1e-12 or abs(xyz[1]) > 1e-12:
+                raise ClosureFileError(
+                    f"{where}: known_joint {m.loaded_by!r} origin {xyz} is "
+                    f"off the member's axis (z of {m.joint!r})"
+                )
+        elif m.loaded_by != m.joint:
+            raise ClosureFileError(
+                f"{where}: with known_end 'start' the known joint is the "
+                f"member's own joint {m.joint!r}, got {m.loaded_by!r}"
+            )
+        if m.free_length_joint is not None:
+            fid = chain.model.getJointId(m.free_length_joint)
+            if chain.model.joints[fid].nq != 1:
+                raise ClosureFileError(
+                    f"{where}: free_length joint {m.free_length_joint!r} "
+                    "must be a 1-DOF joint"
+                )
 
 
 def check_strokes(

@@ -9,9 +9,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ski_pin.engine.kinematics import euler_rate_matrix, solve_state
+from ski_pin.engine.kinematics import solve_state
 from ski_pin.engine.mechanism import Mechanism
 from ski_pin.engine.model import WORLD_ALIGNED, ClosedChain
+from ski_pin.engine.trajectory import euler_rate_matrix
 from ski_pin.exceptions import SkiPinError
 
 #: Rank decision: a singular value counts when it exceeds RANK_TOL * sigma_max.

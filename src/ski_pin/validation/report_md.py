@@ -2,7 +2,16 @@
 
 from __future__ import annotations
 
+import functools
+
+from ski_pin.machines.ski.leg import Leg
 from ski_pin.machines.ski.parameters import ACTUATOR_NAMES
+
+
+@functools.cache
+def unit_table() -> dict[str, str]:
+    """Actuator name -> force unit (``"N"`` or ``"N*m"``), from the joint types."""
+    return dict(zip(ACTUATOR_NAMES, Leg("left").actuator_units))
 
 
 def headline(summary: dict) -> dict:
@@ -181,7 +190,7 @@ def report_markdown(s: dict) -> str:
         ]
         for key, rows in s["sizing"].items():
             for name, a in rows.items():
-                unit = "N*m" if name in ("pitch", "steer") else "N"
+                unit = unit_table()[name]
                 vunit = "rad/s" if name in ("pitch", "steer") else "m/s"
                 lines.append(
                     f"| {key} | {name} | {a['peak_force']:.4g} {unit} | "

@@ -12,7 +12,7 @@ from ski_pin import Leg, MechanismParameters
 from ski_pin.machines.catalog import default_urdf_dir, generate
 from ski_pin.machines.ski.description import FILE_STEMS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_committed_urdf_matches_the_generator():

@@ -98,7 +98,7 @@ def test_power_balance(stewart):
     )
     h = traj.time[1] - traj.time[0]
     dE = (E[:-4] - 8 * E[1:-3] + 8 * E[3:-1] - E[4:]) / (12 * h)
-    from ski_pin.engine.kinematics import plate_velocity
+    from ski_pin.engine.trajectory import plate_velocity
 
     power = (
         np.sum(res.actuator_forces * st.actuator_velocities, axis=1)

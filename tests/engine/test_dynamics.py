@@ -4,8 +4,8 @@ import pytest
 
 import problems
 from ski_pin import Leg, Load, Trajectory
-from ski_pin.engine.kinematics import euler_rate_matrix, plate_velocity
 from ski_pin.engine.reactions import closure_forces
+from ski_pin.engine.trajectory import euler_rate_matrix, plate_velocity
 from ski_pin.machines.ski.motions import carving, carving_skier, paper
 from ski_pin.validation.metrics import ABLATIONS, ablation_study
 

@@ -37,7 +37,7 @@ def test_default_holds_mechanism_md_values():
 
 
 def test_density_masses_match_the_spec_figures():
-    # MECHANISM.md section 5 prints these masses rounded to 3-4 digits.
+    # docs/machine.md prints these masses rounded to 3-4 digits.
     p = MechanismParameters.default()
     rho = 7850.0
     assert p.body("pru_front_rod").mass == pytest.approx(

@@ -4,7 +4,7 @@ The MuJoCo model is built with ``mujoco.MjSpec`` straight from
 :class:`~ski_pin.parameters.MechanismParameters`, with its own joint table
 and its own mirroring, not from our URDF: an error in the URDF writer or in
 the dynamics shows up as a disagreement. Joint names are those of
-MECHANISM.md section 3 (prefixed ``left_`` / ``right_`` in the machine).
+docs/machine.md (prefixed ``left_`` / ``right_`` in the machine).
 
 ``mj_inverse`` alone gives no actuator forces for a closed chain (with the
 welds satisfied, ``efc_force`` is zero), so the inverse dynamics here
@@ -42,7 +42,7 @@ def _mujoco():
 def _leg_table(params: MechanismParameters):
     """(joint, type, axis, parent body, position, child body) of the left leg.
 
-    Written from MECHANISM.md section 3 independently of :mod:`ski_pin.urdf`.
+    Written from the parameters independently of :mod:`ski_pin.machines.ski.description`.
     """
     g = params.geometry
     c, b, zr = g.rod_length, g.platform_half_size, g.rail_height
@@ -166,7 +166,7 @@ def build_mujoco_model(
     Parameters
     ----------
     params
-        Mechanism parameters (default: MECHANISM.md).
+        Mechanism parameters (default: the machine of docs/machine.md).
     side
         ``"left"``, ``"right"`` or ``"both"`` (joint names prefixed then).
     solref, solimp

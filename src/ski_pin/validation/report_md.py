@@ -211,7 +211,7 @@ def report_markdown(s: dict) -> str:
             f"Replay of the motion (open in a browser, no server): "
             f"[{s['replay']}]({s['replay']})",
         ]
-    lines += ["", "## The seed's claims (MECHANISM.md section 7)", ""]
+    lines += ["", "## The seed's claims (docs/machine.md)", ""]
     lines += [f"- {k}: {v}" for k, v in s["seed_claims"].items()]
     if "throughput" in s:
         rate = s["throughput"]["rigid_inverse_dynamics_leg_samples_per_s"]

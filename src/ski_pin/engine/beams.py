@@ -4,8 +4,9 @@ A :class:`Segment` is an Euler-Bernoulli beam along the z axis of a body
 frame (shear deformation neglected), loaded at one end by a known wrench and
 along its length by its own distributed gravity and d'Alembert inertia
 load. That load is linear along the bar, so every integral here has a closed
-form or is exact with 5-point Gauss-Legendre quadrature (the integrands are
-polynomials of degree <= 6).
+form or is exact with 5-point Gauss-Legendre quadrature wherever the bar's
+mass spans the segment (the integrands are polynomials of degree <= 6 there;
+:mod:`ski_pin.engine.compliance` cuts a bar where its mass ends).
 """
 
 from __future__ import annotations

@@ -15,7 +15,8 @@ beams (shear deformation neglected); joints and all other bodies are rigid.
 Internal forces come from one end's reaction wrench plus the member's own
 distributed gravity and d'Alembert inertia load, which is linear along the
 bar, so every integral here has a closed form or is exact with 5-point
-Gauss-Legendre quadrature (the integrands are polynomials of degree <= 6).
+Gauss-Legendre quadrature on each piece between the ends of the bar's own
+mass (the integrands are polynomials of degree <= 6 there).
 
 The end-effector deflection follows from the unit-load method: a unit wrench at
 the end-effector frame, carried with the actuators locked, gives a virtual
@@ -146,12 +147,26 @@ def member_extents(
 
 
 def _gauss_stations(seg: Segment, extent):
-    """Gauss stations and weights ``(N or 1, S)`` over a fixed or moving extent."""
+    """Gauss stations and weights ``(N or 1, S)`` over a fixed or moving extent.
+
+    The extent is cut where the bar's own mass starts and ends (clipped to
+    the extent; a piece of zero length has zero weight), so each piece's
+    integrand is one polynomial and 5-point Gauss-Legendre is exact on it.
+    """
     if extent is None:
-        return seg.stations()[None], seg.weights[None]
-    z0, z1 = extent
-    half = 0.5 * (z1 - z0)[:, None]
-    return z0[:, None] + half * (_GL_X + 1.0), half * _GL_W
+        z0, z1 = np.array([seg.z_start]), np.array([seg.z_end])
+    else:
+        z0, z1 = extent
+    if seg.line_density > 0.0:
+        a = np.clip(seg.mass_start, z0, z1)
+        b = np.clip(seg.mass_end, z0, z1)
+        edges = np.stack([z0, a, b, z1], axis=1)  # (N, 4), ascending
+    else:
+        edges = np.stack([z0, z1], axis=1)
+    half = 0.5 * np.diff(edges, axis=1)[..., None]  # (N, pieces, 1)
+    mid = 0.5 * (edges[:, 1:] + edges[:, :-1])[..., None]
+    n = edges.shape[0]
+    return (mid + half * _GL_X).reshape(n, -1), (half * _GL_W).reshape(n, -1)
 
 
 def _distributed_load(batch, tree, jid, v_dyn, a_dyn, g, terms, n):

@@ -42,7 +42,8 @@ def _mujoco():
 def _leg_table(params: MechanismParameters):
     """(joint, type, axis, parent body, position, child body) of the left leg.
 
-    Written from the parameters independently of :mod:`ski_pin.machines.ski.description`.
+    Written from the parameters, independently of
+    :mod:`ski_pin.machines.ski.description`.
     """
     g = params.geometry
     c, b, zr = g.rod_length, g.platform_half_size, g.rail_height

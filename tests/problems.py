@@ -26,3 +26,23 @@ def _poses(side: str, n: int, seed: int) -> np.ndarray:
 def poses(side: str = "left", n: int = 100, seed: int = 1) -> np.ndarray:
     """``n`` random reachable poses of one leg (a fresh copy)."""
     return _poses(side, n, seed).copy()
+
+
+def replay_scene(path) -> list[dict]:
+    """The meshcat commands a recorded replay page replays, decoded."""
+    import base64
+    import re
+
+    import umsgpack
+
+    html = open(path).read()
+    blobs = re.findall(r'handle_command_bytearray\(b64\("([^"]+)"\)\)', html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def animated_positions(scene: list[dict], node: str) -> np.ndarray:
+    """Keyframe positions ``(K, 3)`` of the animation clip of ``node``."""
+    (anim,) = [c for c in scene if c["type"] == "set_animation"]
+    (clip,) = [a["clip"] for a in anim["animations"] if a["path"].endswith(node)]
+    (track,) = [t for t in clip["tracks"] if t["name"] == ".position"]
+    return np.array([k["value"] for k in track["keys"]], dtype=float)

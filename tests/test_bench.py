@@ -50,3 +50,16 @@ def test_benchmark_quick_mode_gives_positive_finite_figures(tmp_path):
         "rigid_batch_bytes_per_sample",
     ):
         assert math.isfinite(results[key]) and results[key] > 0, key
+    # The accuracy figures are physics, not timings, so they are bounded.
+    # Over the quick run (a shorter stretch of the 1 kHz carving step) the
+    # measured deviations from RK4 are ~3e-8 m (midpoint) and ~2e-6 m
+    # (Euler); the full run's are 0.56 um and 76 um (README). The bounds
+    # leave a factor of 30 and keep the order of the methods.
+    mid = results["midpoint_plate_deviation_from_rk4_m"]
+    euler = results["euler_plate_deviation_from_rk4_m"]
+    assert mid < 1e-6
+    assert euler < 1e-4
+    assert mid < 0.1 * euler  # second order beats first order at the same step
+    # RK4 with the inverse-dynamics forces and the PD tracks the plate to
+    # well under a micrometre (8e-10 m measured).
+    assert results["rk4_plate_tracking_error_m"] < 1e-6

@@ -145,7 +145,10 @@ def test_simulated_motion_from_csv(tmp_path):
         "t,fx,fy,fz,wx,wy,wz\n"
         + "".join(f"{0.1 * i},0,1,9.81,0,0,0\n" for i in range(5))
     )
-    assert SimulatedMotion.from_csv(f).specific_force.shape == (5, 3)
+    motion = SimulatedMotion.from_csv(f)
+    np.testing.assert_allclose(motion.time, 0.1 * np.arange(5))
+    np.testing.assert_array_equal(motion.specific_force, np.tile([0, 1, 9.81], (5, 1)))
+    np.testing.assert_array_equal(motion.angular_velocity, np.zeros((5, 3)))
 
 
 def test_cli_cue_writes_platform_csv_plot_and_replay(tmp_path):
@@ -196,3 +199,38 @@ def test_cue_respects_actuator_ratings():
     assert res.scale < free.scale
     v = np.abs(leg.kinematic_state(res.trajectory).actuator_velocities[:, 3]).max()
     assert v <= 0.5 * v_free * (1 + 1e-9)
+
+
+@pytest.mark.parametrize(
+    "axis, force",
+    [(0, -1.0), (0, 1.0), (1, 1.0), (1, -1.0)],
+    ids=["braking", "accelerating", "left", "right"],
+)
+def test_a_sustained_specific_force_is_felt_with_its_sign_through_tilt(axis, force):
+    # A sustained longitudinal (braking or accelerating) or lateral specific
+    # force: the translational channel washes out, and tilt coordination
+    # renders it with gravity. The plate must settle at the tilt
+    # atan(gain f / g) and the felt specific force must have the input's
+    # sign (a braking cue felt as acceleration would be a false cue).
+    from ski_pin.cueing.fidelity import felt_motion
+    from ski_pin.cueing.washout import SimulatedMotion, WashoutParameters, cue
+
+    g = 9.81
+    t = np.arange(0.0, 40.0 + 1e-9, 0.02)
+    f = np.tile([0.0, 0.0, g], (t.size, 1))
+    f[:, axis] = force * (t > 1.0)
+    motion = SimulatedMotion(t, f, np.zeros_like(f))
+    params = WashoutParameters()
+    res = cue(motion, problems.leg("left"), params)
+    assert res.scale == 1.0  # feasible at full gain: no scaling hides a sign
+    pose = res.trajectory.pose[-1]
+    gain = params.gain_tilt
+    expected = math.atan(gain * force / g)
+    if axis == 0:  # pitch: a forward (positive) force tilts the plate nose up
+        tilt = -pose[4]
+    else:  # roll about x: a leftward force
+        tilt = pose[3]
+    assert tilt == pytest.approx(expected, rel=1e-3)
+    felt, _ = felt_motion(res.trajectory)
+    assert np.sign(felt[-1, axis]) == np.sign(force)
+    assert felt[-1, axis] == pytest.approx(g * math.sin(expected), rel=1e-3)

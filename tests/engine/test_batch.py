@@ -131,13 +131,16 @@ def test_minimum_norm_multipliers_match_the_pseudo_inverse():
     traj, state, _, _ = _state_inputs(mech, n=20)
     res = mech.inverse_dynamics(traj)
     J, S = state.closure_jacobians, mech.selection
+    data = mech.model.createData()
     for i in range(J.shape[0]):
         tau_closure = np.einsum("ij,i->j", J[i], res.multipliers[i])
         lam_pinv = np.linalg.pinv(J[i].T, rcond=1e-10) @ tau_closure
         np.testing.assert_allclose(res.multipliers[i], lam_pinv, atol=1e-8)
-        # and the actuation equation holds
+        # and the actuation equation holds against Pinocchio's own RNEA at
+        # the state: S u + J^T lambda = M a + h.
         tau = S @ res.actuator_forces[i] + tau_closure
-        assert np.isfinite(tau).all()
+        tau_rnea = pin.rnea(mech.model, data, state.q[i], state.v[i], state.a[i])
+        np.testing.assert_allclose(tau, tau_rnea, atol=1e-9 * np.abs(tau_rnea).max())
 
 
 def test_a_single_sample_takes_the_per_sample_route_and_agrees():

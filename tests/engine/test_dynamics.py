@@ -207,8 +207,11 @@ def test_actuator_forces_do_not_depend_on_the_reaction_split():
         # satisfies the same equation with the same u.
         other = x + (rng.standard_normal(3) @ null) * np.linalg.norm(x)
         np.testing.assert_allclose(A @ other, tau, atol=1e-9 * np.abs(tau).max())
-        np.testing.assert_array_equal(other[:6] - x[:6], (other - x)[:6])
         assert np.max(np.abs(other[:6] - x[:6])) < 1e-9 * np.abs(x[:6]).max()
+        # An independent solve (SVD least squares of the same equation) gives
+        # the same actuator forces.
+        x_svd = np.linalg.lstsq(A, tau, rcond=None)[0]
+        np.testing.assert_allclose(x_svd[:6], x[:6], atol=1e-9 * np.abs(x[:6]).max())
         # Min-norm: lambda has no component in the null space of J^T.
         assert np.max(np.abs(null[:, 6:] @ res.multipliers[i])) < 1e-9 * np.abs(x).max()
 
@@ -300,6 +303,23 @@ def test_ablation_study_shapes_and_physics():
         > 100 * slow.errors["quasi_static"][loaded].max()
     )
     assert "9.25%" in study.table()
+    # Each label carries its own physics. Without the end-effector subsystem's
+    # rotational inertia the unloaded steer motor has nothing to drive (the
+    # ski plate's centre of mass lies on the steer axis): a 100 % error. The
+    # velocity products alone are a small part of it on the fast motion.
+    steer = 5
+    assert fast.errors["no_end_effector_rotation"][steer] == pytest.approx(
+        1.0, abs=1e-12
+    )
+    assert fast.errors["quasi_static"][steer] == pytest.approx(1.0, abs=1e-12)
+    assert 0 < fast.errors["no_velocity_products"][steer] < 0.1
+    # Velocity products scale with v^2 against a gravity load that does not:
+    # 100 times slower leaves ~1e-4 of their error on the loaded actuators.
+    vp = "no_velocity_products"
+    assert np.all(slow.errors[vp][loaded] < 1e-3 * fast.errors[vp][loaded])
+    # The steer torque is inertial only, so its relative error is the same at
+    # both speeds.
+    assert slow.errors[vp][steer] == pytest.approx(fast.errors[vp][steer], rel=1e-3)
 
 
 def test_cli_dynamics_writes_forces_and_reactions(tmp_path):
@@ -419,7 +439,11 @@ def test_machine_simulation_in_one_model_equals_each_legs_own():
     for leg, traj, load in zip(sim.legs, trajs, loads):
         ref = leg.inverse_dynamics(traj, load=load)
         own = leg.simulate(traj, tracking_controller(leg, ref, 2e4, 300.0), load=load)
-        np.testing.assert_array_equal(legs[leg.side].q, own.q)
+        # The per-leg run tracks its reference: the actuated joints stay on the
+        # inverse-kinematics path (the feed-forward forces do the work, the PD
+        # only corrects: 0.1 mm / 1 mrad over these 80 ms).
+        act = legs[leg.side].q[:, leg.actuated_q]
+        assert np.abs(act - ref.state.actuators).max() < 1e-4
         mine = both[leg.side]
         assert mine.q.shape == own.q.shape
         np.testing.assert_allclose(mine.q, own.q, atol=1e-10)

@@ -181,3 +181,19 @@ def test_cli_ik_reports_stroke_errors(tmp_path):
     )
     assert run.returncode == 2
     assert "actuator pitch leaves its stroke at sample 0" in run.stderr
+
+
+def test_time_scaling_the_slow_paper_motion_gives_the_fast_one():
+    # paper(s) is the same path with tau = t / s: scaling paper(1) by 0.01 in
+    # time must give paper(0.01) in pose, twist (x 1/s) and accel (x 1/s^2).
+    from ski_pin.engine.trajectory import time_scaled
+
+    slow = paper(1.0, 100.0)
+    fast = paper(0.01, 10_000.0)
+    scaled = time_scaled(slow, 0.01)
+    np.testing.assert_allclose(scaled.time, fast.time, atol=1e-12)
+    np.testing.assert_allclose(scaled.pose, fast.pose, atol=1e-12)
+    np.testing.assert_allclose(scaled.twist, fast.twist, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(scaled.accel, fast.accel, rtol=1e-9, atol=1e-9)
+    with pytest.raises(ValueError, match="time scale"):
+        time_scaled(slow, 0.0)

@@ -2,6 +2,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import problems
 from ski_pin import Load, Mechanism, StrokeLimitError, Trajectory
 from ski_pin.engine.structure import mobility
 from ski_pin.machines.catalog import default_urdf_dir
@@ -236,7 +237,22 @@ def test_validate_and_replay_the_stewart_platform(tmp_path):
         check=True,
         capture_output=True,
     )
-    assert html.stat().st_size > 800_000
+    scene = problems.replay_scene(html)
+    objects = {c["path"].split("/")[-2] for c in scene if c["type"] == "set_object"}
+    assert {f"leg{k}_rod" for k in range(6)} | {"platform"} <= objects
+    # The platform follows the surge + pitch step (100 Hz, 4 s): it starts at
+    # the neutral height and ends surged forward by the step's 8 cm.
+    from ski_pin.machines.stewart.platform import surge_pitch_step
+
+    traj = surge_pitch_step(rate_hz=100.0)
+    keys = problems.animated_positions(scene, "machine/platform")
+    plat = StewartPlatform()
+    for k, sample in ((0, 0), (-1, -1)):
+        q = plat.closed_configuration(traj.pose[sample])
+        np.testing.assert_allclose(
+            keys[k], plat.frame_placement(q, "platform").translation, atol=1e-6
+        )
+    assert keys[-1][0] - keys[0][0] == pytest.approx(0.08, abs=0.01)
 
 
 def test_generic_conditioning(stewart):

@@ -17,10 +17,32 @@ from ski_pin.validation.mujoco import (
 )
 
 
+def _lateral_params():
+    """The default machine with every body's centre of mass moved off y = 0.
+
+    The defaults put every centre on y = 0, where a writer that forgot to
+    mirror a lateral offset for the right leg would go unnoticed.
+    """
+    from dataclasses import replace
+
+    from ski_pin import MechanismParameters
+
+    p = MechanismParameters.default()
+    bodies = tuple(
+        replace(b, com=(b.com[0] + 0.01, b.com[1] + 0.02 + 0.003 * k, b.com[2]))
+        for k, b in enumerate(p.bodies)
+    )
+    return p.replace(bodies=bodies)
+
+
+@pytest.mark.parametrize("lateral", [False, True], ids=["default", "lateral_com"])
 @pytest.mark.parametrize("side", ["left", "right"])
-def test_mass_matrices_agree_at_random_closed_configurations(side):
-    leg = problems.leg(side)
-    model = build_mujoco_model(side=side)
+def test_mass_matrices_agree_at_random_closed_configurations(side, lateral):
+    from ski_pin import Leg
+
+    params = _lateral_params() if lateral else None
+    leg = Leg(side, params) if lateral else problems.leg(side)
+    model = build_mujoco_model(params, side=side)
     data = mujoco.MjData(model)
     jm = joint_map(model, leg.joint_names, MJ_ACTUATED)
     for pose in problems.poses(side, 20, seed=31):

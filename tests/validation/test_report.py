@@ -67,7 +67,14 @@ def test_summary_holds_agreement_ablation_tracking_and_seed_figures(quick_report
     assert "softness_part_m" in fs["mujoco_error_split"]
     assert "9.25%" in s["seed_claims"]["conventional_newton_euler_moment_deviation"]
     assert s["workspace"]["alpha_20deg"]["reachable_fraction"] > 0.3
-    assert s["sizing"]["carving_skier left"]["pitch"]["motor_torque_peak"] > 0
+    # The pitch motor's peak torque is the joint's over the 500:1 reducer.
+    forces = np.loadtxt(
+        out / "carving_skier_left_forces.csv", delimiter=",", skiprows=1
+    )
+    pitch_peak = np.abs(forces[:, 5]).max()  # pinocchio_pitch[N*m]
+    sizing = s["sizing"]["carving_skier left"]["pitch"]
+    assert sizing["peak_force"] == pytest.approx(pitch_peak, rel=1e-9)
+    assert sizing["motor_torque_peak"] == pytest.approx(pitch_peak / 500.0, rel=1e-9)
     cp = leg["compliance"]
     assert set(cp["plate_deflection_peak"]) == {
         "x_mm",
@@ -80,10 +87,11 @@ def test_summary_holds_agreement_ablation_tracking_and_seed_figures(quick_report
     assert cp["geometric_correction"]["iterations"] >= 1
     assert "Fy[N]" in cp["redundant_reactions"]["closure_rear_u"]
     rate = s["throughput"]["rigid_inverse_dynamics_leg_samples_per_s"]
-    assert np.isfinite(rate) and rate > 0  # measured, never asserted against
     report = (out / "report.md").read_text()
     assert "| carving_skier | right |" in report and "![paper_s1_forces.png]" in report
-    assert "kHz for the 12-DOF machine" in report
+    # A measured rate, never bounded here (timings belong to the benchmark);
+    # the report prints the summary's figure for the 12-DOF machine.
+    assert f"{rate / 2e3:.1f} kHz for the 12-DOF machine" in report
 
 
 def test_figures_have_unit_labels_and_content(quick_report):
@@ -109,3 +117,63 @@ def test_figures_have_unit_labels_and_content(quick_report):
     assert np.std(img[..., :3]) > 0.05  # not a blank canvas
     data = np.loadtxt(out / "carving_skier_left_forces.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(data[:, 13:19], data[:, 1:7] - data[:, 7:13], atol=1e-9)
+
+
+def _peak_normalised(a, b):
+    return np.abs(a - b).max(axis=0) / np.abs(b).max(axis=0)
+
+
+def test_report_figures_are_those_of_the_force_series(quick_report):
+    # Recomputed from the CSV series the run wrote (ours, MuJoCo's and the
+    # difference per actuator), not from the summary's own code.
+    out, _ = quick_report
+    s = json.loads((out / "summary.json").read_text())
+    names = ("L1", "L2", "L3", "L4", "pitch", "steer")
+    worst_force = worst_moment = 0.0
+    for motion, m in s["motions"].items():
+        for side, leg in m["legs"].items():
+            data = np.loadtxt(
+                out / f"{motion}_{side}_forces.csv", delimiter=",", skiprows=1
+            )
+            ours, theirs = data[:, 1:7], data[:, 7:13]
+            pne = _peak_normalised(ours, theirs)
+            rms = np.sqrt(np.mean((ours - theirs) ** 2, axis=0))
+            entry = leg["pinocchio_vs_mujoco"]
+            for k, n in enumerate(names):
+                assert entry["peak_normalised_error"][n] == pytest.approx(
+                    pne[k], rel=1e-6, abs=1e-15
+                ), (motion, side, n)
+                # The RMS of the difference, not of the force itself.
+                assert entry["rms_error"][n] == pytest.approx(
+                    rms[k], rel=1e-6, abs=1e-12
+                ), (motion, side, n)
+            worst_force = max(worst_force, pne[:4].max())
+            worst_moment = max(worst_moment, pne[4:].max())
+    h = s["headline"]
+    assert h["max_peak_normalised_force_error_vs_mujoco"] == pytest.approx(
+        worst_force, rel=1e-6
+    )
+    assert h["max_peak_normalised_moment_error_vs_mujoco"] == pytest.approx(
+        worst_moment, rel=1e-6
+    )
+
+
+def test_report_deflection_peaks_are_those_of_the_compliant_result(quick_report):
+    from ski_pin import Leg
+    from ski_pin.validation.cases import default_motions
+
+    out, _ = quick_report
+    s = json.loads((out / "summary.json").read_text())
+    motion = next(m for m in default_motions(quick=True) if m.name == "carving_skier")
+    for side in ("left", "right"):
+        traj = motion.trajectory(side)
+        res = Leg(side).inverse_dynamics(
+            traj, load=motion.load(traj), reaction_split="compliant"
+        )
+        peak = 1e3 * np.abs(res.plate_deflection).max(axis=0)  # mm, mrad
+        got = s["motions"]["carving_skier"]["legs"][side]["compliance"][
+            "plate_deflection_peak"
+        ]
+        keys = ("x_mm", "y_mm", "z_mm", "rx_mrad", "ry_mrad", "rz_mrad")
+        for k, key in enumerate(keys):
+            assert got[key] == pytest.approx(peak[k], rel=1e-9), (side, key)

@@ -34,8 +34,22 @@ def test_recording_opens_no_socket(tmp_path, monkeypatch):
 
     for name in ("bind", "listen", "connect"):
         monkeypatch.setattr(socket.socket, name, refuse)
-    path = record_html(problems.leg("left"), carving(100.0), tmp_path / "r.html")
-    assert path.stat().st_size > 800_000
+    leg = problems.leg("left")
+    traj = carving(100.0)
+    path = record_html(leg, traj, tmp_path / "r.html", fps=30)
+    scene = problems.replay_scene(path)
+    # Every body with a visual is in the scene, and the animation moves each
+    # moving body along the trajectory's forward kinematics.
+    objects = {c["path"].split("/")[-2] for c in scene if c["type"] == "set_object"}
+    bodies = {"base", "carriage", "platform", "ski_plate", "cylinder_rod"}
+    assert bodies <= objects
+    keys = problems.animated_positions(scene, "left_leg/ski_plate")
+    assert keys.shape == (int(traj.duration * 30) + 1, 3)  # 30 fps over 2.5 s
+    t = traj.time[0] + np.arange(keys.shape[0]) / 30.0
+    idx = np.clip(np.searchsorted(traj.time, t), 0, len(traj) - 1)
+    q = leg.closed_configuration(traj.pose[idx])
+    expected = np.array([leg.frame_placement(qi, "ski_plate").translation for qi in q])
+    np.testing.assert_allclose(keys, expected, atol=1e-6)  # float32 in the page
 
 
 def test_page_is_self_contained(replay):

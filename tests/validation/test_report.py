@@ -177,3 +177,29 @@ def test_report_deflection_peaks_are_those_of_the_compliant_result(quick_report)
         keys = ("x_mm", "y_mm", "z_mm", "rx_mrad", "ry_mrad", "rz_mrad")
         for k, key in enumerate(keys):
             assert got[key] == pytest.approx(peak[k], rel=1e-9), (side, key)
+
+
+@pytest.mark.parametrize("worst", ["L1", "L2", "L3", "L4", "pitch", "steer"])
+def test_headline_takes_each_kind_of_error_from_its_own_actuators(worst):
+    # In a real run one actuator may dominate both kinds of error, which would
+    # hide a headline read from the wrong one: here each actuator in turn is
+    # the worst, on a summary built by hand.
+    from ski_pin.validation.report_md import headline
+
+    names = ("L1", "L2", "L3", "L4", "pitch", "steer")
+    errors = {n: 1e-6 * (k + 1) for k, n in enumerate(names)}
+    errors[worst] = 1e-2
+    summary = {
+        "motions": {
+            "m": {
+                "legs": {
+                    "left": {"pinocchio_vs_mujoco": {"peak_normalised_error": errors}}
+                }
+            }
+        }
+    }
+    h = headline(summary)
+    forces = [errors[n] for n in names[:4]]
+    moments = [errors[n] for n in names[4:]]
+    assert h["max_peak_normalised_force_error_vs_mujoco"] == max(forces)
+    assert h["max_peak_normalised_moment_error_vs_mujoco"] == max(moments)

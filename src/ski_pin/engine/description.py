@@ -230,8 +230,9 @@ class MemberSpec:
             "mass_kg": self.mass,
             "mass_extent_m": [self.mass_start, self.mass_end],
             "known_end": self.known_end,
-            "known_joint": self.loaded_by,
         }
+        if self.known_joint is not None:
+            doc["known_joint"] = self.known_joint
         if self.free_length_joint is not None:
             doc["free_length"] = {
                 "joint": self.free_length_joint,

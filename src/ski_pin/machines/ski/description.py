@@ -336,7 +336,7 @@ def machine_spec(params: MechanismParameters) -> TreeSpec:
                 m,
                 name=p + m.name,
                 joint=p + m.joint,
-                known_joint=p + m.loaded_by,
+                known_joint=None if m.known_joint is None else p + m.known_joint,
                 free_length_joint=None
                 if m.free_length_joint is None
                 else p + m.free_length_joint,

@@ -33,6 +33,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ski_pin.engine.model import ClosedChain
+from ski_pin.exceptions import InputError
 
 #: Below this many samples the per-sample route is faster (the batch route's
 #: cost is mostly a fixed few hundred numpy calls).
@@ -299,7 +300,7 @@ class TreeBatch:
         the world relative twist; a point adds ``w_rel x v_rel`` (c1 axes).
         """
         if tree.jacobian_rate is None:
-            raise ValueError("closure_drift needs the Jacobian rates (with_rates)")
+            raise InputError("closure_drift needs the Jacobian rates (with_rates)")
         out = []
         for c, (Rc, pc, dJ) in zip(closures, frames):
             mask = self.support[c.child_joint - 1] - self.support[c.parent_joint - 1]
@@ -337,7 +338,7 @@ class TreeBatch:
         [linear of the frame origin; angular], world axes (needs the rates).
         """
         if tree.jacobian_rate is None:
-            raise ValueError("frame_classical_bias needs the Jacobian rates")
+            raise InputError("frame_classical_bias needs the Jacobian rates")
         V = self.body_motion(tree.jacobian, joint, v)
         B = self.body_motion(tree.jacobian_rate, joint, v)
         w = V[3:]
@@ -401,7 +402,7 @@ class TreeBatch:
             world axes.
         """
         if tree.jacobian_rate is None:
-            raise ValueError("joint_wrenches needs the Jacobian rates (with_rates)")
+            raise InputError("joint_wrenches needs the Jacobian rates (with_rates)")
         R, p = tree.rotation, tree.position
         St = self.support.T
         V = (tree.jacobian * v) @ St  # (6, N, nb)

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ski_pin.engine.trajectory import Load
+from ski_pin.exceptions import InputError, UnknownNameError
 from ski_pin.machines.ski.parameters import MechanismParameters
 
 #: Tight weld settings (default MuJoCo welds keep loops closed to ~1e-4 m only).
@@ -182,7 +183,7 @@ def build_mujoco_model(
     mujoco = _mujoco()
     params = MechanismParameters.default() if params is None else params
     if side not in ("left", "right", "both"):
-        raise ValueError(f"unknown side {side!r}; expected 'left', 'right' or 'both'")
+        raise InputError(f"unknown side {side!r}; expected 'left', 'right' or 'both'")
     spec = mujoco.MjSpec()
     spec.modelname = "ski_simulator" if side == "both" else f"{side}_leg"
     sides = ("left", "right") if side == "both" else (side,)
@@ -207,7 +208,7 @@ def joint_map(model, joint_names: Sequence[str], actuated: Sequence[str]) -> Joi
     def jid(name):
         i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
         if i < 0:
-            raise KeyError(f"MuJoCo model has no joint {name!r}")
+            raise UnknownNameError(f"MuJoCo model has no joint {name!r}")
         return i
 
     ids = [jid(n) for n in joint_names]
@@ -283,7 +284,7 @@ def mujoco_inverse_dynamics(
         model_name = bytes(model.names).split(b"\0", 1)[0].decode()
         side = {"left_leg": "left", "right_leg": "right"}.get(model_name)
         if side is None:
-            raise ValueError("pass leg= for a model that is not a single leg")
+            raise InputError("pass leg= for a model that is not a single leg")
         leg = Leg(side)
     state = leg.kinematic_state(trajectory) if state is None else state
     return projected_inverse_dynamics(

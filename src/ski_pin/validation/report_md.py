@@ -30,6 +30,21 @@ def headline(summary: dict) -> dict:
     }
 
 
+def _row(*cells: object) -> str:
+    """One markdown table row."""
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def _header(*columns: str) -> list[str]:
+    """A markdown table's header row and separator."""
+    return [_row(*columns), "|" + "---|" * len(columns)]
+
+
+def _per_actuator(name: str, side: str, *rest: str, errors: dict) -> str:
+    """A row of errors per actuator, after its labels."""
+    return _row(name, side, *rest, *(_fmt(errors[n]) for n in ACTUATOR_NAMES))
+
+
 def _fmt(x: float) -> str:
     return f"{100 * x:.2e}%" if x < 1e-3 else f"{100 * x:.3g}%"
 
@@ -44,28 +59,26 @@ def report_markdown(s: dict) -> str:
         "",
         "## Headline",
         "",
-        "| figure | ski_pin (Pinocchio vs MuJoCo) | seed (MATLAB vs Adams) |",
-        "|---|---|---|",
-        "| force error, peak-normalised | "
-        f"{_fmt(h['max_peak_normalised_force_error_vs_mujoco'])} "
-        f"| {h['seed_force_error_vs_adams']} |",
-        "| moment error, peak-normalised | "
-        f"{_fmt(h['max_peak_normalised_moment_error_vs_mujoco'])} "
-        f"| {h['seed_moment_error_vs_adams']} |",
+        *_header("figure", "ski_pin (Pinocchio vs MuJoCo)", "seed (MATLAB vs Adams)"),
+        _row(
+            "force error, peak-normalised",
+            _fmt(h["max_peak_normalised_force_error_vs_mujoco"]),
+            h["seed_force_error_vs_adams"],
+        ),
+        _row(
+            "moment error, peak-normalised",
+            _fmt(h["max_peak_normalised_moment_error_vs_mujoco"]),
+            h["seed_moment_error_vs_adams"],
+        ),
         "",
         "## Pinocchio against MuJoCo, per motion and actuator",
         "",
-        "| motion | leg | " + " | ".join(ACTUATOR_NAMES) + " |",
-        "|---|---|" + "---|" * len(ACTUATOR_NAMES),
+        *_header("motion", "leg", *ACTUATOR_NAMES),
     ]
     for name, m in s["motions"].items():
         for side, leg in m["legs"].items():
             e = leg["pinocchio_vs_mujoco"]["peak_normalised_error"]
-            lines.append(
-                f"| {name} | {side} | "
-                + " | ".join(_fmt(e[n]) for n in ACTUATOR_NAMES)
-                + " |"
-            )
+            lines.append(_per_actuator(name, side, errors=e))
     lines += [
         "",
         "## Term ablation (error of each reduced model against the full one)",
@@ -73,17 +86,12 @@ def report_markdown(s: dict) -> str:
         "The seed blames its 9.25-9.61% deviation on the missing angular-momentum "
         "balance of the end-effector subsystem (`no_end_effector_rotation`).",
         "",
-        "| motion | leg | variant | " + " | ".join(ACTUATOR_NAMES) + " |",
-        "|---|---|---|" + "---|" * len(ACTUATOR_NAMES),
+        *_header("motion", "leg", "variant", *ACTUATOR_NAMES),
     ]
     for name, m in s["motions"].items():
         for side, leg in m["legs"].items():
             for label, e in leg["ablation"].items():
-                lines.append(
-                    f"| {name} | {side} | {label} | "
-                    + " | ".join(_fmt(e[n]) for n in ACTUATOR_NAMES)
-                    + " |"
-                )
+                lines.append(_per_actuator(name, side, label, errors=e))
     lines += [
         "",
         "## Forward co-simulation (our forces + PD)",
@@ -94,8 +102,14 @@ def report_markdown(s: dict) -> str:
         "over it is the softness of its welds (impedance 0.9999, the most MuJoCo "
         "allows), confirmed by the softer run (impedance 0.999, 10x the leak).",
         "",
-        "| motion | leg | engine | max position error | max angle error | closure |",
-        "|---|---|---|---|---|---|",
+        *_header(
+            "motion",
+            "leg",
+            "engine",
+            "max position error",
+            "max angle error",
+            "closure",
+        ),
     ]
     for name, m in s["motions"].items():
         for side, leg in m["legs"].items():
@@ -152,8 +166,13 @@ def report_markdown(s: dict) -> str:
                 f"z {d['z_mm']:.3g} mm; rotations {d['rx_mrad']:.3g}, "
                 f"{d['ry_mrad']:.3g}, {d['rz_mrad']:.3g} mrad.",
                 "",
-                "| weld | component | min-norm peak | compliant peak | max change |",
-                "|---|---|---|---|---|",
+                *_header(
+                    "weld",
+                    "component",
+                    "min-norm peak",
+                    "compliant peak",
+                    "max change",
+                ),
             ]
             for weld, comps in cp["redundant_reactions"].items():
                 for k, v in comps.items():
@@ -184,9 +203,15 @@ def report_markdown(s: dict) -> str:
             "",
             "## Actuator sizing (carving with skier load)",
             "",
-            "| motion | actuator | peak F | RMS F | peak speed | peak power [W] "
-            "| positive work [J] |",
-            "|---|---|---|---|---|---|---|",
+            *_header(
+                "motion",
+                "actuator",
+                "peak F",
+                "RMS F",
+                "peak speed",
+                "peak power [W]",
+                "positive work [J]",
+            ),
         ]
         for key, rows in s["sizing"].items():
             for name, a in rows.items():

@@ -22,6 +22,7 @@ from ski_pin.engine.description import (
     VisualSpec,
     mirror_spec,
 )
+from ski_pin.exceptions import InputError
 from ski_pin.machines.ski.members import leg_members
 from ski_pin.machines.ski.parameters import ACTUATOR_NAMES, MechanismParameters
 
@@ -289,7 +290,7 @@ def leg_spec(params: MechanismParameters) -> TreeSpec:
 def side_spec(params: MechanismParameters, side: str) -> TreeSpec:
     """Return the leg of ``side`` (``"left"`` or ``"right"``)."""
     if side not in SIDES:
-        raise ValueError(f"unknown side {side!r}; expected one of {SIDES}")
+        raise InputError(f"unknown side {side!r}; expected one of {SIDES}")
     left = leg_spec(params)
     return left if side == "left" else mirror_spec(left, "right_leg", "right")
 

@@ -33,6 +33,7 @@ from ski_pin.engine.description import (
 )
 from ski_pin.engine.mechanism import Mechanism
 from ski_pin.engine.trajectory import Load
+from ski_pin.exceptions import InputError
 from ski_pin.machines.ski.description import side_spec
 from ski_pin.machines.ski.parameters import BodyParameters
 
@@ -138,7 +139,9 @@ def flexible_spec(leg, q: NDArray[np.float64], n: int) -> tuple[TreeSpec, dict]:
     tree spec and every elastic joint's stiffness [N/m or N m/rad].
     """
     if leg.side != "left":
-        raise NotImplementedError("the flexible reference is built for the left leg")
+        raise InputError(
+            "the flexible reference is built for the left leg; pass Leg('left')"
+        )
     p = leg.params
     E, G = p.material.youngs_modulus, p.material.shear_modulus
     c = p.geometry.rod_length

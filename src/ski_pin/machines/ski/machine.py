@@ -17,6 +17,7 @@ from ski_pin.engine.simulation import (
     tracking_controller_from,
 )
 from ski_pin.engine.trajectory import Load, Trajectory
+from ski_pin.exceptions import InputError
 from ski_pin.machines.ski.description import machine_spec
 from ski_pin.machines.ski.leg import Leg
 from ski_pin.machines.ski.parameters import MechanismParameters
@@ -121,10 +122,10 @@ class SkiSimulator:
         if left.time.shape != right.time.shape or not np.allclose(
             left.time, right.time, rtol=0, atol=1e-12
         ):
-            raise ValueError("the left and right trajectories need the same times")
+            raise InputError("the left and right trajectories need the same times")
         dt = np.diff(left.time)
         if dt.size == 0 or not np.allclose(dt, dt[0], rtol=1e-9, atol=0):
-            raise ValueError("simulate needs evenly spaced trajectory samples")
+            raise InputError("simulate needs evenly spaced trajectory samples")
         loads = (None, None) if loads is None else loads
         refs = self.inverse_dynamics(left, right, loads)
         if not one_model:

@@ -85,6 +85,7 @@ def test_kinematic_state_satisfies_closure_and_ik_derivatives(side):
     assert np.max(np.abs(fd_a - st.actuator_accelerations[2:-2]) / scale_a) < 1e-6
 
 
+@pytest.mark.slow
 def test_body_kinematics_against_finite_differences_of_com_positions():
     leg = problems.leg("left")
     traj = carving(rate_hz=4000.0)

@@ -115,6 +115,7 @@ def test_bisection_finds_the_time_scale_where_a_limit_is_active():
     )
 
 
+@pytest.mark.slow
 def test_robustness_sweep_over_the_stroke_box():
     # 10,000 poses drawn by sampling the actuators uniformly in their strokes
     # (seeded) and keeping those that assemble (FK succeeds).

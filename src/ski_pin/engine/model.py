@@ -151,6 +151,9 @@ class ClosedChain:
         _check_members(self)
         #: Who raises stroke errors (a leg's side, say), or ``None``.
         self.label: str | None = None
+        #: Length that makes rotations commensurate with translations in the
+        #: conditioning [m] (a machine sets its own: the ski leg's rod length).
+        self.characteristic_length: float = 1.0
         #: The parallel module of the mobility analysis, if the machine has one.
         self.parallel_module: ParallelModule | None = None
         self.constraint_models: list[pin.RigidConstraintModel] = [

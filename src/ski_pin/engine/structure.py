@@ -168,10 +168,6 @@ def mobility(
 
 
 # ------------------------------------------------------------- conditioning
-#: Default characteristic length that makes angles commensurate with lengths
-#: in the actuation Jacobian [m]: rotations are scaled by it (the ski leg's
-#: PRU rod length).
-CHARACTERISTIC_LENGTH = 0.8
 #: A pose is near-singular when the scaled actuation Jacobian's condition
 #: number exceeds this, or a transmission angle comes within
 #: NEAR_SINGULAR_ANGLE of its singular value.
@@ -191,7 +187,8 @@ class Conditioning:
         Why it is not regular (the chain or limit), else ``""``.
     singular_values
         ``(n_act,)`` of the scaled actuation Jacobian d q_act / d pose (rotations
-        times :data:`CHARACTERISTIC_LENGTH`), descending [dimensionless].
+        times the mechanism's ``characteristic_length``), descending
+        [dimensionless].
     condition_number
         Their ratio (``inf`` when unreachable).
     closure_sigma_min
@@ -235,11 +232,13 @@ def actuation_jacobian(
 def conditioning(
     mech: Mechanism,
     pose: NDArray[np.float64],
-    characteristic_length: float = CHARACTERISTIC_LENGTH,
+    characteristic_length: float | None = None,
 ) -> Conditioning:
     """Conditioning, stroke margins and transmission angles of a pose.
 
-    The stroke margins use the mechanism's actuator bounds; the transmission
+    Rotations are scaled by ``characteristic_length`` [m] (default: the
+    mechanism's own) to make the actuation Jacobian dimensionless. The stroke
+    margins use the mechanism's actuator bounds; the transmission
     angles and their near-singular test come from
     :meth:`~ski_pin.engine.mechanism.Mechanism.transmission` (none for a
     mechanism that reports none).
@@ -262,7 +261,12 @@ def conditioning(
         )
     margin = np.minimum(act - mech.actuator_lower, mech.actuator_upper - act)
     q = mech.closed_configuration(pose, check_limits=False)
-    base = _generic_conditioning(mech, pose, q, margin, characteristic_length)
+    Lc = (
+        mech.characteristic_length
+        if characteristic_length is None
+        else characteristic_length
+    )
+    base = _generic_conditioning(mech, pose, q, margin, Lc)
     angles = mech.transmission(pose, q)
     if angles is None:
         return base

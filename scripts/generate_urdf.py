@@ -7,4 +7,4 @@ from ski_pin.cli import main
 
 if __name__ == "__main__":
     out = Path(__file__).resolve().parents[1] / "urdf"
-    sys.exit(main(["urdf", "--out", str(out)]))
+    sys.exit(main(["urdf", "--out", str(out), "--force"]))

@@ -21,12 +21,16 @@ SHIMS = {
 
 #: Layers, lowest first: a module may import only from its own layer or below.
 LAYERS = (
-    ("leaves", ("ski_pin.exceptions", "ski_pin._tables")),
+    ("leaves", ("ski_pin.exceptions", "ski_pin._tables", "ski_pin._outputs")),
     ("engine", ("ski_pin.engine",)),
     ("machines", ("ski_pin.machines",)),
     ("views", ("ski_pin.viz",)),
     ("studies", ("ski_pin.validation", "ski_pin.cueing")),
-    ("top", ("ski_pin.cli",) + tuple(f"ski_pin.{s}" for s in sorted(SHIMS))),
+    (
+        "top",
+        ("ski_pin.cli", "ski_pin.cli_parser")
+        + tuple(f"ski_pin.{s}" for s in sorted(SHIMS)),
+    ),
 )
 #: Modules nothing in the package may import.
 UNIMPORTABLE = ("ski_pin.cli",) + tuple(f"ski_pin.{s}" for s in sorted(SHIMS))

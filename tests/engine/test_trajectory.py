@@ -151,8 +151,8 @@ def test_cli_ik_writes_both_legs(tmp_path):
     )
     header = out.read_text().splitlines()[0].split(",")
     assert (
-        header[:2] == ["t", "left_L1"]
-        and header[-1] == "right_steer"
+        header[:2] == ["t[s]", "left_L1[m]"]
+        and header[-1] == "right_steer[rad]"
         and len(header) == 13
     )
     data = np.loadtxt(out, delimiter=",", skiprows=1)

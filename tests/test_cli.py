@@ -1,0 +1,163 @@
+"""The command line as a new user meets it: errors, outputs, options."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ski_pin.cli import main
+from ski_pin.machines.ski.motions import carving, paper
+
+
+def run(*argv, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "ski_pin.cli", *argv],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+    )
+
+
+@pytest.mark.parametrize(
+    "argv, option",
+    [
+        (["workspace", "--fix", "alpha=20degs", "--points", "3"], "--fix"),
+        (["dynamics", "--time-scale", "0"], "--time-scale"),
+        (["dynamics", "--time-scale", "-1"], "--time-scale"),
+        (["workspace", "--axes", "x,q"], "--axes"),
+        (["ik", "--trajectory", "no_such_file.csv"], "no_such_file.csv"),
+    ],
+)
+def test_bad_input_is_one_error_line_with_exit_status_2(tmp_path, argv, option):
+    r = run(*argv, "--out", str(tmp_path / "o.csv"), cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if "error:" in ln]
+    assert len(lines) == 1 and option in lines[0], r.stderr
+    assert "Traceback" not in r.stderr
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    r = run("workspace", "--axes", "x,q", "--debug", cwd=tmp_path)
+    assert r.returncode != 0 and "Traceback" in r.stderr
+
+
+def test_a_unit_suffix_is_understood_on_fix(tmp_path):
+    a, b = tmp_path / "a.png", tmp_path / "b.png"
+    assert (
+        main(["workspace", "--fix", "alpha=20deg", "--points", "3", "--out", str(a)])
+        == 0
+    )
+    assert main(["workspace", "--fix", f"alpha={np.radians(20)}", "--points", "3",
+                 "--out", str(b)]) == 0  # fmt: skip
+    assert a.with_suffix(".csv").read_text() == b.with_suffix(".csv").read_text()
+
+
+def test_time_scale_is_honoured_for_carving_and_csv(tmp_path):
+    for traj_arg in ("carving", None):
+        if traj_arg is None:
+            f = tmp_path / "turn.csv"
+            carving(200.0).to_csv(f)
+            traj_arg = str(f)
+        outs = []
+        for s in ("1", "0.5"):
+            out = tmp_path / f"ik_{s}_{len(outs)}_{traj_arg[-5:]}.csv"
+            r = run(
+                "ik", "--trajectory", traj_arg, "--time-scale", s, "--out", str(out)
+            )
+            assert r.returncode == 0, r.stderr
+            outs.append(np.loadtxt(out, delimiter=",", skiprows=1))
+        # The same path, played twice as fast: times halve, positions stay.
+        np.testing.assert_allclose(outs[1][:, 0], 0.5 * outs[0][:, 0], rtol=1e-12)
+        np.testing.assert_allclose(outs[1][:, 1:], outs[0][:, 1:], atol=1e-12)
+
+
+def test_params_works_before_and_after_the_subcommand(tmp_path):
+    from ski_pin import MechanismParameters
+
+    toml = tmp_path / "long_rods.toml"
+    text = (
+        __import__("importlib.resources", fromlist=["files"])
+        .files("ski_pin.machines.ski")
+        .joinpath("data/default.toml")
+        .read_text()
+    )
+    toml.write_text(text.replace("gravity = 9.81", "gravity = 3.71"))  # Mars
+    assert MechanismParameters.from_toml(toml).gravity == 3.71
+    before, after, default = (tmp_path / n for n in ("b.csv", "a.csv", "d.csv"))
+    assert main(["--params", str(toml), "dynamics", "--out", str(before)]) == 0
+    assert main(["dynamics", "--params", str(toml), "--out", str(after)]) == 0
+    assert main(["dynamics", "--out", str(default)]) == 0
+    assert before.read_text() == after.read_text()
+    b = np.loadtxt(before, delimiter=",", skiprows=1)
+    d = np.loadtxt(default, delimiter=",", skiprows=1)
+    # Quasi-static paper motion: the gravity-borne L2 force scales with g.
+    np.testing.assert_allclose(b[:, 2], d[:, 2] * 3.71 / 9.81, rtol=1e-3)
+
+
+def test_an_existing_output_is_refused_unless_forced(tmp_path):
+    out = tmp_path / "ik.csv"
+    out.write_text("mine\n")
+    r = run("ik", "--out", str(out))
+    assert r.returncode == 2 and "--force" in r.stderr
+    assert out.read_text() == "mine\n"  # untouched
+    assert run("ik", "--out", str(out), "--force").returncode == 0
+    assert out.read_text().startswith("t[s],left_L1[m]")
+
+
+def test_output_folders_are_created_only_when_the_run_succeeds(tmp_path):
+    bad = paper(literal_pitch=True, rate_hz=1.0)  # leaves the pitch stroke
+    f = tmp_path / "lit.csv"
+    bad.to_csv(f)
+    out = tmp_path / "new" / "sub" / "ik.csv"
+    r = run("ik", "--trajectory", str(f), "--out", str(out))
+    assert r.returncode == 2 and "pitch" in r.stderr
+    assert not (tmp_path / "new").exists()
+    assert run("ik", "--out", str(out)).returncode == 0
+    assert out.exists()
+    # No partial file is ever left beside the output.
+    assert sorted(p.name for p in out.parent.iterdir()) == ["ik.csv"]
+
+
+def test_validate_replaces_only_its_own_earlier_outputs(tmp_path):
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "notes.txt").write_text("the user's own file\n")
+    first = run("validate", "--quick", "--no-progress", "--out", str(out))
+    assert first.returncode == 0, first.stderr
+    manifest = json.loads((out / ".ski-pin-manifest.json").read_text())
+    assert "paper_s1_left_forces.csv" in manifest["files"]
+    # Again without --force: refused, the report untouched.
+    again = run("validate", "--quick", "--no-progress", "--out", str(out),
+                "--trajectory", "carving")  # fmt: skip
+    assert again.returncode == 2 and "--force" in again.stderr
+    assert (out / "paper_s1_left_forces.csv").exists()
+    # With --force and only carving: the earlier paper files go, the user's stay.
+    forced = run("validate", "--quick", "--no-progress", "--out", str(out),
+                 "--trajectory", "carving", "--force")  # fmt: skip
+    assert forced.returncode == 0, forced.stderr
+    names = {p.name for p in out.iterdir()}
+    assert "notes.txt" in names
+    assert not any(n.startswith("paper_") for n in names)
+    assert "carving_skier_left_forces.csv" in names
+
+
+def test_a_failed_validate_leaves_no_folder(tmp_path):
+    f = tmp_path / "lit.csv"
+    paper(literal_pitch=True, rate_hz=1.0).to_csv(f)
+    out = tmp_path / "D"
+    r = run("validate", "--quick", "--no-progress", "--trajectory", str(f),
+            "--out", str(out))  # fmt: skip
+    assert r.returncode == 2 and "stroke" in r.stderr
+    assert not out.exists()
+
+
+def test_help_shows_defaults_and_the_trajectory_columns():
+    r = run("ik", "--help")
+    assert "t,x,y,z,alpha,beta,gamma" in r.stdout
+    assert "(default: out/ik.csv)" in r.stdout
+    assert "s = 0.01 the 2 s" in " ".join(r.stdout.split())
+    top = run("--help").stdout
+    assert "docs/" in top and "--force" in top

@@ -161,3 +161,100 @@ def test_help_shows_defaults_and_the_trajectory_columns():
     assert "s = 0.01 the 2 s" in " ".join(r.stdout.split())
     top = run("--help").stdout
     assert "docs/" in top and "--force" in top
+
+
+def test_export_mjcf_loads_and_is_the_cross_check_model(tmp_path):
+    import mujoco
+
+    from ski_pin.validation.mujoco import build_mujoco_model
+
+    out = tmp_path / "machine.xml"
+    assert main(["export", "--mjcf", str(out)]) == 0
+    loaded = mujoco.MjModel.from_xml_path(str(out))
+    built = build_mujoco_model(side="both")
+    assert (loaded.nbody, loaded.njnt, loaded.neq) == (
+        built.nbody,
+        built.njnt,
+        built.neq,
+    )
+    # MuJoCo's XML writer keeps 6 significant digits (the CLI says so).
+    np.testing.assert_allclose(loaded.body_mass, built.body_mass, rtol=5e-6)
+    np.testing.assert_allclose(loaded.body_inertia, built.body_inertia, rtol=5e-6)
+    np.testing.assert_allclose(loaded.opt.gravity, built.opt.gravity)
+    assert loaded.opt.timestep == built.opt.timestep
+
+
+def test_params_dump_round_trips(tmp_path):
+    from ski_pin import MechanismParameters
+    from ski_pin.machines.ski.ratings import example_ratings_path, read_ratings
+
+    out = tmp_path / "in_use.toml"
+    assert main(["params", "--dump", str(out)]) == 0
+    assert MechanismParameters.from_toml(out) == MechanismParameters.default()
+    # With ratings, and from a file given with --params.
+    rated = MechanismParameters.default().replace(
+        ratings=read_ratings(example_ratings_path())
+    )
+    from ski_pin.machines.ski.parameter_file import to_toml
+
+    again = tmp_path / "rated.toml"
+    again.write_text(to_toml(rated))
+    twice = tmp_path / "twice.toml"
+    assert main(["params", "--params", str(again), "--dump", str(twice)]) == 0
+    assert MechanismParameters.from_toml(twice) == rated
+
+
+def test_size_shows_units_and_the_margins_of_the_example_ratings(tmp_path, capsys):
+    png = tmp_path / "size.png"
+    argv = ["size", "--trajectory", "carving", "--rate", "100", "--load", "skier"]
+    assert main(argv + ["--ratings", "example", "--plot", str(png)]) == 0
+    text = capsys.readouterr().out
+    assert "unit" in text and "peak P [W]" in text and "N*m" in text
+    assert "margins: rating / peak" in text
+    assert "fastest playable time scale" in text
+    # The L1 force margin is the example rating over the peak force.
+    from ski_pin.machines.ski.ratings import example_ratings_path, read_ratings
+
+    l1 = next(ln for ln in text.splitlines() if ln.startswith("L1 "))
+    peak = float(l1.split()[2])
+    margin = float(l1.split()[-1].split("/")[0])
+    rated = read_ratings(example_ratings_path())[0].force
+    assert margin == pytest.approx(rated / peak, abs=0.006)
+    assert png.stat().st_size > 10_000
+
+
+def test_a_length_in_millimetres_gets_a_units_hint():
+    from importlib import resources
+
+    from ski_pin import MechanismParameters, ParameterError
+
+    text = resources.files("ski_pin.machines.ski").joinpath("data/default.toml")
+    bad = text.read_text().replace("rod_length = 0.80", "rod_length = 800")
+    with pytest.raises(ParameterError, match="in millimetres this would be 0.8 m"):
+        MechanismParameters.from_toml_string(bad)
+    degrees = text.read_text().replace(
+        "pitch = [-0.5235987755982988, 0.5235987755982988]", "pitch = [-30, 30]"
+    )
+    with pytest.raises(ParameterError, match="look like degrees"):
+        MechanismParameters.from_toml_string(degrees)
+
+
+def test_api_misuse_raises_the_packages_errors():
+    from ski_pin import InputError, Leg
+
+    with pytest.raises(InputError, match="unknown side 'up'"):
+        Leg("up")
+    leg = Leg("left")
+    with pytest.raises(InputError, match=r"shape \(6,\)"):
+        leg.inverse_kinematics([0.0, 0.32, 0.92, 0.0, 0.05])
+    with pytest.raises(InputError, match="sample 0 is not finite"):
+        leg.inverse_kinematics([0.0, 0.32, np.nan, 0.0, 0.05, 0.1])
+
+
+def test_readme_says_what_ik_takes_and_where_the_formats_are():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    ik_line = next(ln for ln in text.splitlines() if "leg.inverse_kinematics(" in ln)
+    assert "pose x, y, z [m], alpha, beta, gamma [rad]" in ik_line
+    assert "docs/formats.md" in text and "--params" in text and "--force" in text

@@ -197,6 +197,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="skier: the carving skier load of docs/machine.md",
     )
     _add_leg(s)
+    s.add_argument(
+        "--ratings",
+        metavar="FILE.toml|example",
+        help="actuator ratings ([ratings.ACTUATOR] tables, docs/formats.md), or "
+        "'example' for the shipped example drives (default: the parameters')",
+    )
+    s.add_argument(
+        "--plot", metavar="FILE.png", help="also plot force against speed per actuator"
+    )
 
     s = sub.add_parser("cue", help="motion cueing: washout of a simulated motion")
     s.add_argument(
@@ -236,4 +245,16 @@ def build_parser() -> argparse.ArgumentParser:
         "ablation", help="term-ablation study against the seed's figures"
     )
     _add_leg(s)
+    s = sub.add_parser(
+        "export", help="export the MuJoCo model (MJCF) built from the parameters"
+    )
+    s.add_argument("--mjcf", metavar="FILE.xml", required=True, help="output MJCF")
+    s.add_argument(
+        "--leg", choices=("left", "right", "both"), default="both", help="which leg"
+    )
+
+    s = sub.add_parser("params", help="print or write the parameters in use (TOML)")
+    s.add_argument(
+        "--dump", metavar="FILE.toml", help="write them here instead of printing"
+    )
     return p

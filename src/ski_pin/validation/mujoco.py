@@ -180,8 +180,14 @@ def build_mujoco_model(
     -------
     mujoco.MjModel with dense Jacobians and RK4 integration.
     """
-    mujoco = _mujoco()
     params = MechanismParameters.default() if params is None else params
+    spec = _spec(params, side, solref, solimp, timestep)
+    return _configured(spec.compile(), (0.0, 0.0, -params.gravity), timestep)
+
+
+def _spec(params, side, solref, solimp, timestep):
+    """The MjSpec of one leg or both, with the options of :func:`_configured`."""
+    mujoco = _mujoco()
     if side not in ("left", "right", "both"):
         raise InputError(f"unknown side {side!r}; expected 'left', 'right' or 'both'")
     spec = mujoco.MjSpec()
@@ -189,7 +195,31 @@ def build_mujoco_model(
     sides = ("left", "right") if side == "both" else (side,)
     for s in sides:
         _add_leg(spec, params, s, f"{s}_" if side == "both" else "", solref, solimp)
-    return _configured(spec.compile(), (0.0, 0.0, -params.gravity), timestep)
+    spec.option.gravity = [0.0, 0.0, -params.gravity]
+    spec.option.timestep = timestep
+    spec.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    return spec
+
+
+def mujoco_xml(
+    params: MechanismParameters | None = None,
+    side: str = "both",
+    solref: Sequence[float] = TIGHT_SOLREF,
+    solimp: Sequence[float] = TIGHT_SOLIMP,
+    timestep: float = 5e-4,
+) -> str:
+    """MJCF text of :func:`build_mujoco_model`'s model (same options).
+
+    ``mujoco.MjModel.from_xml_string`` of it gives the same model: same
+    bodies, joints and welds; MuJoCo's writer keeps 6 significant digits of
+    the masses, inertias and positions.
+    """
+    params = MechanismParameters.default() if params is None else params
+    spec = _spec(params, side, solref, solimp, timestep)
+    spec.compile()
+    return spec.to_xml()
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import numpy as np
 
@@ -68,6 +69,24 @@ class _DefaultsFormatter(argparse.HelpFormatter):
         return text + " (default: %(default)s)"
 
 
+def _add_common(p: argparse.ArgumentParser, defaults: bool) -> None:
+    """``--params``, ``--force``, ``--debug``; without defaults after a subcommand."""
+    none: dict[str, Any] = {} if defaults else {"default": argparse.SUPPRESS}
+    p.add_argument(
+        "--params",
+        metavar="FILE.toml",
+        help="mechanism parameters (default: the machine of docs/machine.md; "
+        "layout in docs/formats.md)",
+        **none,
+    )
+    p.add_argument(
+        "--force", action="store_true", help="replace existing output files", **none
+    )
+    p.add_argument(
+        "--debug", action="store_true", help="show the traceback of an error", **none
+    )
+
+
 def _add_leg(s: argparse.ArgumentParser, both: bool = False, default="left") -> None:
     choices = ("left", "right", "both") if both else ("left", "right")
     s.add_argument("--leg", choices=choices, default=default, help="which leg")
@@ -81,29 +100,10 @@ def build_parser() -> argparse.ArgumentParser:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument(
-        "--params",
-        metavar="FILE.toml",
-        help="mechanism parameters (default: the machine of docs/machine.md; "
-        "layout in docs/formats.md)",
-    )
-    common.add_argument(
-        "--force", action="store_true", help="replace existing output files"
-    )
-    common.add_argument(
-        "--debug", action="store_true", help="show the traceback of an error"
-    )
-    for action in common._actions:  # the top level takes them too
-        p._add_action(action)
+    _add_common(p, defaults=True)
     # After the subcommand they must not reset what was given before it.
     sub_common = argparse.ArgumentParser(add_help=False)
-    for a in common._actions:
-        kw = {"help": a.help, "default": argparse.SUPPRESS}
-        if isinstance(a, argparse._StoreTrueAction):
-            sub_common.add_argument(*a.option_strings, action="store_true", **kw)
-        else:
-            sub_common.add_argument(*a.option_strings, metavar=a.metavar, **kw)
+    _add_common(sub_common, defaults=False)
     sub = p.add_subparsers(dest="command", required=True)
     _add = sub.add_parser
 

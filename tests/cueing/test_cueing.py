@@ -118,6 +118,28 @@ def test_fidelity_metrics_on_a_hand_computed_case():
     assert fid.correlation[1] == pytest.approx(expected_corr, rel=0.01)
 
 
+def test_a_cue_where_the_input_has_none_and_a_jolt_are_reported():
+    from ski_pin.cueing.fidelity import fidelity
+
+    t = np.arange(0.0, 10.0, 0.01)
+    ref = np.zeros((t.size, 6))
+    felt = np.zeros_like(ref)
+    # fx: no input, but 0.5 m/s^2 felt between 2 s and 5 s (3 s of a spurious
+    # cue above the 0.1 m/s^2 threshold); its correlation is undefined.
+    felt[(t >= 2.0) & (t < 5.0), 0] = 0.5
+    # wy: a smooth ramp with one step of 0.1 rad/s at t = 7 s (a jolt).
+    felt[:, 4] = 0.001 * t + 0.1 * (t >= 7.0)
+    fid = fidelity(t, ref, felt)
+    assert fid.spurious_duration[0] == pytest.approx(3.0, abs=0.011)
+    assert np.isnan(fid.correlation[0])
+    assert fid.peak_felt[0] == 0.5
+    assert ("wy", pytest.approx(7.0, abs=0.011)) in fid.jumps
+    assert ("fx", pytest.approx(2.0, abs=0.011)) in fid.jumps  # its onset too
+    table = fid.table()
+    assert "fx [m/s^2]" in table and "wz [rad/s]" in table and "n/a" in table
+    assert "jumps felt: fx at 2.00 s" in table
+
+
 def test_felt_motion_of_a_tilted_plate_is_gravity():
     from ski_pin import Trajectory
     from ski_pin.cueing.fidelity import felt_motion

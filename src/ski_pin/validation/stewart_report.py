@@ -115,17 +115,19 @@ def run_stewart_validation(
         "",
         f"Motion: {traj.name}, {len(traj)} samples.",
         "",
-        "| leg | peak force [N] | peak-normalised error vs MuJoCo |",
+        "| leg | peak force [N] | peak-normalised error vs MuJoCo [%] |",
         "|---|---|---|",
     ]
     lines += [
         f"| {n} | {summary['pinocchio_vs_mujoco']['peak_force_N'][n]:.4g} | "
-        f"{e[n]:.2e} |"
+        f"{100 * e[n]:.2e} % |"
         for n in names
     ]
     lines += [
         "",
-        f"Power balance: relative error {summary['power_balance_relative_error']:.2e}.",
+        "Power balance (d(kinetic + potential energy)/dt against the actuator "
+        "power): relative error "
+        f"{100 * summary['power_balance_relative_error']:.2e} %.",
         "",
         "![stewart_forces.png](stewart_forces.png)",
         "",

@@ -165,3 +165,44 @@ def test_cli_replay(tmp_path):
     )
     assert f"wrote {out}" in run.stdout and "MB" in run.stdout
     assert out.stat().st_size > 800_000
+
+
+def test_page_has_a_time_readout_and_a_force_bar_legend_with_the_peaks(replay):
+    import re as _re
+
+    html = replay.read_text()
+    assert 'id="ski-pin-time"' in html and 'id="ski-pin-legend"' in html
+    sim = problems.machine()
+    left = paper(0.01, 200.0)
+    right = paper(0.01, 200.0, side="right")
+    forces = sim.inverse_dynamics(left, right)
+    for side in ("left", "right"):
+        peak = np.abs(forces[side].actuator_forces).max(axis=0)
+        row = _re.search(rf"{side} leg peaks: (.*?)</div>", html).group(1)
+        shown = [
+            float(x) for x in _re.findall(r"(?:L\d|pitch|steer) ([0-9.e+-]+) ", row)
+        ]
+        np.testing.assert_allclose(shown, peak, rtol=5e-3)  # 3 significant digits
+
+
+def test_the_time_readout_runs_in_headless_chromium(replay):
+    if CHROMIUM is None:
+        if os.environ.get("CI"):
+            pytest.fail("CI must have Debian chromium (.ci/run installs it)")
+        pytest.skip("Debian chromium is not installed (apt-get install chromium)")
+    with tempfile.TemporaryDirectory() as profile:
+        dom = subprocess.run(
+            [
+                CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+                "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
+                "--disable-background-networking", "--disable-component-update",
+                "--disable-sync", "--host-resolver-rules=MAP * ~NOTFOUND",
+                f"--user-data-dir={profile}", "--virtual-time-budget=1500",
+                "--dump-dom", replay.resolve().as_uri(),
+            ],
+            check=True, capture_output=True, text=True, timeout=120,
+        ).stdout  # fmt: skip
+    match = re.search(r'id="ski-pin-time"[^>]*>t = ([0-9.]+) s<', dom)
+    assert match, dom[-500:]
+    # The animation plays: the readout has moved on from the first sample.
+    assert float(match.group(1)) > 0.1

@@ -214,6 +214,12 @@ def test_validate_and_replay_the_stewart_platform(tmp_path):
     )
     assert "report:" in run.stdout
     s = json.loads((out / "summary.json").read_text())
+    # Errors in percent, as the command line prints them (not fractions).
+    report = (out / "report.md").read_text()
+    worst = max(s["pinocchio_vs_mujoco"]["peak_normalised_error"].values())
+    assert "error vs MuJoCo [%]" in report
+    assert f"{100 * worst:.2e} %" in report or f"{100 * worst:.2e}" in run.stdout
+    assert "power balance" in run.stdout and " %" in run.stdout
     assert max(s["pinocchio_vs_mujoco"]["peak_normalised_error"].values()) < 1e-6
     assert s["power_balance_relative_error"] < 1e-5
     assert {

@@ -110,6 +110,14 @@ def test_figures_have_unit_labels_and_content(quick_report):
     assert [a["ylabel"] for a in members] == ["axial force [N] (+ = compression)"] * 2
     defl = s["figures"]["carving_skier_deflection.png"]
     assert [a["ylabel"] for a in defl] == ["deflection [mm]", "rotation [mrad]"]
+    # The deflection says its frame and what loads it includes.
+    assert all("world axes" in a["title"] and "gravity" in a["title"] for a in defl)
+    # The new figures: joint reactions of both splits, actuators in strokes.
+    assert "carving_skier_left_reactions.png" in s["figures"]
+    strokes = s["figures"]["paper_s1_strokes.png"]
+    assert {"position [m]", "position [rad]", "velocity [m/s]"} <= {
+        a["ylabel"] for a in strokes
+    }
     import matplotlib.image as mpimg
 
     img = mpimg.imread(out / "carving_skier_forces.png")

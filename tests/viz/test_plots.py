@@ -76,3 +76,26 @@ def test_reactions_and_strokes_plots_have_units(tmp_path):
     assert "velocity [rad/s]" in ylabels
     _axes(tmp_path / "r.png")
     _axes(tmp_path / "s.png")
+
+
+def test_force_axes_carry_no_offset_label_over_their_titles(tmp_path):
+    # L2 at s = 1 varies by 1e-3 N around 17.5 N: matplotlib would print a
+    # "+1.75e1" offset on top of the panel's title.
+    t = np.linspace(0, 1, 50)
+    u = np.tile(17.5 + 1e-3 * np.sin(6 * t)[:, None], (1, 6))
+    original = plots.save_figure
+    offsets = []
+
+    def keep(fig, path, title):
+        fig.canvas.draw()
+        offsets.extend(ax.yaxis.get_offset_text().get_text() for ax in fig.axes[:6])
+        return original(fig, path, title)
+
+    plots.save_figure = keep
+    try:
+        plots.engine_comparison(
+            tmp_path / "f.png", "f", t, {"left": (u, u)}, list("ABCDEF")
+        )
+    finally:
+        plots.save_figure = original
+    assert not any(o.startswith("+") for o in offsets)

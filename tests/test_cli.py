@@ -121,6 +121,7 @@ def test_output_folders_are_created_only_when_the_run_succeeds(tmp_path):
     assert sorted(p.name for p in out.parent.iterdir()) == ["ik.csv"]
 
 
+@pytest.mark.slow
 def test_validate_replaces_only_its_own_earlier_outputs(tmp_path):
     out = tmp_path / "report"
     out.mkdir()

@@ -87,6 +87,15 @@ def _add_common(p: argparse.ArgumentParser, defaults: bool) -> None:
     )
 
 
+def _add_load(s: argparse.ArgumentParser) -> None:
+    s.add_argument(
+        "--load",
+        choices=("skier", "none"),
+        default="none",
+        help="skier: the carving skier load of docs/machine.md",
+    )
+
+
 def _add_leg(s: argparse.ArgumentParser, both: bool = False, default="left") -> None:
     choices = ("left", "right", "both") if both else ("left", "right")
     s.add_argument("--leg", choices=choices, default=default, help="which leg")
@@ -134,12 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("dynamics", help="rigid inverse dynamics of a trajectory to CSV")
     _add_trajectory_args(s)
-    s.add_argument(
-        "--load",
-        choices=("skier", "none"),
-        default="none",
-        help="skier: the carving skier load of docs/machine.md",
-    )
+    _add_load(s)
     _add_leg(s, both=True, default="left")
     s.add_argument(
         "--reaction-split",
@@ -190,12 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("size", help="actuator sizing over a motion")
     _add_trajectory_args(s)
-    s.add_argument(
-        "--load",
-        choices=("skier", "none"),
-        default="none",
-        help="skier: the carving skier load of docs/machine.md",
-    )
+    _add_load(s)
     _add_leg(s)
     s.add_argument(
         "--ratings",

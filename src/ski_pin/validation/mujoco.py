@@ -145,14 +145,22 @@ def _add_leg(
         eq.solimp = list(solimp)
 
 
-def _configured(model, gravity, timestep: float):
-    """Gravity, step, dense Jacobians, RK4 and no contacts (dynamics only)."""
+def _set_options(opt, gravity, timestep: float) -> None:
+    """Gravity, step, dense Jacobians, RK4 and no contacts (dynamics only).
+
+    ``opt`` is a compiled model's ``opt`` or a spec's ``option``.
+    """
     mujoco = _mujoco()
-    model.opt.gravity[:] = np.asarray(gravity, dtype=float)
-    model.opt.timestep = timestep
-    model.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
-    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    opt.gravity = np.asarray(gravity, dtype=float)
+    opt.timestep = timestep
+    opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+
+
+def _configured(model, gravity, timestep: float):
+    """``model`` with the options of :func:`_set_options`."""
+    _set_options(model.opt, gravity, timestep)
     return model
 
 
@@ -181,8 +189,7 @@ def build_mujoco_model(
     mujoco.MjModel with dense Jacobians and RK4 integration.
     """
     params = MechanismParameters.default() if params is None else params
-    spec = _spec(params, side, solref, solimp, timestep)
-    return _configured(spec.compile(), (0.0, 0.0, -params.gravity), timestep)
+    return _spec(params, side, solref, solimp, timestep).compile()
 
 
 def _spec(params, side, solref, solimp, timestep):
@@ -195,11 +202,7 @@ def _spec(params, side, solref, solimp, timestep):
     sides = ("left", "right") if side == "both" else (side,)
     for s in sides:
         _add_leg(spec, params, s, f"{s}_" if side == "both" else "", solref, solimp)
-    spec.option.gravity = [0.0, 0.0, -params.gravity]
-    spec.option.timestep = timestep
-    spec.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    _set_options(spec.option, (0.0, 0.0, -params.gravity), timestep)
     return spec
 
 

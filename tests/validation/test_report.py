@@ -65,7 +65,16 @@ def test_summary_holds_agreement_ablation_tracking_and_seed_figures(quick_report
     fs = leg["forward_simulation"]
     assert fs["pinocchio_rk4"]["max_closure_drift_m"] < 1e-6
     assert "softness_part_m" in fs["mujoco_error_split"]
-    assert "9.25%" in s["seed_claims"]["conventional_newton_euler_moment_deviation"]
+    claims = s["seed_claims"]
+    assert all(
+        set(c) == {"claim", "paper", "ours", "verdict", "reason"} for c in claims
+    )
+    assert {c["verdict"] for c in claims} <= {
+        "reproduced",
+        "not reproduced",
+        "not comparable",
+    }
+    assert any("9.25 %" in c["paper"] for c in claims)
     assert s["workspace"]["alpha_20deg"]["reachable_fraction"] > 0.3
     # The pitch motor's peak torque is the joint's over the 500:1 reducer.
     forces = np.loadtxt(
@@ -211,3 +220,35 @@ def test_headline_takes_each_kind_of_error_from_its_own_actuators(worst):
     moments = [errors[n] for n in names[4:]]
     assert h["max_peak_normalised_force_error_vs_mujoco"] == max(forces)
     assert h["max_peak_normalised_moment_error_vs_mujoco"] == max(moments)
+
+
+def test_the_report_keeps_unlike_comparisons_apart(quick_report):
+    out, stdout = quick_report
+    s = json.loads((out / "summary.json").read_text())
+    report = (out / "report.md").read_text()
+    heads = [ln for ln in report.splitlines() if ln.startswith("## ")]
+    assert [h[:6] for h in heads[:4]] == ["## (a)", "## (b)", "## (c)", "## (d)"]
+    part_a = report.split("## (a)")[1].split("## (b)")[0]
+    # No figure of the paper's model-against-Adams comparison in part (a).
+    assert "Adams" not in part_a.split("|---|")[1]
+    assert "0.53" not in part_a and "0.98" not in part_a
+    # The engine agreement is not compared with the paper's errors...
+    rigid = next(c for c in s["seed_claims"] if "against Adams" in c["claim"])
+    assert rigid["verdict"] == "not comparable"
+    # ...and the paper's ablation claim reads the summary's own figure at s = 1.
+    ablation = next(c for c in s["seed_claims"] if "9.25" in c["paper"])
+    pitch = max(
+        leg["ablation"]["no_end_effector_rotation"]["pitch"]
+        for leg in s["motions"]["paper_s1"]["legs"].values()
+    )
+    assert f"pitch {100 * pitch:.3g} %" in ablation["ours"]
+    # Columns whose reference is round-off get no percentage.
+    assert "n/a (peak" in report
+    assert "engine agreement" in stdout and "paper's claims:" in stdout
+
+
+def test_a_diverged_run_is_marked_and_concludes_nothing():
+    from ski_pin.validation.report import _diverged
+
+    assert _diverged(0.376, 180.0) and _diverged(float("nan"), 0.0)
+    assert not _diverged(1e-3, 0.4)

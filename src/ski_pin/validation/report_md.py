@@ -15,7 +15,7 @@ def unit_table() -> dict[str, str]:
 
 
 def headline(summary: dict) -> dict:
-    """The headline figures of a summary, beside the seed's."""
+    """The engine-agreement figures of a summary (worst over motions and legs)."""
     worst_force = worst_moment = 0.0
     for m in summary["motions"].values():
         for leg in m["legs"].values():
@@ -25,9 +25,14 @@ def headline(summary: dict) -> dict:
     return {
         "max_peak_normalised_force_error_vs_mujoco": worst_force,
         "max_peak_normalised_moment_error_vs_mujoco": worst_moment,
-        "seed_force_error_vs_adams": "0.12% (after compensation), 0.53% (rigid)",
-        "seed_moment_error_vs_adams": "0.98% (after compensation)",
+        "comparison": "engine agreement: Pinocchio and MuJoCo on the same model "
+        "and kinematic state (checks the equations, not the model)",
     }
+
+
+#: A column whose reference peak is below this gets no relative error: its
+#: percentage would measure round-off [N for forces, N m for torques].
+NEGLIGIBLE_PEAK = {"N": 1.0, "N*m": 0.01}
 
 
 def _row(*cells: object) -> str:
@@ -40,35 +45,65 @@ def _header(*columns: str) -> list[str]:
     return [_row(*columns), "|" + "---|" * len(columns)]
 
 
-def _per_actuator(name: str, side: str, *rest: str, errors: dict) -> str:
-    """A row of errors per actuator, after its labels."""
-    return _row(name, side, *rest, *(_fmt(errors[n]) for n in ACTUATOR_NAMES))
+def _per_actuator(
+    name: str, side: str, *rest: str, errors: dict, peaks: dict | None = None
+) -> str:
+    """A row of errors per actuator, after its labels.
+
+    Where the reference peak is below :data:`NEGLIGIBLE_PEAK` the cell shows
+    the peak instead of a percentage of it.
+    """
+    cells = []
+    for n in ACTUATOR_NAMES:
+        unit = unit_table()[n]
+        if peaks is not None and peaks[n] < NEGLIGIBLE_PEAK[unit]:
+            cells.append(f"n/a (peak {peaks[n]:.2g} {unit})")
+        else:
+            cells.append(_fmt(errors[n]))
+    return _row(name, side, *rest, *cells)
 
 
 def _fmt(x: float) -> str:
+    if abs(x) < 1e-14:  # round-off: a relative error of 1e-12 % or less
+        return "0"
     return f"{100 * x:.2e}%" if x < 1e-3 else f"{100 * x:.3g}%"
 
 
 def report_markdown(s: dict) -> str:
     """``report.md`` of a validation summary."""
     h = s["headline"]
+    v = s.get("versions", {})
     lines = [
         "# ski_pin validation report",
         "",
-        f"Machine: {s['machine']}. Error measure: {s['error_measure']}.",
+        f"Machine: {s['machine']}. Parameters of this run: "
+        f"[{s.get('parameters_file', 'parameters.toml')}]"
+        f"({s.get('parameters_file', 'parameters.toml')}). Engines: "
+        + ", ".join(f"{k} {val}" for k, val in v.items())
+        + ".",
         "",
-        "## Headline",
+        f"Error measure: {s['error_measure']}. A column whose reference peak is "
+        "below 1 N (or 0.01 N*m) gets no percentage: it would measure round-off.",
         "",
-        *_header("figure", "ski_pin (Pinocchio vs MuJoCo)", "seed (MATLAB vs Adams)"),
+        "The report has four parts: (a) engine agreement, (b) model validation, "
+        "(c) the paper's claims with a verdict each, (d) design figures.",
+        "",
+        "## (a) Engine agreement: Pinocchio against MuJoCo on the same model",
+        "",
+        "Both engines get the same parameters and ski_pin's own kinematic state. "
+        "Their agreement checks the equations of motion, the closures and the "
+        "two model builders; it cannot validate the model itself (the "
+        "geometry and masses are partly assumed, docs/machine.md), and it is "
+        "not comparable with the paper's model-against-Adams errors (part c).",
+        "",
+        *_header("figure", "Pinocchio against MuJoCo"),
         _row(
-            "force error, peak-normalised",
+            "force error, peak-normalised (worst of L1-L4)",
             _fmt(h["max_peak_normalised_force_error_vs_mujoco"]),
-            h["seed_force_error_vs_adams"],
         ),
         _row(
-            "moment error, peak-normalised",
+            "moment error, peak-normalised (worst of pitch, steer)",
             _fmt(h["max_peak_normalised_moment_error_vs_mujoco"]),
-            h["seed_moment_error_vs_adams"],
         ),
         "",
         "## Pinocchio against MuJoCo, per motion and actuator",
@@ -78,7 +113,8 @@ def report_markdown(s: dict) -> str:
     for name, m in s["motions"].items():
         for side, leg in m["legs"].items():
             e = leg["pinocchio_vs_mujoco"]["peak_normalised_error"]
-            lines.append(_per_actuator(name, side, errors=e))
+            peaks = leg["pinocchio_vs_mujoco"]["peak_force"]
+            lines.append(_per_actuator(name, side, errors=e, peaks=peaks))
     lines += [
         "",
         "## Term ablation (error of each reduced model against the full one)",
@@ -90,8 +126,9 @@ def report_markdown(s: dict) -> str:
     ]
     for name, m in s["motions"].items():
         for side, leg in m["legs"].items():
+            peaks = leg["pinocchio_vs_mujoco"]["peak_force"]
             for label, e in leg["ablation"].items():
-                lines.append(_per_actuator(name, side, label, errors=e))
+                lines.append(_per_actuator(name, side, label, errors=e, peaks=peaks))
     lines += [
         "",
         "## Forward co-simulation (our forces + PD)",
@@ -99,8 +136,11 @@ def report_markdown(s: dict) -> str:
         "Both engines are driven by ski_pin's inverse-dynamics forces plus a PD on "
         "the actuator errors. Pinocchio RK4 uses exact (Baumgarte-stabilised) "
         "closures, so its error is the model + controller part; MuJoCo's excess "
-        "over it is the softness of its welds (impedance 0.9999, the most MuJoCo "
-        "allows), confirmed by the softer run (impedance 0.999, 10x the leak).",
+        "over it would be the softness of its welds (impedance 0.9999, the most "
+        "MuJoCo allows) if a softer run (impedance 0.999, 10x the leak) shows an "
+        "error about 10x larger: the last row of each motion says whether it "
+        "does. A run whose plate leaves the reference by more than 5 cm or "
+        "10 deg is marked **diverged**, and no conclusion rests on it.",
         "",
         *_header(
             "motion",
@@ -130,8 +170,9 @@ def report_markdown(s: dict) -> str:
                 )
             for label in ("mujoco_tight", "mujoco_soft"):
                 r = fs[label]
+                mark = " **diverged**" if r.get("diverged") else ""
                 lines.append(
-                    f"| {name} | {side} | {label} | "
+                    f"| {name} | {side} | {label}{mark} | "
                     f"{r['max_position_error_m']:.2e} m | "
                     f"{r['max_angle_error_deg']:.2e} deg | "
                     f"weld gap {r['max_weld_gap_m']:.1e} m |"
@@ -142,7 +183,8 @@ def report_markdown(s: dict) -> str:
                 f"{d['softness_part_m']:.2e} m, model + PD "
                 f"{d['model_and_controller_part_m']:.2e} m | soft/tight error "
                 f"ratio {d['soft_to_tight_error_ratio']:.3g} (leak ratio "
-                f"{d['soft_to_tight_leak_ratio']:.3g}) | |"
+                f"{d['soft_to_tight_leak_ratio']:.3g}) | "
+                f"{d.get('conclusion', '')} |"
             )
     lines += [
         "",
@@ -236,8 +278,28 @@ def report_markdown(s: dict) -> str:
             f"Replay of the motion (open in a browser, no server): "
             f"[{s['replay']}]({s['replay']})",
         ]
-    lines += ["", "## The seed's claims (docs/machine.md)", ""]
-    lines += [f"- {k}: {v}" for k, v in s["seed_claims"].items()]
+    lines += [
+        "",
+        "## (b) Model validation",
+        "",
+        "Checks of the model against routes that do not share its code: the "
+        "power balance of every motion (actuator power + load power = d(energy)"
+        "/dt), virtual work at static poses, closed forms (a four-bar, beam "
+        "formulas, the Stewart platform's plate compliance J^-1 diag(L/EA) "
+        "J^-T), the complementary-energy minimum and Clapeyron's theorem of the "
+        "compliant split, and a discretised flexible model of the leg (see "
+        "docs/validation.md; the test suite runs them). An independent "
+        "finite-element engine (Exudyn) is not part of this run yet.",
+        "",
+        "## (c) The paper's claims",
+        "",
+        *_header("claim", "paper", "ours", "verdict", "reason"),
+    ]
+    lines += [
+        _row(c["claim"], c["paper"], c["ours"], f"**{c['verdict']}**", c["reason"])
+        for c in s.get("seed_claims", [])
+    ]
+    lines += ["", "## This run"]
     if "throughput" in s:
         rate = s["throughput"]["rigid_inverse_dynamics_leg_samples_per_s"]
         lines += [
@@ -247,4 +309,45 @@ def report_markdown(s: dict) -> str:
             f"12-DOF machine ({s['throughput']['note']}).",
         ]
     lines += ["", f"Elapsed: {s['elapsed_s']:.1f} s.", ""]
-    return "\n".join(lines)
+    return "\n".join(_in_sections(lines))
+
+
+#: Where each block of the report goes: (section, order, new heading).
+_SECTIONS = {
+    "## (a) Engine agreement": ("a", 0, None),
+    "## Pinocchio against MuJoCo, per motion": ("a", 1, "### Per motion and actuator"),
+    "## Forward co-simulation": ("a", 2, "### Forward co-simulation (our forces + PD)"),
+    "## (b) Model validation": ("b", 0, None),
+    "## (c) The paper's claims": ("c", 0, None),
+    "## Term ablation": (
+        "c", 1, "### Term ablation (each reduced model against the full one)"
+    ),
+    "## Compliance": ("d", 1, "### The compatible split of the redundant reactions"),
+    "## Workspace": ("d", 2, "### Workspace (x-z maps, first leg)"),
+    "## Actuator sizing": ("d", 3, "### Actuator sizing (carving with skier load)"),
+    "## Figures": ("e", 0, None),
+    "## This run": ("f", 0, None),
+}  # fmt: skip
+
+
+def _in_sections(lines: list[str]) -> list[str]:
+    """The report's blocks put in the order (a), (b), (c), (d), then figures."""
+    intro, blocks, current = [], [], None
+    for line in lines:
+        if line.startswith("## "):
+            key = next((k for k in _SECTIONS if line.startswith(k)), None)
+            section, order, heading = _SECTIONS.get(key, ("e", 9, None))
+            current = [heading or line]
+            blocks.append(((section, order), current))
+        elif current is None:
+            intro.append(line)
+        else:
+            current.append(line)
+    out = list(intro)
+    seen_d = False
+    for (section, _), block in sorted(blocks, key=lambda b: b[0]):
+        if section == "d" and not seen_d:
+            out += ["## (d) Design figures", ""]
+            seen_d = True
+        out += block
+    return out

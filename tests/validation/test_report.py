@@ -245,10 +245,20 @@ def test_the_report_keeps_unlike_comparisons_apart(quick_report):
     # Columns whose reference is round-off get no percentage.
     assert "n/a (peak" in report
     assert "engine agreement" in stdout and "paper's claims:" in stdout
+    d = s["design_findings"]
+    assert {
+        "plate_compliance",
+        "dominant_member",
+        "peak_deflection",
+        "stress_utilisation",
+        "natural_frequencies_hz",
+    } <= set(d)
+    assert "### Stiffness, stresses and natural frequencies" in report
+    assert "design.png" in s["figures"]
 
 
 def test_a_diverged_run_is_marked_and_concludes_nothing():
-    from ski_pin.validation.report import _diverged
+    from ski_pin.validation.cosimulation import diverged as _diverged
 
     assert _diverged(0.376, 180.0) and _diverged(float("nan"), 0.0)
     assert not _diverged(1e-3, 0.4)

@@ -270,6 +270,7 @@ def report_markdown(s: dict) -> str:
                         f"{a['motor_torque_peak']:.3g} N*m | | "
                         f"{a['motor_speed_peak']:.3g} rad/s | | |"
                     )
+    lines += _design_lines(s.get("design_findings") or {})
     lines += ["", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in s["figures"]]
     if s.get("replay"):
@@ -322,6 +323,7 @@ _SECTIONS = {
     "## Term ablation": (
         "c", 1, "### Term ablation (each reduced model against the full one)"
     ),
+    "## Design findings": ("d", 0, "### Stiffness, stresses and natural frequencies"),
     "## Compliance": ("d", 1, "### The compatible split of the redundant reactions"),
     "## Workspace": ("d", 2, "### Workspace (x-z maps, first leg)"),
     "## Actuator sizing": ("d", 3, "### Actuator sizing (carving with skier load)"),
@@ -330,12 +332,54 @@ _SECTIONS = {
 }  # fmt: skip
 
 
+def _design_lines(d: dict) -> list[str]:
+    """The design findings: who sets each stiffness, stresses, frequencies."""
+    if not d:
+        return []
+    names = ("x", "y", "z", "rx", "ry", "rz")
+    C = d["plate_compliance"]["matrix"]
+    units = ("um/N", "um/N", "um/N", "urad/(N*m)", "urad/(N*m)", "urad/(N*m)")
+    lines = [
+        "",
+        "## Design findings",
+        "",
+        f"At the pose {d['pose']} (gravity off; Euler-Bernoulli bars, rigid "
+        "joints): the plate's compliance in each direction, and the member "
+        "that stores most of the energy of a unit load there.",
+        "",
+        *_header("direction", "compliance", "dominant member", "its share"),
+    ]
+    for k, n in enumerate(names):
+        top = d["dominant_member"][n]
+        share = max(d["member_share"][m][k] for m in top.split(" + "))
+        lines.append(
+            _row(n, f"{1e6 * C[k][k]:.3g} {units[k]}", top, f"{100 * share:.0f} %")
+        )
+    lines += ["", *_header("member", "peak stress / yield (von Mises)")]
+    lines += [_row(m, f"{100 * u:.2g} %") for m, u in d["stress_utilisation"].items()]
+    f = d["natural_frequencies_hz"]
+    lines += [
+        "",
+        "Natural frequencies of the end-effector bodies on their elastic "
+        f"support: {', '.join(f'{x:.3g}' for x in f)} Hz; 99 % of the motions' "
+        f"acceleration power lies below {d['motion_bandwidth_hz']:.2g} Hz: the "
+        f"first mode is {f[0] / max(d['motion_bandwidth_hz'], 1e-9):.0f}x above "
+        f"it ({d['inertia_note']}).",
+    ]
+    for key, p in d["peak_deflection"].items():
+        lines.append(
+            f"- {key}: peak plate deflection {p['translation_mm']:.3g} mm, "
+            f"rotation {p['rotation_mrad']:.3g} mrad (gravity and load)"
+        )
+    return lines
+
+
 def _in_sections(lines: list[str]) -> list[str]:
     """The report's blocks put in the order (a), (b), (c), (d), then figures."""
     intro, blocks, current = [], [], None
     for line in lines:
         if line.startswith("## "):
-            key = next((k for k in _SECTIONS if line.startswith(k)), None)
+            key = next((k for k in _SECTIONS if line.startswith(k)), "")
             section, order, heading = _SECTIONS.get(key, ("e", 9, None))
             current = [heading or line]
             blocks.append(((section, order), current))

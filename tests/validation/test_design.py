@@ -1,0 +1,66 @@
+"""Design figures: the plate's compliance, who sets it, stresses, modes."""
+
+import numpy as np
+import pytest
+
+import problems
+from ski_pin import Leg, Load
+from ski_pin.validation import design
+
+POSE = np.array([0.0, 0.32, 0.92, 0.0, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def stiffness():
+    return design.plate_stiffness(Leg("left", gravity=0.0), POSE)
+
+
+def test_the_compliance_is_symmetric_positive_definite(stiffness):
+    C = stiffness.compliance
+    scale = np.abs(C).max()
+    np.testing.assert_allclose(C, C.T, rtol=0, atol=1e-12 * scale)  # Maxwell-Betti
+    assert np.all(np.linalg.eigvalsh(0.5 * (C + C.T)) > 0)
+
+
+def test_clapeyron_each_diagonal_entry_is_twice_the_members_energy(stiffness):
+    # The deflection comes from the unit-load method (Gauss quadrature); the
+    # energies from each member's own diagram (Simpson over its stations,
+    # exact for the linear diagrams of end loads): two routes to one number.
+    total = sum(stiffness.member_energy.values())
+    np.testing.assert_allclose(np.diag(stiffness.compliance), 2 * total, rtol=1e-9)
+    share = stiffness.member_share
+    np.testing.assert_allclose(sum(share.values()), 1.0, rtol=1e-12)
+    # The piston rod alone blocks the pitch of the plate.
+    assert stiffness.dominant_member["ry"] == "piston_rod"
+    assert share["piston_rod"][4] > 0.8
+    # Sideways, the two PRU rods share the load equally.
+    assert stiffness.dominant_member["y"] == "pru_front_rod + pru_rear_rod"
+
+
+def test_the_end_effector_inertia_and_the_rayleigh_bound(stiffness):
+    leg = problems.leg("left")
+    M = design.end_effector_inertia(leg, leg.closed_configuration(POSE))
+    mass = sum(leg.params.body(b).mass for b in leg.end_effector_bodies)
+    np.testing.assert_allclose(np.diag(M)[:3], mass, rtol=1e-12)
+    f = design.natural_frequencies(stiffness, M)
+    assert np.all(np.diff(f) >= 0) and f[0] > 0
+    # Rayleigh: the lowest frequency lies below every single-direction one.
+    K = np.linalg.inv(stiffness.compliance)
+    single = np.sqrt(np.diag(K) / np.diag(M)) / (2 * np.pi)
+    assert f[0] <= single.min() * (1 + 1e-12)
+
+
+def test_stresses_scale_with_the_load_and_stay_in_units(stiffness):
+    leg = Leg("left", gravity=0.0)
+    w = np.array([0.0, -160.0, -392.4, 0.0, 10.0, 0.0])
+    one = leg.inverse_dynamics(
+        POSE, load=Load(w[:3], w[3:]), reaction_split="compliant"
+    )
+    two = leg.inverse_dynamics(
+        POSE, load=Load(2 * w[:3], 2 * w[3:]), reaction_split="compliant"
+    )
+    u1 = design.stress_utilisation(leg, one)
+    u2 = design.stress_utilisation(leg, two)
+    for m in u1:
+        np.testing.assert_allclose(u2[m], 2 * u1[m], rtol=1e-9)  # linear elastic
+        assert 0 < u1[m][0] < 1  # a fraction of the 355 MPa yield

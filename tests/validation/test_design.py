@@ -64,3 +64,15 @@ def test_stresses_scale_with_the_load_and_stay_in_units(stiffness):
     for m in u1:
         np.testing.assert_allclose(u2[m], 2 * u1[m], rtol=1e-9)  # linear elastic
         assert 0 < u1[m][0] < 1  # a fraction of the 355 MPa yield
+
+
+def test_the_plate_compliance_matches_an_exudyn_beam_model_of_the_leg(stiffness):
+    # Reference figures from an independent engine: the team's Exudyn model
+    # of the left leg's elastic load path at this level pose (geometrically
+    # exact beams, quoted in the validation issue to four digits): 8.909 um
+    # of sag under 1 kN and 46.69 urad of tilt under 100 N m about x. They are
+    # not computed here (Exudyn is not a dependency yet); the tolerance is
+    # the rounding of the quoted figures.
+    C = stiffness.compliance
+    assert 1e6 * C[2, 2] * 1e3 == pytest.approx(8.909, abs=0.0006)
+    assert 1e6 * C[3, 3] * 1e2 == pytest.approx(46.69, abs=0.006)

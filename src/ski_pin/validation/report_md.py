@@ -2,16 +2,7 @@
 
 from __future__ import annotations
 
-import functools
-
-from ski_pin.machines.ski.leg import Leg
 from ski_pin.machines.ski.parameters import ACTUATOR_NAMES
-
-
-@functools.cache
-def unit_table() -> dict[str, str]:
-    """Actuator name -> force unit (``"N"`` or ``"N*m"``), from the joint types."""
-    return dict(zip(ACTUATOR_NAMES, Leg("left").actuator_units))
 
 
 def headline(summary: dict) -> dict:
@@ -46,7 +37,12 @@ def _header(*columns: str) -> list[str]:
 
 
 def _per_actuator(
-    name: str, side: str, *rest: str, errors: dict, peaks: dict | None = None
+    name: str,
+    side: str,
+    *rest: str,
+    errors: dict,
+    peaks: dict | None = None,
+    units: dict | None = None,
 ) -> str:
     """A row of errors per actuator, after its labels.
 
@@ -55,7 +51,7 @@ def _per_actuator(
     """
     cells = []
     for n in ACTUATOR_NAMES:
-        unit = unit_table()[n]
+        unit = (units or {}).get(n, "N")
         if peaks is not None and peaks[n] < NEGLIGIBLE_PEAK[unit]:
             cells.append(f"n/a (peak {peaks[n]:.2g} {unit})")
         else:
@@ -72,6 +68,7 @@ def _fmt(x: float) -> str:
 def report_markdown(s: dict) -> str:
     """``report.md`` of a validation summary."""
     h = s["headline"]
+    units = s["actuator_units"]
     v = s.get("versions", {})
     lines = [
         "# ski_pin validation report",
@@ -114,7 +111,7 @@ def report_markdown(s: dict) -> str:
         for side, leg in m["legs"].items():
             e = leg["pinocchio_vs_mujoco"]["peak_normalised_error"]
             peaks = leg["pinocchio_vs_mujoco"]["peak_force"]
-            lines.append(_per_actuator(name, side, errors=e, peaks=peaks))
+            lines.append(_per_actuator(name, side, errors=e, peaks=peaks, units=units))
     lines += [
         "",
         "## Term ablation (error of each reduced model against the full one)",
@@ -128,7 +125,9 @@ def report_markdown(s: dict) -> str:
         for side, leg in m["legs"].items():
             peaks = leg["pinocchio_vs_mujoco"]["peak_force"]
             for label, e in leg["ablation"].items():
-                lines.append(_per_actuator(name, side, label, errors=e, peaks=peaks))
+                lines.append(
+                    _per_actuator(name, side, label, errors=e, peaks=peaks, units=units)
+                )
     lines += [
         "",
         "## Forward co-simulation (our forces + PD)",
@@ -257,8 +256,8 @@ def report_markdown(s: dict) -> str:
         ]
         for key, rows in s["sizing"].items():
             for name, a in rows.items():
-                unit = unit_table()[name]
-                vunit = "rad/s" if name in ("pitch", "steer") else "m/s"
+                unit = units[name]
+                vunit = "rad/s" if unit == "N*m" else "m/s"
                 lines.append(
                     f"| {key} | {name} | {a['peak_force']:.4g} {unit} | "
                     f"{a['rms_force']:.4g} {unit} | {a['peak_speed']:.3g} {vunit} | "

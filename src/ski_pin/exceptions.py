@@ -180,3 +180,21 @@ class UnknownNameError(SkiPinError, KeyError):
 
 class SimulationDivergedError(SkiPinError, FloatingPointError):
     """A forward simulation left the finite numbers (names the step and time)."""
+
+
+class MissingExtraError(SkiPinError, ImportError):
+    """An optional dependency is not installed.
+
+    Parameters
+    ----------
+    extra
+        The extra that installs it, e.g. ``"exudyn"``.
+    what
+        What needs it.
+    """
+
+    def __init__(self, extra: str, what: str):
+        self.extra = extra
+        super().__init__(
+            f"{what} needs the optional extra {extra!r}: pip install 'ski_pin[{extra}]'"
+        )

@@ -59,10 +59,10 @@ from ski_pin.exceptions import ConvergenceError, InputError, MissingExtraError
 
 #: Element counts of the default mesh study.
 MESHES: tuple[int, ...] = (8, 16, 32)
-#: Newton tolerance relative to the initial residual. The stiff sections
-#: (EA ~ 1e8 N, shear x1000) leave a round-off floor near 1e-6 of the load;
-#: at 1e-5 the displacement error is below 1e-10 m.
-_NEWTON_TOL = 1e-5
+#: Newton tolerance on the increments [m, Euler parameters]. The residual is
+#: a poor test here: the stiff sections (EA ~ 1e8 N, shear x1000) leave a
+#: round-off floor near 1e-5 of the load, while the increments reach 1e-11.
+_NEWTON_TOL = 1e-11
 #: Shear stiffness factor that makes the beams Euler-Bernoulli (1e6 stalls).
 _STIFF_SHEAR = 1000.0
 #: Load scales of the +/- pair behind each compliance column [N], [N m].
@@ -81,13 +81,16 @@ _TORQUE_MULTIPLIERS: dict[tuple[int, ...], NDArray[np.float64]] = {
 }
 
 
-def joint_torque(constrained: list[int], torque_local: ArrayLike) -> NDArray[np.float64]:
+def joint_torque(
+    constrained: list[int], torque_local: ArrayLike
+) -> NDArray[np.float64]:
     """The torque on marker 1 (joint frame) from ``GenericJoint``'s ``TorqueLocal``."""
     free = tuple(k for k in (3, 4, 5) if not constrained[k])
     if free not in _TORQUE_MULTIPLIERS:
         raise InputError(f"no torque convention for free rotations {free}")
     # P is orthogonal on the constrained axes and zero on the free ones.
     return _TORQUE_MULTIPLIERS[free].T @ np.asarray(torque_local, dtype=float)
+
 
 #: Node rotation that sends the beam axis (node x) along the body z axis.
 _AXIS_TO_Z = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
@@ -113,6 +116,13 @@ def available() -> bool:
 def version() -> str | None:
     """Exudyn's version, ``None`` when it is not installed."""
     return str(_exudyn().__version__) if available() else None
+
+
+def _quiet(settings: Any) -> None:
+    """Settings that write no solution file (Exudyn writes one into the cwd)."""
+    settings.solution.file.write = False
+    settings.solution.file.writeInitialValues = False
+    settings.solution.sensors.active = False
 
 
 @dataclass(frozen=True)
@@ -313,7 +323,8 @@ class ElasticModel:
             raise InputError(
                 f"{att.name!r} acts on member {m.name!r} at body z = {local[2]:.6g} m, "
                 f"{off:.3g} m off its axis: the Exudyn builder needs joints at a "
-                f"member's ends (its nodes lie on z = {beam.z[0]:.6g}..{beam.z[-1]:.6g})"
+                f"member's ends (its nodes lie on z = {beam.z[0]:.6g}.."
+                f"{beam.z[-1]:.6g})"
             )
         return k
 
@@ -379,7 +390,9 @@ class ElasticModel:
                 mk = mbs.AddMarker(
                     ii.MarkerBodyPosition(bodyNumber=bodies[j], localPosition=list(c))
                 )
-                mbs.AddLoad(ii.LoadForceVector(markerNumber=mk, loadVector=list(Y.mass * g)))
+                mbs.AddLoad(
+                    ii.LoadForceVector(markerNumber=mk, loadVector=list(Y.mass * g))
+                )
 
         joints = []
         for att in self._attachments:
@@ -402,14 +415,20 @@ class ElasticModel:
             for side in (att.parent, att.child):
                 if side == 0:
                     ht = exu.HT(rotation=att.rotation, translation=point)
-                    markers.append(mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localHT=ht)))
+                    markers.append(
+                        mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localHT=ht))
+                    )
                 elif side in self._beams:
                     beam = self._beams[side]
                     k = self._attach_node(beam, side, att)
                     Rn = self._oMi[side].rotation @ _AXIS_TO_Z
-                    ht = exu.HT(rotation=Rn.T @ att.rotation, translation=[0.0, 0.0, 0.0])
+                    ht = exu.HT(
+                        rotation=Rn.T @ att.rotation, translation=[0.0, 0.0, 0.0]
+                    )
                     markers.append(
-                        mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=beam.nodes[k], localHT=ht))
+                        mbs.AddMarker(
+                            ii.MarkerNodeRigid(nodeNumber=beam.nodes[k], localHT=ht)
+                        )
                     )
                 else:
                     M = self._oMi[side]
@@ -418,19 +437,27 @@ class ElasticModel:
                         translation=M.rotation.T @ (point - M.translation),
                     )
                     markers.append(
-                        mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=bodies[side], localHT=ht))
+                        mbs.AddMarker(
+                            ii.MarkerBodyRigid(bodyNumber=bodies[side], localHT=ht)
+                        )
                     )
             obj = mbs.AddObject(
-                ii.ObjectJointGeneric(markerNumbers=markers, constrainedAxes=att.constrained)
+                ii.ObjectJointGeneric(
+                    markerNumbers=markers, constrainedAxes=att.constrained
+                )
             )
             joints.append((att, obj, point))
 
         frame = model.frames[mech.frame_id(mech.plate_frame)]
         b = frame.parentJoint
         if b in self._beams:
-            raise InputError(f"frame {mech.plate_frame!r} sits on a member; it must be rigid")
+            raise InputError(
+                f"frame {mech.plate_frame!r} sits on a member; it must be rigid"
+            )
         pE = np.asarray(frame.placement.translation)
-        mE = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=bodies[b], localPosition=list(pE)))
+        mE = mbs.AddMarker(
+            ii.MarkerBodyRigid(bodyNumber=bodies[b], localPosition=list(pE))
+        )
         if np.any(w[:3]):
             mbs.AddLoad(ii.LoadForceVector(markerNumber=mE, loadVector=list(w[:3])))
         if np.any(w[3:]):
@@ -441,29 +468,42 @@ class ElasticModel:
         s.staticSolver.verboseMode = int(os.environ.get("SKI_PIN_EXUDYN_VERBOSE", "0"))
         s.staticSolver.numberOfLoadSteps = 1
         s.staticSolver.newton.relativeTolerance = _NEWTON_TOL
-        s.staticSolver.newton.absoluteTolerance = 1e-8
+        s.staticSolver.newton.absoluteTolerance = _NEWTON_TOL
+        s.staticSolver.newton.residualMode = 1
         s.staticSolver.newton.maxIterations = 50
-        # Eigen's full-pivot dense LU: Exudyn's own dense solver stalls on the
-        # stiff-and-soft mix of the elastic leg (axial 1e8 N/m against the
-        # four-bar mode that only the piston rod's bending blocks). The rigid
-        # variant's redundant closures make its Jacobian singular by design.
+        # Exudyn's own dense solver stalls on the stiff-and-soft mix of the
+        # elastic leg (axial 1e8 N/m against the four-bar mode that only the
+        # piston rod's bending blocks); Eigen's sparse LU does not, and is 20x
+        # faster. The rigid variant's redundant closures make its Jacobian
+        # singular by design: Eigen's full-pivot dense LU, told to go on.
         s.linearSolver.ignoreSingularJacobian = self.rigid
-        s.linearSolver.solverType = exu.LinearSolverType.EigenDense
-        s.solutionSettings.writeSolutionToFile = False
-        s.solutionSettings.writeInitialValues = False
-        ok = mbs.SolveStatic(s, showHints=bool(s.staticSolver.verboseMode), showCausingItems=True)
+        s.linearSolver.solverType = (
+            exu.LinearSolverType.EigenDense
+            if self.rigid
+            else exu.LinearSolverType.EigenSparse
+        )
+        _quiet(s)
+        ok = mbs.SolveStatic(
+            s, showHints=bool(s.staticSolver.verboseMode), showCausingItems=True
+        )
         if not ok:
-            raise ConvergenceError(f"Exudyn static solve ({mech.source})", 50, float("nan"), _NEWTON_TOL)
+            raise ConvergenceError(
+                f"Exudyn static solve ({mech.source})", 50, float("nan"), _NEWTON_TOL
+            )
 
         oT = exu.OutputVariableType
         M0 = self._oMi[b]
         p_now = mbs.GetObjectOutputBody(bodies[b], oT.Position, localPosition=list(pE))
         R_now = np.asarray(
-            mbs.GetObjectOutputBody(bodies[b], oT.RotationMatrix, localPosition=[0, 0, 0])
+            mbs.GetObjectOutputBody(
+                bodies[b], oT.RotationMatrix, localPosition=[0, 0, 0]
+            )
         ).reshape(3, 3)
         disp = np.concatenate(
-            [np.asarray(p_now) - (M0 * pin.SE3(np.eye(3), pE)).translation,
-             pin.log3(R_now @ M0.rotation.T)]
+            [
+                np.asarray(p_now) - (M0 * pin.SE3(np.eye(3), pE)).translation,
+                pin.log3(R_now @ M0.rotation.T),
+            ]
         )
         reactions: dict[str, NDArray[np.float64]] = {}
         act = np.zeros(len(mech.actuated_joints))
@@ -471,7 +511,9 @@ class ElasticModel:
             f = np.asarray(mbs.GetObjectOutput(obj, oT.ForceLocal))
             t = joint_torque(att.constrained, mbs.GetObjectOutput(obj, oT.TorqueLocal))
             fw, tw = att.rotation @ f, att.rotation @ t
-            reactions[att.name] = np.concatenate([fw, tw + np.cross(point - att.point, fw)])
+            reactions[att.name] = np.concatenate(
+                [fw, tw + np.cross(point - att.point, fw)]
+            )
             if att.actuator is not None and att.free_axis is not None:
                 act[att.actuator] = (f if att.free_axis < 3 else t)[att.free_axis % 3]
         return StaticSolution(disp, reactions, act)
@@ -491,16 +533,25 @@ class ElasticModel:
             kGA = (0.5 if hollow else 0.9) * G * m.area
         sec = exu.BeamSection()
         sec.stiffnessMatrix = np.diag(
-            [E * m.area, kGA, kGA, G * m.polar_moment, E * m.second_moment, E * m.second_moment]
+            [
+                E * m.area,
+                kGA,
+                kGA,
+                G * m.polar_moment,
+                E * m.second_moment,
+                E * m.second_moment,
+            ]
         )
         span = m.mass_end - m.mass_start
         rho_l = m.mass / span if span > 0 and m.mass > 0 else 0.0
         sec.massPerLength = max(rho_l, 1e-6)
         sec.inertia = max(rho_l, 1e-6) * m.polar_moment / max(m.area, 1e-12) * np.eye(3)
-        for a, b_, n0, n1 in zip(beam.z[:-1], beam.z[1:], beam.nodes[:-1], beam.nodes[1:]):
+        for a, b_, n0, n1 in zip(
+            beam.z[:-1], beam.z[1:], beam.nodes[:-1], beam.nodes[1:]
+        ):
             mbs.AddObject(
                 ii.ObjectBeamGeometricallyExact(
-                    nodeNumbers=[n0, n1], physicsLength=float(b_ - a), sectionData=sec
+                    nodeNumbers=[n0, n1], length=float(b_ - a), sectionData=sec
                 )
             )
         if rho_l == 0.0 or not np.any(g):
@@ -519,34 +570,43 @@ class ElasticModel:
             ia, ib = (k, k + 1) if beam.z[0] <= beam.z[-1] else (k + 1, k)
             loads[ia] += rho_l * wa
             loads[ib] += rho_l * wb
-        for c, d in ((m.mass_start, min(lo, m.mass_end)), (max(hi, m.mass_start), m.mass_end)):
+        for c, d in (
+            (m.mass_start, min(lo, m.mass_end)),
+            (max(hi, m.mass_start), m.mass_end),
+        ):
             if d > c:
                 end = lo if d <= lo else hi
                 k = int(np.argmin(np.abs(beam.z - end)))
                 extra.append((k, rho_l * (d - c), 0.5 * (c + d) - end))
-        for k, mass in enumerate(loads):
-            if mass > 0.0:
+        for k, lumped in enumerate(loads):
+            if lumped > 0.0:
                 mk = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=beam.nodes[k]))
-                mbs.AddLoad(ii.LoadForceVector(markerNumber=mk, loadVector=list(mass * g)))
-        for k, mass, lever in extra:
+                mbs.AddLoad(
+                    ii.LoadForceVector(markerNumber=mk, loadVector=list(lumped * g))
+                )
+        for k, outside, lever in extra:
             mk = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=beam.nodes[k]))
-            F = mass * g
+            F = outside * g
             mbs.AddLoad(ii.LoadForceVector(markerNumber=mk, loadVector=list(F)))
             r = M.rotation[:, 2] * lever
-            mbs.AddLoad(ii.LoadTorqueVector(markerNumber=mk, loadVector=list(np.cross(r, F))))
+            mbs.AddLoad(
+                ii.LoadTorqueVector(markerNumber=mk, loadVector=list(np.cross(r, F)))
+            )
 
 
-
-def _configuration(mech: ClosedChain, pose: ArrayLike) -> NDArray[np.float64]:
-    """A closed configuration at a ``(6,)`` end-effector pose."""
+def _configuration(mech: Any, pose: ArrayLike) -> NDArray[np.float64]:
+    """A closed configuration at a ``(6,)`` end-effector pose (a Mechanism's)."""
     p = np.asarray(pose, dtype=float)
     if p.shape != (6,) or not np.all(np.isfinite(p)):
         raise InputError(f"pose must be 6 finite numbers [m, rad], got {p!r}")
-    return np.asarray(mech.closed_configuration(p), dtype=float)
+    return np.asarray(mech.closed_configuration(p), dtype=np.float64)
 
 
 def plate_compliance(
-    mech: ClosedChain, pose: ArrayLike, elements: int = 16, shear: str = "euler_bernoulli"
+    mech: ClosedChain,
+    pose: ArrayLike,
+    elements: int = 16,
+    shear: str = "euler_bernoulli",
 ) -> NDArray[np.float64]:
     """The ``(6, 6)`` compliance of frame E at ``pose``, gravity off.
 
@@ -555,7 +615,9 @@ def plate_compliance(
     E, world axes), from the central difference of a +/- load pair of
     1 kN / 100 N m with the actuators locked.
     """
-    model = ElasticModel(mech, _configuration(mech, pose), elements, shear, gravity=False)
+    model = ElasticModel(
+        mech, _configuration(mech, pose), elements, shear, gravity=False
+    )
     C = np.zeros((6, 6))
     for k in range(6):
         s = _FORCE_SCALE if k < 3 else _MOMENT_SCALE
@@ -628,3 +690,149 @@ def mesh_study(
     extrapolated = C[-1] + d2 / (2.0**p - 1.0)
     error = float(np.max(np.abs(extrapolated - C[-1]) / row))
     return MeshStudy(tuple(elements), C, order, extrapolated, error)
+
+
+#: Poses of the agreement check (left leg; y is mirrored for the right): the
+#: eight corners of a box in x, z and pitch beta, with roll alpha and steer
+#: gamma at their signed extremes, plus the self-check pose [m, rad].
+CHECK_POSES: NDArray[np.float64] = np.array(
+    [
+        [sx * 0.15, 0.45, 0.86 + sz * 0.12, 0.3 * sx * sz, 0.35 * sb, 0.8 * sz * sb]
+        for sx in (-1, 1)
+        for sz in (-1, 1)
+        for sb in (-1, 1)
+    ]
+    + [[0.0, 0.32, 0.92, 0.0, 0.0, 0.0]]
+)
+#: Plate wrench of the reaction check: a skier's weight and side load at E,
+#: with an edging moment [N, N m].
+CHECK_WRENCH = np.array([0.0, -160.0, -392.4, 30.0, 10.0, 0.0])
+
+
+def side_poses(poses: NDArray[np.float64], side: str) -> NDArray[np.float64]:
+    """``poses`` for ``side``: the right leg's mirror image (y, roll, steer)."""
+    from ski_pin.engine.trajectory import MIRROR
+
+    out = np.array(poses, dtype=float)
+    return out * MIRROR if side == "right" else out
+
+
+def load_scale(mech: ClosedChain, wrench: NDArray[np.float64]) -> float:
+    """The scale of a load case [N]: the applied force plus the machine's weight."""
+    weight = sum(float(Y.mass) for Y in mech.model.inertias) * float(
+        np.linalg.norm(mech.model.gravity.linear)
+    )
+    return float(np.linalg.norm(wrench[:3])) + weight
+
+
+def reaction_errors(
+    mech: ClosedChain, ours: dict, theirs: dict[str, NDArray[np.float64]], scale: float
+) -> dict[str, float]:
+    """Name -> worst difference of a joint's wrench, relative to the load scale.
+
+    Forces are divided by ``scale`` [N], moments by ``scale`` times the
+    mechanism's characteristic length [N m].
+    """
+    L = float(mech.characteristic_length)
+    out = {}
+    for name, w in theirs.items():
+        d = np.abs(np.asarray(w) - np.asarray(ours[name].world[0]))
+        out[name] = float(max(d[:3].max() / scale, d[3:].max() / (scale * L)))
+    return out
+
+
+def cross_check(
+    legs: dict,
+    poses: NDArray[np.float64] = CHECK_POSES,
+    wrench: NDArray[np.float64] = CHECK_WRENCH,
+    elements: int = 16,
+    progress: bool = False,
+) -> dict:
+    """The compliance module against Exudyn on each leg at ``poses``.
+
+    ``legs`` maps a side to its leg (with gravity). Returns the summary the
+    report prints: per leg and pose the compliance difference (relative to
+    the largest entry of its row), the worst reaction difference under
+    gravity and ``wrench`` (relative to the load scale), the rigid actuator
+    forces' relative difference, then the mesh study and the size of the
+    shear term at the first pose of the first leg.
+    """
+    from tqdm import tqdm
+
+    from ski_pin.engine.trajectory import Load
+    from ski_pin.validation.design import plate_stiffness
+
+    rows = []
+    total = len(legs) * len(poses) + 2
+    bar = tqdm(total=total, disable=not progress, desc="exudyn", unit="pose")
+    first = None
+    for side, leg in legs.items():
+        free = type(leg)(side, leg.params, gravity=0.0)
+        for pose in side_poses(poses, side):
+            C = plate_stiffness(free, pose).compliance
+            Ce = plate_compliance(free, pose, elements)
+            row = np.abs(C).max(axis=1, keepdims=True)
+            res = leg.inverse_dynamics(
+                pose, load=Load(wrench[:3], wrench[3:]), reaction_split="compliant"
+            )
+            sol = static_solution(leg, pose, wrench, elements=elements)
+            rig = static_solution(leg, pose, wrench, rigid=True)
+            f = res.actuator_forces[0]
+            fscale = max(float(np.abs(f).max()), 1e-12)
+            errs = reaction_errors(
+                leg, res.reactions, sol.reactions, load_scale(leg, wrench)
+            )
+            worst = max(errs, key=errs.__getitem__)
+            rows.append(
+                {
+                    "side": side,
+                    "pose": [float(x) for x in pose],
+                    "compliance_error": float((np.abs(Ce - C) / row).max()),
+                    "reaction_error": errs[worst],
+                    "worst_reaction": worst,
+                    "elastic_actuator_error": float(
+                        np.abs(sol.actuator_forces - f).max() / fscale
+                    ),
+                    "rigid_actuator_error": float(
+                        np.abs(rig.actuator_forces - f).max() / fscale
+                    ),
+                }
+            )
+            if first is None:
+                first = (free, pose, C)
+            bar.update()
+    assert first is not None
+    free, pose, C = first
+    study = mesh_study(free, pose)
+    row = np.abs(C).max(axis=1, keepdims=True)
+    bar.update()
+    shear = plate_compliance(free, pose, MESHES[-1], shear="timoshenko")
+    eb = study.compliances[-1]
+    shear_change = np.abs(np.diag(shear) - np.diag(eb)) / np.abs(np.diag(eb))
+    bar.update()
+    bar.close()
+    return {
+        "engine": f"Exudyn {version()}",
+        "elements_per_member": elements,
+        "wrench": [float(x) for x in wrench],
+        "rows": rows,
+        "compliance_error_max": max(r["compliance_error"] for r in rows),
+        "reaction_error_max": max(r["reaction_error"] for r in rows),
+        "rigid_actuator_error_max": max(r["rigid_actuator_error"] for r in rows),
+        "mesh_study": {
+            "pose": [float(x) for x in pose],
+            "elements": list(study.elements),
+            "error_vs_ours": [
+                float((np.abs(Ck - C) / row).max()) for Ck in study.compliances
+            ],
+            "order": study.order,
+            "discretisation_error": study.error,
+            "extrapolated_error_vs_ours": float(
+                (np.abs(study.extrapolated - C) / row).max()
+            ),
+        },
+        "shear_effect": dict(
+            zip(("x", "y", "z", "rx", "ry", "rz"), (float(x) for x in shear_change))
+        ),
+        "compliances": {"ours": C.tolist(), "exudyn": study.compliances[-1].tolist()},
+    }

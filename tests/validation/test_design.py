@@ -66,14 +66,13 @@ def test_stresses_scale_with_the_load_and_stay_in_units(stiffness):
         assert 0 < u1[m][0] < 1  # a fraction of the 355 MPa yield
 
 
-def test_the_plate_compliance_matches_an_exudyn_beam_model_of_the_leg(stiffness):
-    # Reference figures from an independent engine: the team's Exudyn model
-    # of the left leg's elastic load path at this level pose (geometrically
-    # exact beams, quoted in the validation issue to four digits): 8.909 um
-    # of sag under 1 kN and 46.69 urad of tilt under 100 N m about x. They are
-    # not computed here (Exudyn is not a dependency yet). Measured: 8.9081 um
-    # and 46.689 urad, 1e-4 and 3e-5 relative; the bound, 1e-3, is 20 times
-    # tighter than the 2 % the issue asks for.
+def test_the_plate_compliance_matches_the_exudyn_figures_the_team_quoted(stiffness):
+    # The team's own Exudyn model of the leg's load path at this level pose,
+    # built outside the package, gave 8.909 um of sag under 1 kN and 46.69 urad
+    # of tilt under 100 N m about x (the validation issue). Our Exudyn model
+    # (tests/validation/test_exudyn.py) computes the same entries; this test
+    # keeps the compliance module on the figures of that third, separate
+    # build. Measured: 8.9081 um and 46.689 urad (1e-4, 3e-5 relative).
     C = stiffness.compliance
     assert 1e6 * C[2, 2] * 1e3 == pytest.approx(8.909, rel=1e-3)
     assert 1e6 * C[3, 3] * 1e2 == pytest.approx(46.69, rel=1e-3)

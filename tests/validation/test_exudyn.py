@@ -199,3 +199,11 @@ def test_bad_input_is_named():
         ex.ElasticModel(leg, q).solve([1.0, 2.0])
     with pytest.raises(InputError, match="doubling"):
         ex.mesh_study(leg, SELF_CHECK, (8, 12, 16))
+
+
+def test_our_exudyn_model_gives_the_figures_of_the_teams_separate_build():
+    # The team's Exudyn model quoted 8.909 um of sag under 1 kN and 46.69 urad
+    # of tilt under 100 N m about x at this pose (two-bar truss and tilt).
+    C = ex.plate_compliance(_free("left"), SELF_CHECK, elements=32)
+    assert 1e9 * C[2, 2] == pytest.approx(8.909, rel=1e-3)
+    assert 1e8 * C[3, 3] == pytest.approx(46.69, rel=1e-3)

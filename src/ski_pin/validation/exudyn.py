@@ -809,6 +809,10 @@ def cross_check(
     shear = plate_compliance(free, pose, MESHES[-1], shear="timoshenko")
     eb = study.compliances[-1]
     shear_change = np.abs(np.diag(shear) - np.diag(eb)) / np.abs(np.diag(eb))
+    # The compliance is linear; under the real load the beams are not (the
+    # piston rod's axial force changes its bending stiffness).
+    nonlinear = static_solution(free, pose, wrench, gravity=False).plate_displacement
+    linear = C @ wrench
     bar.update()
     bar.close()
     return {
@@ -834,5 +838,13 @@ def cross_check(
         "shear_effect": dict(
             zip(("x", "y", "z", "rx", "ry", "rz"), (float(x) for x in shear_change))
         ),
+        "load_nonlinearity": {
+            "pose": [float(x) for x in pose],
+            "linear_deflection": [float(x) for x in linear],
+            "exudyn_deflection": [float(x) for x in nonlinear],
+            "relative_change": float(
+                np.abs(nonlinear - linear).max() / np.abs(linear).max()
+            ),
+        },
         "compliances": {"ours": C.tolist(), "exudyn": study.compliances[-1].tolist()},
     }

@@ -288,8 +288,9 @@ def report_markdown(s: dict) -> str:
         "formulas, the Stewart platform's plate compliance J^-1 diag(L/EA) "
         "J^-T), the complementary-energy minimum and Clapeyron's theorem of the "
         "compliant split, and a discretised flexible model of the leg (see "
-        "docs/validation.md; the test suite runs them). An independent "
-        "finite-element engine (Exudyn) is not part of this run yet.",
+        "docs/validation.md; the test suite runs them). This run adds an "
+        "independent finite-element engine:",
+        *_exudyn_lines((s.get("model_validation") or {}).get("exudyn")),
         "",
         "## (c) The paper's claims",
         "",
@@ -329,6 +330,70 @@ _SECTIONS = {
     "## Figures": ("e", 0, None),
     "## This run": ("f", 0, None),
 }  # fmt: skip
+
+
+def _exudyn_lines(x) -> list[str]:
+    """Part (b): the compliance module against Exudyn's beams."""
+    if not isinstance(x, dict):
+        return ["", f"- Exudyn: {x or 'not run'}."]
+    m, nl = x["mesh_study"], x["load_nonlinearity"]
+    shear = x["shear_effect"]
+    worst_shear = max(shear, key=shear.__getitem__)
+    lines = [
+        "",
+        f"**{x['engine']}**, geometrically exact beams ({x['elements_per_member']} "
+        "elements a member, Euler-parameter nodes, Euler-Bernoulli sections), "
+        "every joint and closure a generic joint, built from the same "
+        "description; nothing from the compliance module enters it. It checks "
+        "the compliance module's equations, quadrature and split; it cannot "
+        "check the model's assumptions that both share (rigid joints, bars as "
+        "the only elastic parts, the sections and the steel).",
+        "",
+        *_header(
+            "leg",
+            "poses",
+            "compliance (worst entry / row max)",
+            "reactions (worst / load scale)",
+            "rigid actuator forces (relative)",
+            "verdict (2 %, 2 %, 1e-6)",
+        ),
+    ]
+    for side in dict.fromkeys(r["side"] for r in x["rows"]):
+        rows = [r for r in x["rows"] if r["side"] == side]
+        c = max(r["compliance_error"] for r in rows)
+        q = max(r["reaction_error"] for r in rows)
+        a = max(r["rigid_actuator_error"] for r in rows)
+        ok = c < 0.02 and q < 0.02 and a < 1e-6
+        lines.append(
+            _row(
+                side,
+                str(len(rows)),
+                f"{100 * c:.2g} %",
+                f"{100 * q:.2g} %",
+                f"{a:.1e}",
+                "**agree**" if ok else "**differ**",
+            )
+        )
+    lines += [
+        "",
+        f"- Mesh study at {m['pose']}: {', '.join(map(str, m['elements']))} "
+        f"elements give {', '.join(f'{100 * e:.2g} %' for e in m['error_vs_ours'])} "
+        f"against the compliance module; observed order {m['order']:.2f} (linear "
+        f"elements: 2); Richardson's estimate of the finest mesh's error "
+        f"{100 * m['discretisation_error']:.2g} %, and the extrapolated compliance "
+        f"is {100 * m['extrapolated_error_vs_ours']:.2g} % from ours: the "
+        "difference is the beams' discretisation.",
+        f"- Shear (Timoshenko, kappa G A) against Euler-Bernoulli: at most "
+        f"{100 * shear[worst_shear]:.2g} % ({worst_shear}); the compliance "
+        "module neglects it by design.",
+        f"- Geometric nonlinearity under the load {x['wrench']} (gravity off): "
+        f"Exudyn's deflection differs from the linear compliance by "
+        f"{100 * nl['relative_change']:.2g} % of its largest component. The "
+        "axial force in the slender piston rod changes its bending stiffness "
+        "(P-delta), and only that rod's bending holds the plate's pitch; the "
+        "compliance module is linear and cannot show it.",
+    ]
+    return lines
 
 
 def _design_lines(d: dict) -> list[str]:

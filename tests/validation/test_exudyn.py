@@ -71,7 +71,7 @@ def test_the_generic_joint_torque_convention_is_the_one_the_builder_assumes():
         mbs.Assemble()
         s = exudyn.SimulationSettings()
         s.staticSolver.verboseMode = 0
-        ex._quiet(s)
+        ex.quiet_settings(s)
         s.linearSolver.solverType = exudyn.LinearSolverType.EigenDense
         # The free rotation carries no load and has no stiffness: one linear
         # solve, its singular direction left at zero.

@@ -25,7 +25,7 @@ LAYERS = (
     ("engine", ("ski_pin.engine",)),
     ("machines", ("ski_pin.machines",)),
     ("views", ("ski_pin.viz",)),
-    ("studies", ("ski_pin.validation", "ski_pin.cueing")),
+    ("studies", ("ski_pin.validation", "ski_pin.cueing", "ski_pin.studies")),
     (
         "top",
         ("ski_pin.cli", "ski_pin.cli_parser")

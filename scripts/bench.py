@@ -259,6 +259,7 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     r["rigid_batch_bytes_per_sample"] = peak / n_batch
+    r.update(study_rows(quick))
     if memory:
         code = (
             "import resource, sys; from ski_pin.cli import main; "
@@ -270,6 +271,53 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
         )
         r["validate_peak_rss_bytes"] = int(out.stdout.strip().splitlines()[-1]) * 1024
     return r
+
+
+def _noop(x):
+    return x
+
+
+def study_rows(quick: bool) -> dict:
+    """Design studies: designs/s serially and on 2 Dask workers, task overhead.
+
+    The designs are those of the README's study (workspace, dynamics and
+    compliance metrics, 1 s of carving with the skier load); the cluster's
+    start-up is timed apart from the run.
+    """
+    from ski_pin.studies import Study, local_cluster
+
+    study = Study(
+        {"geometry.rod_length": (0.72, 0.9), "geometry.rail_height": (0.2, 0.3)},
+        metrics=["coverage", "worst_condition", "peak_force_N", "peak_power_W",
+                 "compliance_max_um_per_N", "first_frequency_hz",
+                 "peak_deflection_mm"],
+        duration_s=1.0,
+    )  # fmt: skip
+    designs = study.latin_hypercube(4 if quick else 16, seed=0)
+    study.run(designs[:1], progress=False)  # warm-up
+    t0 = time.perf_counter()
+    serial = study.run(designs, progress=False)
+    t_serial = time.perf_counter() - t0
+    out = {"study_designs_per_s_serial": len(designs) / t_serial}
+    for group in ("workspace", "dynamics", "compliance"):
+        out[f"study_{group}_per_design_s"] = float(serial[f"seconds_{group}"].mean())
+    t0 = time.perf_counter()
+    with local_cluster(workers=2) as client:
+        out["dask_cluster_start_s"] = time.perf_counter() - t0
+        study.run(designs[:2], executor=client, progress=False)  # warm the workers
+        t0 = time.perf_counter()
+        study.run(designs, executor=client, progress=False)
+        out["study_designs_per_s_dask_2_workers"] = len(designs) / (
+            time.perf_counter() - t0
+        )
+        n = 50 if quick else 400
+        t0 = time.perf_counter()
+        client.gather([client.submit(_noop, i, pure=False) for i in range(n)])
+        out["dask_per_task_overhead_s"] = (time.perf_counter() - t0) / n
+    out["study_dask_2_workers_over_serial"] = (
+        out["study_designs_per_s_dask_2_workers"] / out["study_designs_per_s_serial"]
+    )
+    return out
 
 
 def table(r: dict) -> str:

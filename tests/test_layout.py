@@ -28,7 +28,7 @@ LAYERS = (
     ("studies", ("ski_pin.validation", "ski_pin.cueing", "ski_pin.studies")),
     (
         "top",
-        ("ski_pin.cli", "ski_pin.cli_parser")
+        ("ski_pin.cli", "ski_pin.cli_parser", "ski_pin.cli_study")
         + tuple(f"ski_pin.{s}" for s in sorted(SHIMS)),
     ),
 )

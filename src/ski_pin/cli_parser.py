@@ -252,6 +252,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--leg", choices=("left", "right", "both"), default="both", help="which leg"
     )
 
+    from ski_pin.cli_study import add_parsers
+
+    add_parsers(sub)
+
     s = sub.add_parser("params", help="print or write the parameters in use (TOML)")
     s.add_argument(
         "--dump", metavar="FILE.toml", help="write them here instead of printing"

@@ -177,18 +177,20 @@ def _listening(pids):
 def test_the_local_cluster_listens_on_localhost_only_and_is_gone_after():
     import psutil
 
+    me = psutil.Process()
+    others = {p.pid for p in me.children(recursive=True)}  # other fixtures'
     before = set(_listening({os.getpid()}))
     with local_cluster(workers=1) as client:
         address = client.scheduler.address
         assert address.startswith("tcp://127.0.0.1:")
         info = client.scheduler_info()
         assert all(w.startswith("tcp://127.0.0.1:") for w in info["workers"])
-        me = psutil.Process()
-        pids = {me.pid} | {p.pid for p in me.children(recursive=True)}
+        pids = {me.pid} | {p.pid for p in me.children(recursive=True)} - others
         listening = _listening(pids)
         assert listening and all(a.ip == "127.0.0.1" for a in listening)
         port = int(address.rsplit(":", 1)[1])
         children = pids - {me.pid}
+        assert children  # the worker and its nanny
     with socket.socket() as s:
         s.settimeout(1.0)
         assert s.connect_ex(("127.0.0.1", port)) != 0  # nothing listens

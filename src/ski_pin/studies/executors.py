@@ -27,9 +27,7 @@ EXECUTOR_NAMES = ("serial", "processes", "local")
 
 
 @contextlib.contextmanager
-def local_cluster(
-    workers: int | None = None, dashboard: bool = False
-) -> Iterator[Any]:
+def local_cluster(workers: int | None = None, dashboard: bool = False) -> Iterator[Any]:
     """A Dask client on a ``LocalCluster`` that listens on 127.0.0.1 only.
 
     ``workers`` worker processes (default: the CPU count), one thread each;
@@ -46,7 +44,7 @@ def local_cluster(
         raise InputError(f"workers must be >= 1, got {workers}")
     # Dask's nodes always open an HTTP server (on their own host, 127.0.0.1
     # here); without the dashboard it serves no routes at all.
-    routes = {} if dashboard else {
+    routes: dict[str, list] = {} if dashboard else {
         "distributed.scheduler.http.routes": [],
         "distributed.worker.http.routes": [],
     }  # fmt: skip

@@ -229,6 +229,8 @@ def _compliance(params: MechanismParameters, ev: Evaluation) -> dict[str, float]
             traj, load=load, reaction_split="compliant"
         )
         d = res.plate_deflection
+        if d is None:  # pragma: no cover - the compliant split always sets it
+            raise InputError("the compliant split gave no plate deflection")
         trans = max(trans, float(1e3 * np.linalg.norm(d[:, :3], axis=1).max()))
         rot = max(rot, float(1e3 * np.linalg.norm(d[:, 3:], axis=1).max()))
     out["peak_deflection_mm"] = trans

@@ -76,8 +76,7 @@ def _penalty(bounds: Mapping[str, tuple[float | None, float | None]], row) -> fl
 def optimise(
     study: Study,
     objective: Objective,
-    constraints: Mapping[str, tuple[float | None, float | None]]
-    | Sequence[Any] = (),
+    constraints: Mapping[str, tuple[float | None, float | None]] | Sequence[Any] = (),
     executor: Any = None,
     workers: int | None = None,
     maxiter: int = 30,
@@ -113,7 +112,9 @@ def optimise(
             rows.append(row)
         return [cache[tuple(map(float, x))] for x in xs]
 
-    penalties: Mapping[str, Any] = constraints if isinstance(constraints, Mapping) else {}
+    penalties: Mapping[str, Any] = (
+        constraints if isinstance(constraints, Mapping) else {}
+    )
     scipy_constraints = [] if isinstance(constraints, Mapping) else list(constraints)
     for c in scipy_constraints:
         if not isinstance(c, NonlinearConstraint):

@@ -53,8 +53,7 @@ def grid(ranges: Ranges, levels: int | Mapping[str, int] = 3) -> list[Design]:
     """Every combination of ``levels`` evenly spaced values per parameter."""
     rs = check_ranges(ranges)
     counts = [
-        int(levels[k]) if isinstance(levels, Mapping) else int(levels)
-        for k, *_ in rs
+        int(levels[k]) if isinstance(levels, Mapping) else int(levels) for k, *_ in rs
     ]
     if any(c < 2 for c in counts):
         raise InputError(f"grid levels must be >= 2 per parameter, got {counts}")

@@ -45,6 +45,15 @@ def sobol_indices(
                 f"metric {m!r}: {bad.size} designs have no value (first: sample "
                 f"{int(df['sample_index'].iloc[bad[0]])}); Sobol indices need all"
             )
+        if np.ptp(y) <= 1e-12 * max(1.0, float(np.abs(y).max())):
+            # No variance to apportion: every index is zero, and said so.
+            for name in problem["names"]:
+                out.append(
+                    {"metric": m, "parameter": name, "S1": 0.0, "S1_conf": 0.0,
+                     "ST": 0.0, "ST_conf": 0.0,
+                     "note": "constant over the designs: no variance"}
+                )  # fmt: skip
+            continue
         res = sobol.analyze(problem, y, calc_second_order=False, print_to_console=False)
         for k, name in enumerate(problem["names"]):
             out.append(
@@ -55,6 +64,7 @@ def sobol_indices(
                     "S1_conf": float(res["S1_conf"][k]),
                     "ST": float(res["ST"][k]),
                     "ST_conf": float(res["ST_conf"][k]),
+                    "note": "",
                 }
             )
     return pd.DataFrame(out)

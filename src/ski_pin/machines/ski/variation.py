@@ -26,8 +26,9 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 from typing import Any, Mapping
+
+import tomllib
 
 from ski_pin.exceptions import ParameterError
 from ski_pin.machines.ski.parameter_file import to_toml

@@ -74,3 +74,13 @@ def test_tolerance_writes_the_histograms(tmp_path, capsys):
     assert len(df) == 3 and df["pose_error_z_mm"].gt(0).all()
     assert out.with_suffix(".png").stat().st_size > 10_000
     assert "95th percentile" in capsys.readouterr().out
+
+
+def test_the_shipped_example_study_reads():
+    from pathlib import Path
+
+    from ski_pin.studies.config import read_study
+
+    cfg = read_study(Path(__file__).resolve().parents[2] / "examples" / "study.toml")
+    assert cfg.n == 64 and cfg.sampler == "latin_hypercube"
+    assert "first_frequency_hz" in cfg.metrics

@@ -307,3 +307,13 @@ def test_sobol_indices_of_a_linear_metric_match_the_variance_split():
     assert idx.loc["geometry.rail_height", "ST"] == pytest.approx(1 - share, abs=0.02)
     with pytest.raises(InputError, match="Saltelli"):
         sobol_indices(study.parameters, df.iloc[:5], ["lin"])
+
+
+def test_optimise_takes_scipy_constraints_on_the_metrics_row():
+    from scipy.optimize import NonlinearConstraint
+
+    study = Study({"geometry.rod_length": (0.7, 0.95)}, metrics=[quadratic])
+    # rod_length <= 0.8 (read from the row): the optimum moves to the bound.
+    c = NonlinearConstraint(lambda row: row["geometry.rod_length"], -np.inf, 0.8)
+    res = optimise(study, "bowl", [c], maxiter=30, seed=4)
+    assert res.design["geometry.rod_length"] == pytest.approx(0.8, abs=3e-3)

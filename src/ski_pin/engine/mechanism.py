@@ -262,12 +262,21 @@ class Mechanism(ClosedChain):
         InverseDynamicsResult with ``actuator_forces (N, n_act)`` [N, N m] and
         ``reactions`` by joint name.
         """
+        from ski_pin.engine import kernel
+
         _check_split(self, reaction_split, geometric_correction)
         traj = self._as_trajectory(trajectory, twist, accel)
-        state = self.kinematic_state(
-            trajectory if isinstance(trajectory, Trajectory) else traj
-        )
-        rigid = inverse_dynamics(self, state, self.plate_frame, traj.pose, load, terms)
+        if kernel.available():
+            times = traj.time if isinstance(trajectory, Trajectory) else None
+            q = np.atleast_2d(self.closed_configuration(traj.pose, times))
+            state, rigid = kernel.inverse_dynamics(self, q, traj, load, terms, times)
+        else:
+            state = self.kinematic_state(
+                trajectory if isinstance(trajectory, Trajectory) else traj
+            )
+            rigid = inverse_dynamics(
+                self, state, self.plate_frame, traj.pose, load, terms
+            )
         if reaction_split == "min_norm":
             return rigid
         comp = compliant_inverse_dynamics(
@@ -278,6 +287,16 @@ class Mechanism(ClosedChain):
                 self, self.kinematic_state, traj, load, terms, comp
             )
         return comp
+
+    def realtime(self, terms: Terms = FULL):
+        """The real-time inverse dynamics of this chain (:mod:`ski_pin.engine.realtime`).
+
+        ``rt.inverse_dynamics(pose, twist, accel)`` takes ``(6,)`` arrays and
+        returns the ``(n_act,)`` forces; ``rt.reactions``, ``rt.multipliers``.
+        """
+        from ski_pin.engine.realtime import realtime
+
+        return realtime([self], True, terms)
 
     def simulate(
         self,

@@ -47,6 +47,17 @@ class SkiSimulator:
         """``(left, right)``."""
         return (self.left, self.right)
 
+    def realtime(self):
+        """The 12-DOF real-time inverse dynamics (:mod:`ski_pin.engine.realtime`).
+
+        ``rt.inverse_dynamics(pose, twist, accel)`` takes ``(2, 6)`` rows
+        (left, right) and returns the ``(2, 6)`` actuator forces [N, N m];
+        ``rt.reactions (2, n, 6)`` world wrenches, ``rt.multipliers (2, 12)``.
+        """
+        from ski_pin.engine.realtime import realtime
+
+        return realtime(self.legs, squeeze=False)
+
     def combined(self) -> Mechanism:
         """Both legs as one model (``ski_simulator.urdf``), joints ``left_*`` etc."""
         if self._combined is None:

@@ -1,0 +1,724 @@
+// ski_pin's compiled kernel: the closed-loop state and the rigid inverse
+// dynamics with every reaction, per sample, on Pinocchio's C++ library.
+//
+// It computes exactly what the numpy route of ski_pin.engine computes
+// (kinematics.solve_state, dynamics.inverse_dynamics, actuation, reactions):
+//
+//   1. q: Newton on the closures and the plate placement, warm-started from
+//      the previous sample (the first one is seeded from Python);
+//   2. v, a: [J_closures; J_E] x = [0; v_E] and [-drift; a_E - bias], one
+//      column-pivoted QR serving both;
+//   3. tau: RNEA with the plate load (the Terms variant's model and rates);
+//   4. [S, J^T][u; lambda] = tau: the minimum-norm lambda from a QR of the
+//      passive columns of J (rank(J_p) = rank(J)), the complete orthogonal
+//      decomposition of [S, J^T] where that rank test fails;
+//   5. every joint's and closure's reaction wrench.
+//
+// The Python pin.Model is read through boost.python (the pin wheel's own
+// converter registry), copied once.
+
+#include <boost/python.hpp>
+
+#include <nanobind/eigen/dense.h>
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/spatial.hpp>
+
+#include <Eigen/QR>
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace nb = nanobind;
+namespace pin = pinocchio;
+
+using Vec = Eigen::VectorXd;
+using Mat = Eigen::MatrixXd;
+using Mat6x = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat3 = Eigen::Matrix3d;
+using Vec3 = Eigen::Vector3d;
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+namespace {
+
+// A stroke violation, raised in Python as ski_pin.exceptions.StrokeLimitError.
+struct StrokeError : std::runtime_error {
+  std::string actuator;
+  double value, lower, upper;
+  StrokeError(const std::string &a, double v, double lo, double hi)
+      : std::runtime_error("stroke"), actuator(a), value(v), lower(lo), upper(hi) {}
+};
+
+// Newton did not converge (Python re-seeds from the closed form once).
+struct NewtonError : std::runtime_error {
+  double residual;
+  int iterations;
+  NewtonError(double r, int it) : std::runtime_error("newton"), residual(r), iterations(it) {}
+};
+
+struct Closure {
+  int parent_frame, child_frame, parent_joint, child_joint, rows;
+};
+
+const pin::Model &extract_model(nb::handle obj) {
+  boost::python::extract<const pin::Model &> ex(obj.ptr());
+  if (!ex.check())
+    throw nb::type_error("expected a pinocchio.Model (the pin wheel the kernel was built on)");
+  return ex();
+}
+
+Mat3 euler_xyz(double a, double b, double c) {
+  return (Eigen::AngleAxisd(a, Vec3::UnitX()) * Eigen::AngleAxisd(b, Vec3::UnitY()) *
+          Eigen::AngleAxisd(c, Vec3::UnitZ()))
+      .toRotationMatrix();
+}
+
+}  // namespace
+
+class ChainKernel {
+ public:
+  ChainKernel(nb::handle model, nb::handle dyn_model, std::vector<std::vector<int>> closures,
+              int plate_frame, std::vector<int> act_v, std::vector<int> act_q,
+              std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
+              bool inertia, std::string label)
+      : model_(extract_model(model)), dyn_(extract_model(dyn_model)), data_(model_),
+        dyn_data_(dyn_), plate_frame_(plate_frame), act_v_(act_v), act_q_(act_q),
+        act_names_(act_names), lower_(lower), upper_(upper),
+        velocity_products_(velocity_products), inertia_(inertia), label_(label) {
+    const int nv = model_.nv;
+    if (dyn_.nv != nv || dyn_.nq != model_.nq)
+      throw nb::value_error("the dynamics model must be a variant of the kinematics model");
+    if (plate_frame < 0 || plate_frame >= (int)model_.nframes)
+      throw nb::value_error("plate frame id out of range");
+    nc_ = 0;
+    for (const auto &c : closures) {
+      if (c.size() != 3) throw nb::value_error("a closure is (parent frame, child frame, rows)");
+      Closure k{c[0], c[1], (int)model_.frames[c[0]].parentJoint,
+                (int)model_.frames[c[1]].parentJoint, c[2]};
+      if (k.rows != 6 && k.rows != 3) throw nb::value_error("closure rows must be 6 or 3");
+      closures_.push_back(k);
+      nc_ += k.rows;
+    }
+    std::vector<bool> is_act(nv, false);
+    for (int i : act_v_) is_act.at(i) = true;
+    for (int i = 0; i < nv; ++i)
+      if (!is_act[i]) pas_v_.push_back(i);
+    plate_joint_ = (int)model_.frames[plate_frame_].parentJoint;
+    const int nj = model_.njoints;
+    // sign[i][k]: +1 when joint i's subtree holds closure k's parent side, -1
+    // for its child side (reactions.closure_wrenches: +lambda acts on the
+    // child, so a joint carrying the child's side carries -lambda).
+    sign_.assign(nj, std::vector<double>(closures_.size(), 0.0));
+    for (int i = 1; i < nj; ++i)
+      for (size_t k = 0; k < closures_.size(); ++k)
+        sign_[i][k] = double(holds(i, closures_[k].parent_joint)) -
+                      double(holds(i, closures_[k].child_joint));
+    q_ = pin::neutral(model_);
+    v_ = Vec::Zero(nv);
+    a_ = Vec::Zero(nv);
+    tau_ = Vec::Zero(nv);
+    A_ = Mat::Zero(nc_ + 6, nv);
+    Jnewton_ = Mat::Zero(nc_ + 6, nv);
+    F_ = Vec::Zero(nc_ + 6);
+    u_ = Vec::Zero(act_v_.size());
+    lam_ = Vec::Zero(nc_);
+    load_ = Vec6::Zero();
+    n_react_ = nj - 1 + (int)closures_.size();
+    react_joint_ = RowMat::Zero(n_react_, 6);
+    react_world_ = RowMat::Zero(n_react_, 6);
+    f0_ = RowMat::Zero(nj - 1, 6);
+    placements_ = RowMat::Zero(nj - 1, 16);
+    J1_ = Mat6x::Zero(6, nv);
+    J2_ = Mat6x::Zero(6, nv);
+  }
+
+  // --- the state --------------------------------------------------------
+  void seed(const Eigen::Ref<const Vec> &q) {
+    if (q.size() != model_.nq) throw nb::value_error("seed: q has the wrong size");
+    q_ = q;
+    seeded_ = true;
+    have_qr_ = false;
+  }
+
+  bool seeded() const { return seeded_; }
+
+  void set_load(const Eigen::Ref<const Vec> &w) {
+    if (w.size() != 6 || !w.allFinite())
+      throw nb::value_error("load must be 6 finite numbers: force [N], moment [N m] at E, world");
+    load_ = w;
+  }
+
+  // One sample: q from the pose (Newton), v, a, and the dynamics.
+  void step(const double *pose, const double *twist, const double *accel) {
+    for (int k = 0; k < 6; ++k)
+      if (!std::isfinite(pose[k]) || !std::isfinite(twist[k]) || !std::isfinite(accel[k]))
+        throw nb::value_error("pose, twist and accel must be finite");
+    target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
+    newton();
+    check_strokes();
+    spatial_targets(pose, twist, accel);
+    rates();
+    dynamics();
+  }
+
+  // The state and dynamics at a given closed q (the batch route).
+  void at(const double *q, const double *pose, const double *twist, const double *accel) {
+    for (int i = 0; i < model_.nq; ++i) q_[i] = q[i];
+    target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
+    closure_pass(true);
+    spatial_targets(pose, twist, accel);
+    rates();
+    dynamics();
+  }
+
+  // --- accessors ----------------------------------------------------------
+  const Vec &q() const { return q_; }
+  const Vec &v() const { return v_; }
+  const Vec &a() const { return a_; }
+  const Vec &u() const { return u_; }
+  const Vec &lam() const { return lam_; }
+  RowMat &react_joint() { return react_joint_; }
+  RowMat &react_world() { return react_world_; }
+  const RowMat &f0() const { return f0_; }
+  const RowMat &placements() const { return placements_; }
+  Mat Jc() const { return A_.topRows(nc_); }
+  double residual() const { return residual_; }
+  double pos_err() const { return pos_err_; }
+  double vel_err() const { return (A_.topRows(nc_) * v_).cwiseAbs().maxCoeff(); }
+  double acc_err() const { return nc_ ? (A_.topRows(nc_) * a_ + drift_).cwiseAbs().maxCoeff() : 0.0; }
+  int newton_iterations() const { return iterations_; }
+  bool fallback() const { return fallback_; }
+  int n_reactions() const { return n_react_; }
+  int nc() const { return nc_; }
+  int n_act() const { return (int)act_v_.size(); }
+  const std::string &label() const { return label_; }
+  const std::vector<std::string> &act_names() const { return act_names_; }
+
+ private:
+  bool holds(int i, int j) const {  // is joint j in joint i's subtree?
+    while (j > 0) {
+      if (j == i) return true;
+      j = (int)model_.parents[j];
+    }
+    return false;
+  }
+
+  // Closure rows of A (and their residual F) at q_; fills data_ with FK and
+  // the joint Jacobians. With newton, the Newton Jacobian too.
+  void closure_pass(bool jacobian_only) {
+    pin::computeJointJacobians(model_, data_, q_);
+    int r = 0;
+    pos_err_ = 0.0;
+    for (size_t k = 0; k < closures_.size(); ++k) {
+      const Closure &c = closures_[k];
+      const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
+      const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
+      const pin::SE3 rel = o1.actInv(o2);
+      J1_.setZero();
+      J2_.setZero();
+      pin::getFrameJacobian(model_, data_, c.parent_frame, pin::LOCAL, J1_);
+      pin::getFrameJacobian(model_, data_, c.child_frame, pin::LOCAL, J2_);
+      const Mat6x block = rel.toActionMatrix() * J2_ - J1_;
+      A_.middleRows(r, c.rows) = block.topRows(c.rows);
+      if (c.rows == 6) {
+        const Vec6 e = pin::log6(rel).toVector();
+        pos_err_ = std::max(pos_err_, e.cwiseAbs().maxCoeff());
+        if (!jacobian_only) {
+          F_.segment<6>(r) = e;
+          Eigen::Matrix<double, 6, 6> Jl;
+          pin::Jlog6(rel, Jl);
+          Jnewton_.middleRows(r, 6) = Jl * rel.toActionMatrixInverse() * block;
+        }
+      } else {
+        const Vec3 e = rel.translation();
+        pos_err_ = std::max(pos_err_, e.cwiseAbs().maxCoeff());
+        if (!jacobian_only) {
+          F_.segment<3>(r) = e;
+          const Mat6x xi = rel.toActionMatrixInverse() * block;
+          Jnewton_.middleRows(r, 3) = rel.rotation() * xi.topRows(3);
+        }
+      }
+      r += c.rows;
+    }
+    JE_.setZero(6, model_.nv);
+    pin::getFrameJacobian(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED, JE_);
+    A_.bottomRows(6) = JE_;
+  }
+
+  // Closure and plate residuals only (forward kinematics, no Jacobians).
+  void residual_pass() {
+    pin::forwardKinematics(model_, data_, q_);
+    int r = 0;
+    for (const Closure &c : closures_) {
+      const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
+      const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
+      const pin::SE3 rel = o1.actInv(o2);
+      if (c.rows == 6)
+        F_.segment<6>(r) = pin::log6(rel).toVector();
+      else
+        F_.segment<3>(r) = rel.translation();
+      r += c.rows;
+    }
+    plate_residual(pin::updateFramePlacement(model_, data_, plate_frame_));
+  }
+
+  // The plate's residual in world axes: [p - p_target; log3(R R_target^T)],
+  // whose Jacobian is close to the LOCAL_WORLD_ALIGNED frame Jacobian (the
+  // plate rows of A): the previous sample's factorisation of A serves as a
+  // chord for the next sample's first iterations.
+  void plate_residual(const pin::SE3 &oE) {
+    F_.segment<3>(nc_) = oE.translation() - target_.translation();
+    const Mat3 E = oE.rotation() * target_.rotation().transpose();
+    F_.segment<3>(nc_ + 3) = pin::log3(E);
+  }
+
+  void newton() {
+    if (!seeded_) throw NewtonError(INFINITY, 0);
+    const double tol = 1e-12;
+    iterations_ = 0;
+    if (have_qr_) {  // chord iterations: cheap passes on the last factorisation
+      double prev = INFINITY;
+      for (int it = 0; it < 20; ++it, ++iterations_) {
+        residual_pass();
+        const double res = F_.cwiseAbs().maxCoeff();
+        if (!std::isfinite(res) || res < tol || res > 0.5 * prev) break;
+        prev = res;
+        q_ = pin::integrate(model_, q_, Vec(-qr_.solve(F_)));
+      }
+    }
+    for (int it = 0; it < 30; ++it, ++iterations_) {
+      closure_pass(false);
+      const pin::SE3 &oE = data_.oMf[plate_frame_];
+      plate_residual(oE);
+      const double res = F_.cwiseAbs().maxCoeff();
+      if (!std::isfinite(res)) break;
+      if (res < tol) return;  // data_ holds the converged pass
+      // The exact Jacobian of the world-axes plate residual.
+      const Mat3 E = oE.rotation() * target_.rotation().transpose();
+      Mat3 Jl;
+      pin::Jlog3(E, Jl);
+      Jnewton_.middleRows(nc_, 3) = JE_.topRows(3);
+      Jnewton_.bottomRows(3) = Jl * E.transpose() * JE_.bottomRows(3);
+      qr_newton_.compute(Jnewton_);
+      q_ = pin::integrate(model_, q_, Vec(-qr_newton_.solve(F_)));
+    }
+    seeded_ = false;  // the next call re-seeds
+    have_qr_ = false;
+    throw NewtonError(F_.cwiseAbs().maxCoeff(), iterations_);
+  }
+
+  void check_strokes() {
+    for (size_t k = 0; k < act_q_.size(); ++k) {
+      const double x = q_[act_q_[k]];
+      if (!(x >= lower_[k] && x <= upper_[k])) {
+        seeded_ = false;
+        throw StrokeError(act_names_[k], x, lower_[k], upper_[k]);
+      }
+    }
+  }
+
+  void spatial_targets(const double *pose, const double *tw, const double *ac) {
+    const double sa = std::sin(pose[3]), ca = std::cos(pose[3]);
+    const double sb = std::sin(pose[4]), cb = std::cos(pose[4]);
+    Mat3 E = Mat3::Zero(), Ed = Mat3::Zero();
+    E(0, 0) = 1.0;
+    E(1, 1) = ca;
+    E(2, 1) = sa;
+    E(0, 2) = sb;
+    E(1, 2) = -sa * cb;
+    E(2, 2) = ca * cb;
+    const double ad = tw[3], bd = tw[4];
+    Ed(1, 1) = -sa * ad;
+    Ed(2, 1) = ca * ad;
+    Ed(0, 2) = cb * bd;
+    Ed(1, 2) = -ca * cb * ad + sa * sb * bd;
+    Ed(2, 2) = -sa * cb * ad - ca * sb * bd;
+    const Vec3 rate(tw[3], tw[4], tw[5]), racc(ac[3], ac[4], ac[5]);
+    vE_ << tw[0], tw[1], tw[2], E * rate;
+    aE_ << ac[0], ac[1], ac[2], E * racc + Ed * rate;
+  }
+
+  void rates() {
+    const int nv = model_.nv;
+    qr_.compute(A_);
+    have_qr_ = true;
+    Vec rhs = Vec::Zero(nc_ + 6);
+    rhs.tail<6>() = vE_;
+    v_ = qr_.solve(rhs);
+    pin::forwardKinematics(model_, data_, q_, v_, Vec::Zero(nv));
+    drift_.resize(nc_);
+    int r = 0;
+    for (const Closure &c : closures_) {
+      const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
+      const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
+      const pin::Motion v1 = pin::getFrameVelocity(model_, data_, c.parent_frame, pin::LOCAL);
+      const pin::Motion v2 = pin::getFrameVelocity(model_, data_, c.child_frame, pin::LOCAL);
+      const pin::Motion a1 = pin::getFrameAcceleration(model_, data_, c.parent_frame, pin::LOCAL);
+      const pin::Motion a2 = pin::getFrameAcceleration(model_, data_, c.child_frame, pin::LOCAL);
+      const pin::SE3 rel = o1.actInv(o2);
+      const pin::Motion term = a2 - rel.actInv(v1).cross(v2);
+      Vec6 d = (rel.act(term) - a1).toVector();
+      if (c.rows == 3) {
+        const Vec6 vr = (rel.act(v2) - v1).toVector();
+        drift_.segment<3>(r) = d.head<3>() + vr.tail<3>().cross(vr.head<3>());
+      } else {
+        drift_.segment<6>(r) = d;
+      }
+      r += c.rows;
+    }
+    const pin::Motion bias =
+        pin::getFrameClassicalAcceleration(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED);
+    rhs.head(nc_) = -drift_;
+    rhs.tail<6>() = aE_ - bias.toVector();
+    a_ = qr_.solve(rhs);
+  }
+
+  void dynamics() {
+    const int nv = model_.nv, nj = model_.njoints;
+    const Vec zero = Vec::Zero(nv);
+    const Vec &vd = (velocity_products_ && inertia_) ? v_ : zero;
+    const Vec &ad = inertia_ ? a_ : zero;
+    fext_.assign(nj, pin::Force::Zero());
+    if (!load_.isZero(0.0)) {
+      const Mat3 Rt = target_.rotation().transpose();
+      const pin::Force fE(Rt * load_.head<3>(), Rt * load_.tail<3>());
+      fext_[plate_joint_] = model_.frames[plate_frame_].placement.act(fE);
+    }
+    tau_ = pin::rnea(dyn_, dyn_data_, q_, vd, ad, fext_);
+    // Placements of the joints from the kinematics pass at q_ (data_.oMi).
+    for (int i = 1; i < nj; ++i) {
+      f0_.row(i - 1) = dyn_data_.f[i].toVector().transpose();
+      Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(placements_.row(i - 1).data()) =
+          data_.oMi[i].toHomogeneousMatrix();
+    }
+    actuation();
+    reactions();
+  }
+
+  void actuation() {
+    const int np = (int)pas_v_.size(), na = (int)act_v_.size(), nv = model_.nv;
+    const Mat Jc = A_.topRows(nc_);
+    fallback_ = false;
+    Vec tau_p(np);
+    for (int k = 0; k < np; ++k) tau_p[k] = tau_[pas_v_[k]];
+    Mat Jp(nc_, np), Ja(nc_, na);
+    for (int k = 0; k < np; ++k) Jp.col(k) = Jc.col(pas_v_[k]);
+    for (int k = 0; k < na; ++k) Ja.col(k) = Jc.col(act_v_[k]);
+    bool ok = nc_ >= np && np > 0;
+    if (ok) {
+      qr_p_.compute(Jp);
+      const auto &R = qr_p_.matrixR();
+      const double r0 = std::abs(R(0, 0));
+      for (int k = 0; k < np; ++k)
+        if (!(std::abs(R(k, k)) > 1e-10 * r0)) ok = false;
+      if (ok) {
+        // Jp P = Q R: Jp^T lam = tau_p -> R^T (Q^T lam) = P^T tau_p.
+        const Vec pt = qr_p_.colsPermutation().transpose() * tau_p;
+        const Vec y = R.topLeftCorner(np, np).transpose().triangularView<Eigen::Lower>().solve(pt);
+        Vec z = Vec::Zero(nc_);
+        z.head(np) = y;
+        lam_ = qr_p_.householderQ() * z;
+        for (int k = 0; k < na; ++k) u_[k] = tau_[act_v_[k]] - Ja.col(k).dot(lam_);
+      }
+    }
+    Mat M(nv, na + nc_);
+    M.setZero();
+    for (int k = 0; k < na; ++k) M(act_v_[k], k) = 1.0;
+    M.rightCols(nc_) = Jc.transpose();
+    if (ok) {
+      Vec x(na + nc_);
+      x << u_, lam_;
+      residual_ = (M * x - tau_).norm();
+      ok = residual_ <= 1e-9 * (1.0 + tau_.cwiseAbs().maxCoeff());
+    }
+    if (!ok) {  // near-singular sample: the minimum-norm solution of the whole system
+      fallback_ = true;
+      Eigen::CompleteOrthogonalDecomposition<Mat> cod(M);
+      cod.setThreshold(1e-10);
+      const Vec x = cod.solve(tau_);
+      u_ = x.head(na);
+      lam_ = x.tail(nc_);
+      residual_ = (M * x - tau_).norm();
+    }
+  }
+
+  void reactions() {
+    const int nj = model_.njoints;
+    // Each closure's wrench at the world origin, world axes.
+    std::vector<Vec6> w(closures_.size());
+    std::vector<Mat3> Rc(closures_.size());
+    int r = 0;
+    for (size_t k = 0; k < closures_.size(); ++k) {
+      const Closure &c = closures_[k];
+      const pin::SE3 oc1 = data_.oMi[c.parent_joint] * model_.frames[c.parent_frame].placement;
+      Vec6 l = Vec6::Zero();
+      l.head(c.rows) = lam_.segment(r, c.rows);
+      const Vec3 fw = oc1.rotation() * l.head<3>();
+      w[k] << fw, oc1.rotation() * l.tail<3>() + oc1.translation().cross(fw);
+      Rc[k] = oc1.rotation();
+      const int row = nj - 1 + (int)k;
+      react_joint_.row(row) = l.transpose();
+      react_world_.row(row) << (Rc[k] * l.head<3>()).transpose(), (Rc[k] * l.tail<3>()).transpose();
+      r += c.rows;
+    }
+    for (int i = 1; i < nj; ++i) {
+      Vec6 dw = Vec6::Zero();
+      for (size_t k = 0; k < closures_.size(); ++k) dw += sign_[i][k] * w[k];
+      const Mat3 &R = data_.oMi[i].rotation();
+      const Vec3 &p = data_.oMi[i].translation();
+      Vec6 loc;
+      loc << R.transpose() * dw.head<3>(), R.transpose() * (dw.tail<3>() - p.cross(dw.head<3>()));
+      loc += dyn_data_.f[i].toVector();
+      react_joint_.row(i - 1) = loc.transpose();
+      react_world_.row(i - 1) << (R * loc.head<3>()).transpose(), (R * loc.tail<3>()).transpose();
+    }
+  }
+
+  pin::Model model_, dyn_;
+  pin::Data data_, dyn_data_;
+  std::vector<Closure> closures_;
+  int nc_ = 0, plate_frame_, plate_joint_ = 0, n_react_ = 0, iterations_ = 0;
+  std::vector<int> act_v_, act_q_, pas_v_;
+  std::vector<std::string> act_names_;
+  Vec lower_, upper_;
+  bool velocity_products_, inertia_, seeded_ = false, fallback_ = false, have_qr_ = false;
+  std::string label_;
+  std::vector<std::vector<double>> sign_;
+  pin::SE3 target_;
+  Vec q_, v_, a_, tau_, F_, u_, lam_, drift_;
+  Vec6 vE_, aE_, load_;
+  Mat A_, Jnewton_, JE_, JEl_;
+  Mat6x J1_, J2_;
+  RowMat react_joint_, react_world_, f0_, placements_;
+  pin::container::aligned_vector<pin::Force> fext_;
+  // A and the Newton Jacobian have full column rank: no pivoting needed.
+  Eigen::HouseholderQR<Mat> qr_, qr_newton_;
+  Eigen::ColPivHouseholderQR<Mat> qr_p_;
+  double residual_ = 0.0, pos_err_ = 0.0;
+};
+
+// ---------------------------------------------------------------------------
+// Python bindings
+
+using Arr1 = nb::ndarray<double, nb::numpy, nb::ndim<1>, nb::c_contig>;
+using Arr2 = nb::ndarray<double, nb::numpy, nb::ndim<2>, nb::c_contig>;
+using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+
+static nb::object g_stroke_error, g_convergence_error, g_input_error;
+
+// A group of chains solved in one call: one leg, or the two legs of the machine.
+// inverse_dynamics returns the same array object every call (a view of the
+// kernel's buffer, overwritten by the next call): no allocation per call.
+class RealTime {
+ public:
+  RealTime(std::vector<ChainKernel *> chains, nb::object seeder, bool squeeze)
+      : chains_(chains), seeder_(seeder), squeeze_(squeeze && chains.size() == 1) {
+    if (chains_.empty()) throw nb::value_error("no chains");
+    for (auto *c : chains_) {
+      if (c->n_act() != chains_[0]->n_act() || c->n_reactions() != chains_[0]->n_reactions() ||
+          c->nc() != chains_[0]->nc())
+        throw nb::value_error("the chains of one real-time group must have the same shape");
+    }
+    const size_t n = chains_.size(), na = chains_[0]->n_act(), nr = chains_[0]->n_reactions(),
+                 nc = chains_[0]->nc();
+    u_.assign(n * na, 0.0);
+    lam_.assign(n * nc, 0.0);
+    react_.assign(n * nr * 6, 0.0);
+  }
+
+  // pose, twist, accel: (n, 6) or, for one chain, (6,) -> forces (same shape).
+  nb::object inverse_dynamics(In pose, In twist, In accel, nb::object load) {
+    const size_t n = chains_.size();
+    if (pose.size() != 6 * n || twist.size() != 6 * n || accel.size() != 6 * n) {
+      std::ostringstream msg;
+      msg << "pose, twist and accel must each hold " << n << " x 6 numbers [m, rad; /s; /s^2]";
+      throw nb::value_error(msg.str().c_str());
+    }
+    if (!load.is_none()) set_loads(load);
+    for (size_t i = 0; i < n; ++i)
+      run(i, pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
+    return forces();
+  }
+
+  // (n, 6) or (6,) world force [N] and moment [N m] at E per chain.
+  void set_loads(nb::object load) {
+    In w = nb::cast<In>(load);
+    const size_t n = chains_.size();
+    if (w.size() != 6 * n) {
+      std::ostringstream msg;
+      msg << "load must hold " << n << " x 6 numbers: force [N], moment [N m] at E, world";
+      throw nb::value_error(msg.str().c_str());
+    }
+    for (size_t i = 0; i < n; ++i) chains_[i]->set_load(Eigen::Map<const Vec>(w.data() + 6 * i, 6));
+  }
+
+  nb::object forces() {
+    if (!forces_.is_valid()) {
+      const size_t n = chains_.size(), na = chains_[0]->n_act();
+      if (squeeze_)
+        forces_ = nb::cast(Arr1(u_.data(), {na}, nb::find(this)));
+      else
+        forces_ = nb::cast(Arr2(u_.data(), {n, na}, nb::find(this)));
+    }
+    return forces_;
+  }
+  nb::object multipliers() {
+    if (!lam_obj_.is_valid()) {
+      const size_t n = chains_.size(), nc = chains_[0]->nc();
+      if (squeeze_)
+        lam_obj_ = nb::cast(Arr1(lam_.data(), {nc}, nb::find(this)));
+      else
+        lam_obj_ = nb::cast(Arr2(lam_.data(), {n, nc}, nb::find(this)));
+    }
+    return lam_obj_;
+  }
+  nb::object reactions() {
+    if (!react_obj_.is_valid()) {
+      const size_t n = chains_.size(), nr = chains_[0]->n_reactions();
+      if (squeeze_) {
+        react_obj_ = nb::cast(Arr2(react_.data(), {nr, 6}, nb::find(this)));
+      } else {
+        size_t shape[3] = {n, nr, 6};
+        react_obj_ = nb::cast(
+            nb::ndarray<double, nb::numpy, nb::ndim<3>>(react_.data(), 3, shape, nb::find(this)));
+      }
+    }
+    return react_obj_;
+  }
+  size_t size() const { return chains_.size(); }
+
+ private:
+  void run(size_t i, const double *pose, const double *twist, const double *accel) {
+    ChainKernel &c = *chains_[i];
+    for (int attempt = 0; attempt < 2; ++attempt) {
+      try {
+        if (!c.seeded()) {
+          Vec p = Eigen::Map<const Vec>(pose, 6);
+          nb::object q = seeder_(i, nb::cast(p));  // the closed form, once
+          c.seed(nb::cast<Vec>(q));
+        }
+        c.step(pose, twist, accel);
+        break;
+      } catch (const NewtonError &e) {
+        if (attempt == 1) {
+          nb::object err = g_convergence_error(
+              (c.label().empty() ? std::string("") : c.label() + " leg ") +
+                  "loop closure (compiled kernel)",
+              e.iterations, e.residual, 1e-12);
+          PyErr_SetObject(g_convergence_error.ptr(), err.ptr());
+          throw nb::python_error();
+        }
+      } catch (const StrokeError &e) {
+        nb::object err = g_stroke_error(e.actuator, 0, nb::none(), e.value, e.lower, e.upper,
+                                        c.label().empty() ? nb::none() : nb::cast(c.label()));
+        PyErr_SetObject(g_stroke_error.ptr(), err.ptr());
+        throw nb::python_error();
+      }
+    }
+    const size_t na = c.n_act(), nc = c.nc(), nr = c.n_reactions();
+    std::copy(c.u().data(), c.u().data() + na, u_.data() + i * na);
+    std::copy(c.lam().data(), c.lam().data() + nc, lam_.data() + i * nc);
+    std::copy(c.react_world().data(), c.react_world().data() + nr * 6, react_.data() + i * nr * 6);
+  }
+
+  std::vector<ChainKernel *> chains_;
+  nb::object seeder_;
+  bool squeeze_;
+  std::vector<double> u_, lam_, react_;
+  nb::object forces_, lam_obj_, react_obj_;
+};
+
+// Batch over samples at given closed q: every output the numpy route makes.
+nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load) {
+  const size_t n = q.shape(0);
+  if (pose.shape(0) != n || twist.shape(0) != n || accel.shape(0) != n ||
+      (load.shape(0) != n && load.shape(0) != 0))
+    throw nb::value_error("batch: every input needs one row per sample");
+  const size_t nv = k.v().size(), na = k.n_act(), nc = k.nc(), nr = k.n_reactions(),
+               nj = k.f0().rows();
+  auto make = [](std::initializer_list<size_t> shape) {
+    size_t total = 1;
+    for (size_t s : shape) total *= s;
+    double *buf = new double[total]();
+    nb::capsule owner(buf, [](void *p) noexcept { delete[] (double *)p; });
+    std::vector<size_t> sh(shape);
+    return nb::ndarray<double, nb::numpy>(buf, sh.size(), sh.data(), owner);
+  };
+  auto V = make({n, nv}), Aa = make({n, nv}), U = make({n, na}), L = make({n, nc}),
+       RJ = make({n, nr, 6}), RW = make({n, nr, 6}), F0 = make({n, nj, 6}), PL = make({n, nj, 4, 4}),
+       JC = make({n, nc, nv}), RES = make({n}), PE = make({n}), VE = make({n}), AE = make({n});
+  for (size_t i = 0; i < n; ++i) {
+    if (load.shape(0) == n) k.set_load(Eigen::Map<const Vec>(load.data() + 6 * i, 6));
+    k.at(q.data() + i * q.shape(1), pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
+    std::copy(k.v().data(), k.v().data() + nv, V.data() + i * nv);
+    std::copy(k.a().data(), k.a().data() + nv, Aa.data() + i * nv);
+    std::copy(k.u().data(), k.u().data() + na, U.data() + i * na);
+    std::copy(k.lam().data(), k.lam().data() + nc, L.data() + i * nc);
+    std::copy(k.react_joint().data(), k.react_joint().data() + nr * 6, RJ.data() + i * nr * 6);
+    std::copy(k.react_world().data(), k.react_world().data() + nr * 6, RW.data() + i * nr * 6);
+    std::copy(k.f0().data(), k.f0().data() + nj * 6, F0.data() + i * nj * 6);
+    std::copy(k.placements().data(), k.placements().data() + nj * 16, PL.data() + i * nj * 16);
+    const RowMat Jc = k.Jc();
+    std::copy(Jc.data(), Jc.data() + nc * nv, JC.data() + i * nc * nv);
+    RES.data()[i] = k.residual();
+    PE.data()[i] = k.pos_err();
+    VE.data()[i] = k.vel_err();
+    AE.data()[i] = k.acc_err();
+  }
+  if (load.shape(0) == n) k.set_load(Vec::Zero(6));
+  nb::dict out;
+  out["v"] = V; out["a"] = Aa; out["u"] = U; out["lam"] = L;
+  out["reactions_joint"] = RJ; out["reactions_world"] = RW; out["f0"] = F0;
+  out["placements"] = PL; out["closure_jacobians"] = JC; out["residual"] = RES;
+  out["closure_position_error"] = PE; out["closure_velocity_error"] = VE;
+  out["closure_acceleration_error"] = AE;
+  return out;
+}
+
+NB_MODULE(_kernel, m) {
+  m.doc() = "ski_pin's compiled kernel on Pinocchio (see ski_pin.engine.kernel)";
+  m.attr("PIN_VERSION") = PINOCCHIO_VERSION;
+  // The kernels live as long as their mechanisms' caches, some until exit.
+  nb::set_leak_warnings(false);
+  nb::module_ exc = nb::module_::import_("ski_pin.exceptions");
+  g_stroke_error = exc.attr("StrokeLimitError");
+  g_convergence_error = exc.attr("ConvergenceError");
+  g_input_error = exc.attr("InputError");
+
+  nb::class_<ChainKernel>(m, "ChainKernel")
+      .def(nb::init<nb::handle, nb::handle, std::vector<std::vector<int>>, int, std::vector<int>,
+                    std::vector<int>, std::vector<std::string>, Vec, Vec, bool, bool, std::string>())
+      .def("seed", &ChainKernel::seed)
+      .def("set_load", &ChainKernel::set_load)
+      .def_prop_ro("seeded", &ChainKernel::seeded)
+      .def_prop_ro("q", &ChainKernel::q)
+      .def_prop_ro("newton_iterations", &ChainKernel::newton_iterations)
+      .def_prop_ro("fallback", &ChainKernel::fallback);
+
+  nb::class_<RealTime>(m, "RealTime")
+      .def(nb::init<std::vector<ChainKernel *>, nb::object, bool>(), nb::keep_alive<1, 2>())
+      .def("inverse_dynamics", &RealTime::inverse_dynamics, nb::arg("pose"), nb::arg("twist"),
+           nb::arg("accel"), nb::arg("load") = nb::none())
+      .def("_set_loads", &RealTime::set_loads)
+      .def_prop_ro("forces", &RealTime::forces)
+      .def_prop_ro("multipliers", &RealTime::multipliers)
+      .def_prop_ro("reactions", &RealTime::reactions)
+      .def("__len__", &RealTime::size);
+
+  m.def("batch", &batch);
+}

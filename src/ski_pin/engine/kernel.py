@@ -1,0 +1,205 @@
+"""The compiled kernel (C++ on Pinocchio) and the route that runs.
+
+``pip install`` compiles ``src/cpp/kernel.cpp`` against the pin wheel's own
+``libpinocchio`` (scikit-build-core + nanobind). The kernel computes, per
+sample, what the numpy route computes: the closed-loop state (Newton on the
+closures and the plate placement, warm-started), the rigid inverse dynamics
+with the minimum-norm multipliers, and every joint's and closure's reaction.
+Tests hold the two routes equal to 1e-9.
+
+The route is the kernel when the extension is built and loads against the
+pin it was built with; else the numpy route, said once in a warning.
+``SKI_PIN_KERNEL=0`` forces the numpy route. :func:`kernel_info` says which
+route runs and why.
+
+What stays on the numpy route: the compliant split, the forward simulation,
+the closed-form IK of the ski leg (vectorised numpy, fed to the kernel's
+batch route).
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+_STATE: tuple[Any, dict[str, Any]] | None = None
+_WARNED = False
+
+
+def _load() -> tuple[Any, dict[str, Any]]:
+    global _STATE
+    if _STATE is not None:
+        return _STATE
+    import pinocchio as pin
+
+    info: dict[str, Any] = {
+        "route": "numpy",
+        "reason": "",
+        "pin_built": None,
+        "pin_runtime": pin.__version__,
+    }
+    module = None
+    if os.environ.get("SKI_PIN_KERNEL", "1").strip() == "0":
+        info["reason"] = "SKI_PIN_KERNEL=0 forces the numpy route"
+    else:
+        try:
+            from ski_pin.engine import _kernel as module  # type: ignore[attr-defined]
+        except ImportError as exc:
+            info["reason"] = (
+                f"the compiled kernel is not available ({exc}); reinstall with a C++ "
+                "compiler (g++) present: pip install -e ."
+            )
+            module = None
+        if module is not None:
+            info["pin_built"] = module.PIN_VERSION
+            if module.PIN_VERSION != pin.__version__:
+                info["reason"] = (
+                    f"the kernel was built against pin {module.PIN_VERSION} but pin "
+                    f"{pin.__version__} is installed; reinstall ski_pin"
+                )
+                module = None
+            else:
+                info["route"] = "compiled"
+                info["reason"] = f"the kernel is built and loaded (pin {pin.__version__})"
+    _STATE = (module, info)
+    return _STATE
+
+
+def kernel_info() -> dict[str, Any]:
+    """Which route runs and why.
+
+    ``{"route": "compiled" | "numpy", "reason": str, "pin_built": str | None,
+    "pin_runtime": str}``.
+    """
+    return dict(_load()[1])
+
+
+def available() -> bool:
+    """Whether the compiled kernel runs (says once why not)."""
+    global _WARNED
+    module, info = _load()
+    if module is None and not _WARNED and "SKI_PIN_KERNEL=0" not in info["reason"]:
+        _WARNED = True
+        warnings.warn(
+            f"ski_pin runs on its numpy route: {info['reason']}",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    return module is not None
+
+
+def _reset_for_tests() -> None:
+    """Forget the loaded route (tests that change ``SKI_PIN_KERNEL``)."""
+    global _STATE, _WARNED
+    _STATE, _WARNED = None, False
+
+
+def chain_kernel(mech, terms=None):
+    """The kernel of ``mech`` for ``terms`` (cached on the mechanism)."""
+    from ski_pin.engine.dynamics import FULL, variant
+
+    module, _ = _load()
+    if module is None:
+        raise RuntimeError("the compiled kernel is not available")
+    terms = FULL if terms is None else terms
+    cache = mech.__dict__.setdefault("_kernels", {})
+    if terms not in cache:
+        closures = [[c.parent_frame_id, c.child_frame_id, c.rows] for c in mech.closures]
+        cache[terms] = module.ChainKernel(
+            mech.model,
+            variant(mech, terms).model,
+            closures,
+            int(mech.frame_id(mech.plate_frame)),
+            [int(i) for i in mech.actuated_v],
+            [int(i) for i in mech.actuated_q],
+            list(mech.actuator_names),
+            np.asarray(mech.actuator_lower, dtype=float),
+            np.asarray(mech.actuator_upper, dtype=float),
+            bool(terms.velocity_products),
+            bool(terms.inertia),
+            mech.label or "",
+        )
+    return cache[terms]
+
+
+def _load_rows(mech, poses, load, n) -> NDArray[np.float64]:
+    """The plate load ``(N, 6)`` (world force, moment at E), or ``(0, 6)``."""
+    if load is None:
+        return np.zeros((0, 6))
+    f, m = load.samples(n)
+    return np.ascontiguousarray(np.hstack([f, m]), dtype=float)
+
+
+def inverse_dynamics(mech, q, traj, load, terms, times):
+    """The kinematic state and the rigid result on the kernel (batch route).
+
+    ``q (N, nq)`` are the closed configurations (the machine's closed form or
+    Newton); the kernel gives everything else, in the numpy route's
+    dataclasses.
+    """
+    from ski_pin.engine.dynamics import InverseDynamicsResult
+    from ski_pin.engine.kinematics import KinematicState, _independent_rows
+    from ski_pin.engine.reactions import JointReaction
+
+    module, _ = _load()
+    k = chain_kernel(mech, terms)
+    n = q.shape[0]
+    c = np.ascontiguousarray
+    out = module.batch(
+        k,
+        c(q, dtype=float),
+        c(traj.pose, dtype=float),
+        c(traj.twist, dtype=float),
+        c(traj.accel, dtype=float),
+        _load_rows(mech, traj.pose, load, n),
+    )
+    nc = mech.n_closure_rows
+    Jc = out["closure_jacobians"]
+    rows = None
+    if nc:
+        A = np.concatenate([Jc[:1], np.zeros((1, 6, Jc.shape[2]))], axis=1)
+        rows = _independent_rows(mech, A, nc)[:-6]
+    act_v = mech.actuated_v
+    v, a = out["v"], out["a"]
+    state = KinematicState(
+        q,
+        v,
+        a,
+        q[:, mech.actuated_q],
+        v[:, act_v],
+        a[:, act_v],
+        out["closure_position_error"],
+        out["closure_velocity_error"],
+        out["closure_acceleration_error"],
+        times,
+        Jc,
+        rows,
+    )
+    names = list(mech.joint_names) + [cl.name for cl in mech.closures]
+    reactions = {
+        name: JointReaction(
+            name, out["reactions_joint"][:, i], out["reactions_world"][:, i]
+        )
+        for i, name in enumerate(names)
+    }
+    result = InverseDynamicsResult(
+        out["u"],
+        mech.actuator_names,
+        reactions,
+        out["lam"],
+        "min_norm",
+        out["residual"],
+        state.closure_velocity_error,
+        state.closure_acceleration_error,
+        times,
+        terms,
+        state,
+        tree_wrenches=out["f0"],
+        joint_placements=out["placements"],
+        actuator_units=mech.actuator_units,
+    )
+    return state, result

@@ -35,6 +35,8 @@
 
 #include <Eigen/QR>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -150,7 +152,7 @@ class ChainKernel {
     if (q.size() != model_.nq) throw nb::value_error("seed: q has the wrong size");
     q_ = q;
     seeded_ = true;
-    have_qr_ = false;
+    have_chord_ = false;
   }
 
   bool seeded() const { return seeded_; }
@@ -167,6 +169,7 @@ class ChainKernel {
       if (!std::isfinite(pose[k]) || !std::isfinite(twist[k]) || !std::isfinite(accel[k]))
         throw nb::value_error("pose, twist and accel must be finite");
     target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
+    keep_tree_ = false;
     newton();
     check_strokes();
     spatial_targets(pose, twist, accel);
@@ -178,6 +181,7 @@ class ChainKernel {
   void at(const double *q, const double *pose, const double *twist, const double *accel) {
     for (int i = 0; i < model_.nq; ++i) q_[i] = q[i];
     target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
+    keep_tree_ = true;
     closure_pass(true);
     spatial_targets(pose, twist, accel);
     rates();
@@ -222,40 +226,52 @@ class ChainKernel {
     pin::computeJointJacobians(model_, data_, q_);
     int r = 0;
     pos_err_ = 0.0;
+    rel_.resize(closures_.size());
+    blocks_.resize(closures_.size());
     for (size_t k = 0; k < closures_.size(); ++k) {
       const Closure &c = closures_[k];
       const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
       const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
-      const pin::SE3 rel = o1.actInv(o2);
+      rel_[k] = o1.actInv(o2);
       J1_.setZero();
       J2_.setZero();
       pin::getFrameJacobian(model_, data_, c.parent_frame, pin::LOCAL, J1_);
       pin::getFrameJacobian(model_, data_, c.child_frame, pin::LOCAL, J2_);
-      const Mat6x block = rel.toActionMatrix() * J2_ - J1_;
-      A_.middleRows(r, c.rows) = block.topRows(c.rows);
+      blocks_[k].noalias() = rel_[k].toActionMatrix() * J2_;
+      blocks_[k] -= J1_;
+      A_.middleRows(r, c.rows) = blocks_[k].topRows(c.rows);
       if (c.rows == 6) {
-        const Vec6 e = pin::log6(rel).toVector();
+        const Vec6 e = pin::log6(rel_[k]).toVector();
         pos_err_ = std::max(pos_err_, e.cwiseAbs().maxCoeff());
-        if (!jacobian_only) {
-          F_.segment<6>(r) = e;
-          Eigen::Matrix<double, 6, 6> Jl;
-          pin::Jlog6(rel, Jl);
-          Jnewton_.middleRows(r, 6) = Jl * rel.toActionMatrixInverse() * block;
-        }
+        if (!jacobian_only) F_.segment<6>(r) = e;
       } else {
-        const Vec3 e = rel.translation();
+        const Vec3 e = rel_[k].translation();
         pos_err_ = std::max(pos_err_, e.cwiseAbs().maxCoeff());
-        if (!jacobian_only) {
-          F_.segment<3>(r) = e;
-          const Mat6x xi = rel.toActionMatrixInverse() * block;
-          Jnewton_.middleRows(r, 3) = rel.rotation() * xi.topRows(3);
-        }
+        if (!jacobian_only) F_.segment<3>(r) = e;
       }
       r += c.rows;
     }
     JE_.setZero(6, model_.nv);
     pin::getFrameJacobian(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED, JE_);
     A_.bottomRows(6) = JE_;
+  }
+
+  // The exact Jacobian of the closure residuals (after closure_pass): only
+  // when Newton has to step.
+  void closure_newton_rows() {
+    int r = 0;
+    for (size_t k = 0; k < closures_.size(); ++k) {
+      const Closure &c = closures_[k];
+      if (c.rows == 6) {
+        Eigen::Matrix<double, 6, 6> Jl;
+        pin::Jlog6(rel_[k], Jl);
+        Jnewton_.middleRows(r, 6) = Jl * rel_[k].toActionMatrixInverse() * blocks_[k];
+      } else {
+        const Mat6x xi = rel_[k].toActionMatrixInverse() * blocks_[k];
+        Jnewton_.middleRows(r, 3) = rel_[k].rotation() * xi.topRows(3);
+      }
+      r += c.rows;
+    }
   }
 
   // Closure and plate residuals only (forward kinematics, no Jacobians).
@@ -289,14 +305,14 @@ class ChainKernel {
     if (!seeded_) throw NewtonError(INFINITY, 0);
     const double tol = 1e-12;
     iterations_ = 0;
-    if (have_qr_) {  // chord iterations: cheap passes on the last factorisation
+    if (have_chord_) {  // chord iterations: cheap passes on the last factorisation
       double prev = INFINITY;
       for (int it = 0; it < 20; ++it, ++iterations_) {
         residual_pass();
         const double res = F_.cwiseAbs().maxCoeff();
         if (!std::isfinite(res) || res < tol || res > 0.5 * prev) break;
         prev = res;
-        q_ = pin::integrate(model_, q_, Vec(-qr_.solve(F_)));
+        q_ = pin::integrate(model_, q_, Vec(-chord(F_)));
       }
     }
     for (int it = 0; it < 30; ++it, ++iterations_) {
@@ -306,6 +322,7 @@ class ChainKernel {
       const double res = F_.cwiseAbs().maxCoeff();
       if (!std::isfinite(res)) break;
       if (res < tol) return;  // data_ holds the converged pass
+      closure_newton_rows();
       // The exact Jacobian of the world-axes plate residual.
       const Mat3 E = oE.rotation() * target_.rotation().transpose();
       Mat3 Jl;
@@ -316,8 +333,24 @@ class ChainKernel {
       q_ = pin::integrate(model_, q_, Vec(-qr_newton_.solve(F_)));
     }
     seeded_ = false;  // the next call re-seeds
-    have_qr_ = false;
+    have_chord_ = false;
     throw NewtonError(F_.cwiseAbs().maxCoeff(), iterations_);
+  }
+
+  // The last sample's A solved for a residual: the passive split (closure
+  // rows restricted to the independent ones) or the QR of A.
+  Vec chord(const Vec &F) {
+    if (!used_split_) return qr_.solve(F);
+    const int ns = (int)rows_.size(), np = (int)pas_v_.size(), na = (int)act_v_.size();
+    Vec ds(ns);
+    for (int i = 0; i < ns; ++i) ds[i] = F[rows_[i]];
+    const Vec y = P_ * ds;
+    const Vec xa = lu_e_.solve(Vec(F.tail<6>() - JE_p_ * y));
+    const Vec xp = K_ * xa + y;
+    Vec dq(model_.nv);
+    for (int k = 0; k < na; ++k) dq[act_v_[k]] = xa[k];
+    for (int k = 0; k < np; ++k) dq[pas_v_[k]] = xp[k];
+    return dq;
   }
 
   void check_strokes() {
@@ -351,13 +384,64 @@ class ChainKernel {
     aE_ << ac[0], ac[1], ac[2], E * racc + Ed * rate;
   }
 
+  // The independent closure rows (structural: chosen once, at the first
+  // configuration) and whether the passive split applies: rank = passive
+  // count, and as many actuators as plate coordinates.
+  void choose_rows() {
+    rows_.clear();
+    split_ = false;
+    if (nc_ == 0) return;
+    Eigen::ColPivHouseholderQR<Mat> qr(A_.topRows(nc_).transpose());
+    qr.setThreshold(1e-9);
+    const int rank = (int)qr.rank();
+    for (int k = 0; k < rank; ++k) rows_.push_back((int)qr.colsPermutation().indices()[k]);
+    std::sort(rows_.begin(), rows_.end());
+    std::vector<bool> is_row(nc_, false);
+    for (int r : rows_) is_row[r] = true;
+    red_.clear();
+    for (int r = 0; r < nc_; ++r)
+      if (!is_row[r]) red_.push_back(r);
+    split_ = rank == (int)pas_v_.size() && act_v_.size() == 6;
+  }
+
+  // v and a. With the passive split (kinematics._PassiveSplit): P = J_sp^-1,
+  // K = -P J_sa, (J_Ea + J_Ep K) v_a = v_E, v_p = K v_a; one 9x9 and one 6x6
+  // factorisation, and P serves the multipliers. Else a QR of A.
   void rates() {
-    const int nv = model_.nv;
-    qr_.compute(A_);
-    have_qr_ = true;
+    const int nv = model_.nv, np = (int)pas_v_.size(), na = (int)act_v_.size();
+    if (!rows_chosen_) {
+      choose_rows();
+      rows_chosen_ = true;
+    }
+    used_split_ = false;
     Vec rhs = Vec::Zero(nc_ + 6);
     rhs.tail<6>() = vE_;
-    v_ = qr_.solve(rhs);
+    if (split_) {
+      const int ns = (int)rows_.size();
+      Js_p_.resize(ns, np);
+      Js_a_.resize(ns, na);
+      JE_a_.resize(6, na);
+      JE_p_.resize(6, np);
+      for (int i = 0; i < ns; ++i) {
+        for (int k = 0; k < np; ++k) Js_p_(i, k) = A_(rows_[i], pas_v_[k]);
+        for (int k = 0; k < na; ++k) Js_a_(i, k) = A_(rows_[i], act_v_[k]);
+      }
+      for (int k = 0; k < np; ++k) JE_p_.col(k) = A_.col(pas_v_[k]).tail(6);
+      for (int k = 0; k < na; ++k) JE_a_.col(k) = A_.col(act_v_[k]).tail(6);
+      lu_p_.compute(Js_p_);
+      P_ = lu_p_.inverse();
+      K_ = -P_ * Js_a_;
+      lu_e_.compute(JE_a_ + JE_p_ * K_);
+      const Vec va = lu_e_.solve(vE_);
+      const Vec vp = K_ * va;
+      for (int k = 0; k < na; ++k) v_[act_v_[k]] = va[k];
+      for (int k = 0; k < np; ++k) v_[pas_v_[k]] = vp[k];
+      used_split_ = (A_ * v_ - rhs).cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + vE_.cwiseAbs().maxCoeff());
+    }
+    if (!used_split_) {
+      qr_.compute(A_);
+      v_ = qr_.solve(rhs);
+    }
     pin::forwardKinematics(model_, data_, q_, v_, Vec::Zero(nv));
     drift_.resize(nc_);
     int r = 0;
@@ -383,26 +467,48 @@ class ChainKernel {
         pin::getFrameClassicalAcceleration(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED);
     rhs.head(nc_) = -drift_;
     rhs.tail<6>() = aE_ - bias.toVector();
-    a_ = qr_.solve(rhs);
+    bool ok = false;
+    if (used_split_) {
+      const int ns = (int)rows_.size();
+      Vec ds(ns);
+      for (int i = 0; i < ns; ++i) ds[i] = drift_[rows_[i]];
+      const Vec y = P_ * ds;
+      const Vec aa = lu_e_.solve(Vec(rhs.tail<6>() + JE_p_ * y));
+      const Vec ap = K_ * aa - y;
+      for (int k = 0; k < na; ++k) a_[act_v_[k]] = aa[k];
+      for (int k = 0; k < np; ++k) a_[pas_v_[k]] = ap[k];
+      ok = (A_ * a_ - rhs).cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + rhs.cwiseAbs().maxCoeff());
+    }
+    if (!ok) {
+      if (used_split_) {
+        qr_.compute(A_);
+        used_split_ = false;
+      }
+      a_ = qr_.solve(rhs);
+    }
+    have_chord_ = true;
   }
 
   void dynamics() {
-    const int nv = model_.nv, nj = model_.njoints;
-    const Vec zero = Vec::Zero(nv);
+    const int nj = model_.njoints;
+    const Vec zero = Vec::Zero(model_.nv);
     const Vec &vd = (velocity_products_ && inertia_) ? v_ : zero;
     const Vec &ad = inertia_ ? a_ : zero;
-    fext_.assign(nj, pin::Force::Zero());
+    if ((int)fext_.size() != nj) fext_.assign(nj, pin::Force::Zero());
     if (!load_.isZero(0.0)) {
       const Mat3 Rt = target_.rotation().transpose();
       const pin::Force fE(Rt * load_.head<3>(), Rt * load_.tail<3>());
       fext_[plate_joint_] = model_.frames[plate_frame_].placement.act(fE);
+    } else {
+      fext_[plate_joint_].setZero();
     }
     tau_ = pin::rnea(dyn_, dyn_data_, q_, vd, ad, fext_);
-    // Placements of the joints from the kinematics pass at q_ (data_.oMi).
-    for (int i = 1; i < nj; ++i) {
-      f0_.row(i - 1) = dyn_data_.f[i].toVector().transpose();
-      Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(placements_.row(i - 1).data()) =
-          data_.oMi[i].toHomogeneousMatrix();
+    if (keep_tree_) {  // the batch route's tree wrenches and placements
+      for (int i = 1; i < nj; ++i) {
+        f0_.row(i - 1) = dyn_data_.f[i].toVector().transpose();
+        Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(placements_.row(i - 1).data()) =
+            data_.oMi[i].toHomogeneousMatrix();
+      }
     }
     actuation();
     reactions();
@@ -410,42 +516,61 @@ class ChainKernel {
 
   void actuation() {
     const int np = (int)pas_v_.size(), na = (int)act_v_.size(), nv = model_.nv;
-    const Mat Jc = A_.topRows(nc_);
     fallback_ = false;
-    Vec tau_p(np);
-    for (int k = 0; k < np; ++k) tau_p[k] = tau_[pas_v_[k]];
-    Mat Jp(nc_, np), Ja(nc_, na);
-    for (int k = 0; k < np; ++k) Jp.col(k) = Jc.col(pas_v_[k]);
-    for (int k = 0; k < na; ++k) Ja.col(k) = Jc.col(act_v_[k]);
-    bool ok = nc_ >= np && np > 0;
-    if (ok) {
+    bool ok = false;
+    if (used_split_) {
+      // actuation._min_norm_multipliers with the passive inverse.
+      const int ns = (int)rows_.size(), kr = (int)red_.size();
+      Vec tau_p(np);
+      for (int k = 0; k < np; ++k) tau_p[k] = tau_[pas_v_[k]];
+      const Vec mu = P_.transpose() * tau_p;
+      for (int k = 0; k < na; ++k) u_[k] = tau_[act_v_[k]] - Js_a_.col(k).dot(mu);
+      Vec z = mu;
+      if (kr > 0) {
+        Mat Jr_p(kr, np);
+        for (int i = 0; i < kr; ++i)
+          for (int k = 0; k < np; ++k) Jr_p(i, k) = A_(red_[i], pas_v_[k]);
+        const Mat Cr = Jr_p * P_;  // (kr, ns)
+        const Mat small = Mat::Identity(kr, kr) + Cr * Cr.transpose();
+        z = mu - Cr.transpose() * small.ldlt().solve(Cr * mu);
+        const Vec zr = Cr * z;
+        for (int i = 0; i < kr; ++i) lam_[red_[i]] = zr[i];
+      }
+      for (int i = 0; i < ns; ++i) lam_[rows_[i]] = z[i];
+      ok = true;
+    } else if (nc_ >= np && np > 0) {
+      Mat Jp(nc_, np);
+      for (int k = 0; k < np; ++k) Jp.col(k) = A_.col(pas_v_[k]).head(nc_);
+      Vec tau_p(np);
+      for (int k = 0; k < np; ++k) tau_p[k] = tau_[pas_v_[k]];
       qr_p_.compute(Jp);
       const auto &R = qr_p_.matrixR();
       const double r0 = std::abs(R(0, 0));
+      ok = true;
       for (int k = 0; k < np; ++k)
         if (!(std::abs(R(k, k)) > 1e-10 * r0)) ok = false;
       if (ok) {
         // Jp P = Q R: Jp^T lam = tau_p -> R^T (Q^T lam) = P^T tau_p.
         const Vec pt = qr_p_.colsPermutation().transpose() * tau_p;
         const Vec y = R.topLeftCorner(np, np).transpose().triangularView<Eigen::Lower>().solve(pt);
-        Vec z = Vec::Zero(nc_);
-        z.head(np) = y;
-        lam_ = qr_p_.householderQ() * z;
-        for (int k = 0; k < na; ++k) u_[k] = tau_[act_v_[k]] - Ja.col(k).dot(lam_);
+        Vec zz = Vec::Zero(nc_);
+        zz.head(np) = y;
+        lam_ = qr_p_.householderQ() * zz;
+        for (int k = 0; k < na; ++k) u_[k] = tau_[act_v_[k]] - A_.col(act_v_[k]).head(nc_).dot(lam_);
       }
     }
-    Mat M(nv, na + nc_);
-    M.setZero();
-    for (int k = 0; k < na; ++k) M(act_v_[k], k) = 1.0;
-    M.rightCols(nc_) = Jc.transpose();
-    if (ok) {
-      Vec x(na + nc_);
-      x << u_, lam_;
-      residual_ = (M * x - tau_).norm();
+    if (ok) {  // the whole system's residual: ||S u + J^T lam - tau||
+      Vec res = tau_;
+      for (int k = 0; k < na; ++k) res[act_v_[k]] -= u_[k];
+      res.noalias() -= A_.topRows(nc_).transpose() * lam_;
+      residual_ = res.norm();
       ok = residual_ <= 1e-9 * (1.0 + tau_.cwiseAbs().maxCoeff());
     }
     if (!ok) {  // near-singular sample: the minimum-norm solution of the whole system
       fallback_ = true;
+      Mat M = Mat::Zero(nv, na + nc_);
+      for (int k = 0; k < na; ++k) M(act_v_[k], k) = 1.0;
+      M.rightCols(nc_) = A_.topRows(nc_).transpose();
       Eigen::CompleteOrthogonalDecomposition<Mat> cod(M);
       cod.setThreshold(1e-10);
       const Vec x = cod.solve(tau_);
@@ -494,7 +619,11 @@ class ChainKernel {
   std::vector<int> act_v_, act_q_, pas_v_;
   std::vector<std::string> act_names_;
   Vec lower_, upper_;
-  bool velocity_products_, inertia_, seeded_ = false, fallback_ = false, have_qr_ = false;
+  bool velocity_products_, inertia_, seeded_ = false, fallback_ = false, have_chord_ = false;
+  bool rows_chosen_ = false, split_ = false, used_split_ = false, keep_tree_ = true;
+  std::vector<int> rows_, red_;
+  Mat Js_p_, Js_a_, JE_a_, JE_p_, P_, K_;
+  Eigen::PartialPivLU<Mat> lu_p_, lu_e_;
   std::string label_;
   std::vector<std::vector<double>> sign_;
   pin::SE3 target_;
@@ -502,6 +631,8 @@ class ChainKernel {
   Vec6 vE_, aE_, load_;
   Mat A_, Jnewton_, JE_, JEl_;
   Mat6x J1_, J2_;
+  std::vector<pin::SE3> rel_;
+  std::vector<Mat6x> blocks_;
   RowMat react_joint_, react_world_, f0_, placements_;
   pin::container::aligned_vector<pin::Force> fext_;
   // A and the Newton Jacobian have full column rank: no pivoting needed.
@@ -721,4 +852,15 @@ NB_MODULE(_kernel, m) {
       .def("__len__", &RealTime::size);
 
   m.def("batch", &batch);
+  // Seconds per step of the kernel alone (no Python in the loop): the
+  // benchmark's measure of what the binding costs on top.
+  m.def("_time_steps", [](ChainKernel &k, In2 pose, In2 twist, In2 accel, int repeat) {
+    const size_t n = pose.shape(0);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < repeat; ++r)
+      for (size_t i = 0; i < n; ++i)
+        k.step(pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return dt / double(n * repeat);
+  });
 }

@@ -1,5 +1,6 @@
 """ski_pin: kinematics, dynamics and compliance of closed-chain parallel mechanisms."""
 
+from ski_pin.engine.kernel import kernel_info
 from ski_pin.engine.mechanism import Mechanism
 from ski_pin.engine.trajectory import Load, Trajectory
 from ski_pin.exceptions import (
@@ -24,6 +25,7 @@ from ski_pin.machines.stewart.platform import StewartParameters, StewartPlatform
 __version__ = "0.1.0"
 
 __all__ = [
+    "kernel_info",
     "ACTUATOR_NAMES",
     "ClosureFileError",
     "ConvergenceError",

@@ -64,7 +64,9 @@ def run(duration: float) -> dict:
         our_v = [leg.v_index(n) for n in leg.joint_names]
         data.qpos[jm.qpos] = st.q[0, our_q]
         data.qvel[jm.dof] = st.v[0, our_v]
-        s = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{leg.side}_ski_plate_E")
+        s = mujoco.mj_name2id(
+            model, mujoco.mjtObj.mjOBJ_SITE, f"{leg.side}_ski_plate_E"
+        )
         sites.append(s)
         bodies.append(model.site_bodyid[s])
     mujoco.mj_forward(model, data)
@@ -80,7 +82,12 @@ def run(duration: float) -> dict:
     for k in range(steps):
         i = k % n_cycle
         for j in range(2):
-            P[j], T[j], A[j], W[j] = trajs[j].pose[i], trajs[j].twist[i], trajs[j].accel[i], forces[j][i]
+            P[j], T[j], A[j], W[j] = (
+                trajs[j].pose[i],
+                trajs[j].twist[i],
+                trajs[j].accel[i],
+                forces[j][i],
+            )
         t0 = time.perf_counter_ns()
         u_ff = rt.inverse_dynamics(P, T, A, W)
         cost[k] = (time.perf_counter_ns() - t0) * 1e-9
@@ -88,7 +95,11 @@ def run(duration: float) -> dict:
         for j, (leg, st, jm) in enumerate(zip(legs, states, maps)):
             q_act = data.qpos[jm.qpos][leg.actuated_q]
             v_act = data.qvel[jm.dof][leg.actuated_v]
-            u = u_ff[j] + KP * (st.actuators[i] - q_act) + KD * (st.actuator_velocities[i] - v_act)
+            u = (
+                u_ff[j]
+                + KP * (st.actuators[i] - q_act)
+                + KD * (st.actuator_velocities[i] - v_act)
+            )
             data.qfrc_applied[jm.actuated_dof] += u
             err[k, j] = np.linalg.norm(data.site_xpos[sites[j]] - P[j, :3])
             mujoco.mj_applyFT(
@@ -118,8 +129,12 @@ def run(duration: float) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--duration", type=float, default=10.0, help="seconds of control [s]")
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--duration", type=float, default=10.0, help="seconds of control [s]"
+    )
     ap.add_argument("--json", default=None, help="also write the figures here")
     args = ap.parse_args(argv)
     r = run(args.duration)
@@ -128,7 +143,8 @@ def main(argv=None) -> int:
         f"{r['ticks']} ticks at 1 kHz on the {r['route']} route: plate tracking error "
         f"max {r['plate_tracking_error_max_mm']:.3g} mm, RMS "
         f"{r['plate_tracking_error_rms_mm']:.3g} mm; feedforward call (12 DOF, all "
-        f"reactions) p50 {c['p50']:.1f} us, p99 {c['p99']:.1f} us, max {c['max']:.1f} us"
+        f"reactions) p50 {c['p50']:.1f} us, p99 {c['p99']:.1f} us, "
+        f"max {c['max']:.1f} us"
     )
     if args.json:
         with open(args.json, "w") as f:

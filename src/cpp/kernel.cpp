@@ -54,7 +54,16 @@ using Mat3 = Eigen::Matrix3d;
 using Vec3 = Eigen::Vector3d;
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// Held for the process lifetime (never released: no decref after finalisation).
+static nb::handle g_stroke_error, g_convergence_error, g_input_error;
+
 namespace {
+
+// Bad input: ski_pin.exceptions.InputError with the message.
+[[noreturn]] void input_error(const std::string &msg) {
+  PyErr_SetString(g_input_error.ptr(), msg.c_str());
+  throw nb::python_error();
+}
 
 // A stroke violation, raised in Python as ski_pin.exceptions.StrokeLimitError.
 struct StrokeError : std::runtime_error {
@@ -102,15 +111,15 @@ class ChainKernel {
         velocity_products_(velocity_products), inertia_(inertia), label_(label) {
     const int nv = model_.nv;
     if (dyn_.nv != nv || dyn_.nq != model_.nq)
-      throw nb::value_error("the dynamics model must be a variant of the kinematics model");
+      input_error("the dynamics model must be a variant of the kinematics model");
     if (plate_frame < 0 || plate_frame >= (int)model_.nframes)
-      throw nb::value_error("plate frame id out of range");
+      input_error("plate frame id out of range");
     nc_ = 0;
     for (const auto &c : closures) {
-      if (c.size() != 3) throw nb::value_error("a closure is (parent frame, child frame, rows)");
+      if (c.size() != 3) input_error("a closure is (parent frame, child frame, rows)");
       Closure k{c[0], c[1], (int)model_.frames[c[0]].parentJoint,
                 (int)model_.frames[c[1]].parentJoint, c[2]};
-      if (k.rows != 6 && k.rows != 3) throw nb::value_error("closure rows must be 6 or 3");
+      if (k.rows != 6 && k.rows != 3) input_error("closure rows must be 6 or 3");
       closures_.push_back(k);
       nc_ += k.rows;
     }
@@ -149,7 +158,7 @@ class ChainKernel {
 
   // --- the state --------------------------------------------------------
   void seed(const Eigen::Ref<const Vec> &q) {
-    if (q.size() != model_.nq) throw nb::value_error("seed: q has the wrong size");
+    if (q.size() != model_.nq) input_error("seed: q has the wrong size");
     q_ = q;
     seeded_ = true;
     have_chord_ = false;
@@ -159,7 +168,7 @@ class ChainKernel {
 
   void set_load(const Eigen::Ref<const Vec> &w) {
     if (w.size() != 6 || !w.allFinite())
-      throw nb::value_error("load must be 6 finite numbers: force [N], moment [N m] at E, world");
+      input_error("load must be 6 finite numbers: force [N], moment [N m] at E, world");
     load_ = w;
   }
 
@@ -167,7 +176,7 @@ class ChainKernel {
   void step(const double *pose, const double *twist, const double *accel) {
     for (int k = 0; k < 6; ++k)
       if (!std::isfinite(pose[k]) || !std::isfinite(twist[k]) || !std::isfinite(accel[k]))
-        throw nb::value_error("pose, twist and accel must be finite");
+        input_error("pose, twist and accel must be finite");
     target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
     keep_tree_ = false;
     newton();
@@ -650,7 +659,21 @@ using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu
 using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
 
-static nb::object g_stroke_error, g_convergence_error, g_input_error;
+
+static nb::handle g_asarray;
+
+// Any array-like as a C-contiguous float64 array (no copy when it is one).
+In as_in(nb::handle h, const char *what, nb::object &keep) {
+  In out;
+  if (nb::try_cast<In>(h, out, false)) return out;
+  try {
+    keep = g_asarray(h, "float64");
+  } catch (nb::python_error &e) {
+    input_error(std::string(what) + " must be an array of numbers [m, rad ...]");
+  }
+  if (!nb::try_cast<In>(keep, out, false)) input_error(std::string(what) + " must be numbers");
+  return out;
+}
 
 // A group of chains solved in one call: one leg, or the two legs of the machine.
 // inverse_dynamics returns the same array object every call (a view of the
@@ -659,11 +682,11 @@ class RealTime {
  public:
   RealTime(std::vector<ChainKernel *> chains, nb::object seeder, bool squeeze)
       : chains_(chains), seeder_(seeder), squeeze_(squeeze && chains.size() == 1) {
-    if (chains_.empty()) throw nb::value_error("no chains");
+    if (chains_.empty()) input_error("no chains");
     for (auto *c : chains_) {
       if (c->n_act() != chains_[0]->n_act() || c->n_reactions() != chains_[0]->n_reactions() ||
           c->nc() != chains_[0]->nc())
-        throw nb::value_error("the chains of one real-time group must have the same shape");
+        input_error("the chains of one real-time group must have the same shape");
     }
     const size_t n = chains_.size(), na = chains_[0]->n_act(), nr = chains_[0]->n_reactions(),
                  nc = chains_[0]->nc();
@@ -673,12 +696,16 @@ class RealTime {
   }
 
   // pose, twist, accel: (n, 6) or, for one chain, (6,) -> forces (same shape).
-  nb::object inverse_dynamics(In pose, In twist, In accel, nb::object load) {
+  nb::object inverse_dynamics(nb::handle pose_h, nb::handle twist_h, nb::handle accel_h,
+                              nb::handle load) {
+    nb::object keep[3];
+    In pose = as_in(pose_h, "pose", keep[0]), twist = as_in(twist_h, "twist", keep[1]),
+       accel = as_in(accel_h, "accel", keep[2]);
     const size_t n = chains_.size();
     if (pose.size() != 6 * n || twist.size() != 6 * n || accel.size() != 6 * n) {
       std::ostringstream msg;
       msg << "pose, twist and accel must each hold " << n << " x 6 numbers [m, rad; /s; /s^2]";
-      throw nb::value_error(msg.str().c_str());
+      input_error(msg.str().c_str());
     }
     if (!load.is_none()) set_loads(load);
     for (size_t i = 0; i < n; ++i)
@@ -687,13 +714,14 @@ class RealTime {
   }
 
   // (n, 6) or (6,) world force [N] and moment [N m] at E per chain.
-  void set_loads(nb::object load) {
-    In w = nb::cast<In>(load);
+  void set_loads(nb::handle load) {
+    nb::object keep;
+    In w = as_in(load, "load", keep);
     const size_t n = chains_.size();
     if (w.size() != 6 * n) {
       std::ostringstream msg;
       msg << "load must hold " << n << " x 6 numbers: force [N], moment [N m] at E, world";
-      throw nb::value_error(msg.str().c_str());
+      input_error(msg.str().c_str());
     }
     for (size_t i = 0; i < n; ++i) chains_[i]->set_load(Eigen::Map<const Vec>(w.data() + 6 * i, 6));
   }
@@ -779,7 +807,7 @@ nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load) 
   const size_t n = q.shape(0);
   if (pose.shape(0) != n || twist.shape(0) != n || accel.shape(0) != n ||
       (load.shape(0) != n && load.shape(0) != 0))
-    throw nb::value_error("batch: every input needs one row per sample");
+    input_error("batch: every input needs one row per sample");
   const size_t nv = k.v().size(), na = k.n_act(), nc = k.nc(), nr = k.n_reactions(),
                nj = k.f0().rows();
   auto make = [](std::initializer_list<size_t> shape) {
@@ -827,9 +855,10 @@ NB_MODULE(_kernel, m) {
   // The kernels live as long as their mechanisms' caches, some until exit.
   nb::set_leak_warnings(false);
   nb::module_ exc = nb::module_::import_("ski_pin.exceptions");
-  g_stroke_error = exc.attr("StrokeLimitError");
-  g_convergence_error = exc.attr("ConvergenceError");
-  g_input_error = exc.attr("InputError");
+  g_stroke_error = nb::object(exc.attr("StrokeLimitError")).release();
+  g_convergence_error = nb::object(exc.attr("ConvergenceError")).release();
+  g_input_error = nb::object(exc.attr("InputError")).release();
+  g_asarray = nb::object(nb::module_::import_("numpy").attr("ascontiguousarray")).release();
 
   nb::class_<ChainKernel>(m, "ChainKernel")
       .def(nb::init<nb::handle, nb::handle, std::vector<std::vector<int>>, int, std::vector<int>,

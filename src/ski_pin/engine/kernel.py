@@ -42,12 +42,14 @@ def _load() -> tuple[Any, dict[str, Any]]:
         "pin_built": None,
         "pin_runtime": pin.__version__,
     }
-    module = None
+    module: Any = None
     if os.environ.get("SKI_PIN_KERNEL", "1").strip() == "0":
         info["reason"] = "SKI_PIN_KERNEL=0 forces the numpy route"
     else:
         try:
-            from ski_pin.engine import _kernel as module  # type: ignore[attr-defined]
+            from ski_pin.engine import _kernel as compiled  # type: ignore[attr-defined]
+
+            module = compiled
         except ImportError as exc:
             info["reason"] = (
                 f"the compiled kernel is not available ({exc}); reinstall with a C++ "
@@ -64,7 +66,9 @@ def _load() -> tuple[Any, dict[str, Any]]:
                 module = None
             else:
                 info["route"] = "compiled"
-                info["reason"] = f"the kernel is built and loaded (pin {pin.__version__})"
+                info["reason"] = (
+                    f"the kernel is built and loaded (pin {pin.__version__})"
+                )
     _STATE = (module, info)
     return _STATE
 
@@ -108,7 +112,9 @@ def chain_kernel(mech, terms=None):
     terms = FULL if terms is None else terms
     cache = mech.__dict__.setdefault("_kernels", {})
     if terms not in cache:
-        closures = [[c.parent_frame_id, c.child_frame_id, c.rows] for c in mech.closures]
+        closures = [
+            [c.parent_frame_id, c.child_frame_id, c.rows] for c in mech.closures
+        ]
         cache[terms] = module.ChainKernel(
             mech.model,
             variant(mech, terms).model,

@@ -289,7 +289,7 @@ class Mechanism(ClosedChain):
         return comp
 
     def realtime(self, terms: Terms = FULL):
-        """The real-time inverse dynamics of this chain (:mod:`ski_pin.engine.realtime`).
+        """The real-time inverse dynamics of this chain (``engine.realtime``).
 
         ``rt.inverse_dynamics(pose, twist, accel)`` takes ``(6,)`` arrays and
         returns the ``(n_act,)`` forces; ``rt.reactions``, ``rt.multipliers``.

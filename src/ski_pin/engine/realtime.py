@@ -68,16 +68,28 @@ class NumpyRealTime:
         f = np.asarray(force, dtype=float)
         m = np.zeros_like(f) if moment is None else np.asarray(moment, dtype=float)
         n = len(self._mechs)
-        self._load = self._rows(np.concatenate([np.reshape(f, (n, 3)), np.reshape(m, (n, 3))], axis=1), "load")
+        self._load = self._rows(
+            np.concatenate([np.reshape(f, (n, 3)), np.reshape(m, (n, 3))], axis=1),
+            "load",
+        )
 
     def inverse_dynamics(self, pose, twist, accel, load=None):
         """Actuator forces for one sample per chain (see the module doc)."""
-        P, T, A = (self._rows(x, w) for x, w in ((pose, "pose"), (twist, "twist"), (accel, "accel")))
+        P, T, A = (
+            self._rows(x, w)
+            for x, w in ((pose, "pose"), (twist, "twist"), (accel, "accel"))
+        )
         if load is not None:
             self._load = self._rows(load, "load")
         for i, mech in enumerate(self._mechs):
-            ld = Load(self._load[i, :3], self._load[i, 3:]) if np.any(self._load[i]) else None
-            res = mech.inverse_dynamics(P[i][None], T[i][None], A[i][None], load=ld, terms=self._terms)
+            ld = (
+                Load(self._load[i, :3], self._load[i, 3:])
+                if np.any(self._load[i])
+                else None
+            )
+            res = mech.inverse_dynamics(
+                P[i][None], T[i][None], A[i][None], load=ld, terms=self._terms
+            )
             self._u[i] = res.actuator_forces[0]
             self._lam[i] = res.multipliers[0]
             for k, name in enumerate(self.reaction_names):
@@ -86,14 +98,17 @@ class NumpyRealTime:
 
     @property
     def forces(self):
+        """The last call's actuator forces [N, N m]."""
         return self._u[0] if self._squeeze else self._u
 
     @property
     def multipliers(self):
+        """The last call's closure multipliers (minimum norm)."""
         return self._lam[0] if self._squeeze else self._lam
 
     @property
     def reactions(self):
+        """The last call's reaction wrenches, world axes [N, N m]."""
         return self._react[0] if self._squeeze else self._react
 
 
@@ -112,12 +127,18 @@ def _compiled_class() -> type:
             route = "compiled"
 
             def set_load(self, force, moment=None):
-                """Plate loads held for the next calls: force [N], moment [N m] at E, world."""
+                """Plate loads held for the next calls [N, N m] (world, at E)."""
                 f = np.asarray(force, dtype=float)
                 n = len(self)
-                m = np.zeros_like(f) if moment is None else np.asarray(moment, dtype=float)
+                m = (
+                    np.zeros_like(f)
+                    if moment is None
+                    else np.asarray(moment, dtype=float)
+                )
                 if f.size != 3 * n or m.size != 3 * n:
-                    raise InputError(f"force and moment must hold {n} x 3 numbers [N, N m]")
+                    raise InputError(
+                        f"force and moment must hold {n} x 3 numbers [N, N m]"
+                    )
                 w = np.concatenate([f.reshape(n, 3), m.reshape(n, 3)], axis=1)
                 self._set_loads(np.ascontiguousarray(w))
 

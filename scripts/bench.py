@@ -40,7 +40,7 @@ import tracemalloc  # noqa: E402
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
-from ski_pin import SkiSimulator, Trajectory  # noqa: E402
+from ski_pin import SkiSimulator, Trajectory, kernel_info  # noqa: E402
 from ski_pin.engine.simulation import tracking_controller  # noqa: E402
 from ski_pin.machines.ski.motions import carving, carving_skier, paper  # noqa: E402
 from ski_pin.validation.mujoco import (  # noqa: E402
@@ -49,15 +49,18 @@ from ski_pin.validation.mujoco import (  # noqa: E402
 )
 
 TARGETS = {
+    "rt_machine_call_s": 25e-6,
+    "rt_machine_over_floor": 2.2,
+    "control_loop_call_p99_s": 50e-6,
+    "rigid_id_machine_single_call_s": 150e-6,
     "ik_paper_both_legs_s": 5e-3,
     "kinematic_state_per_leg_sample_s": 30e-6,
-    "rigid_id_machine_single_call_s": 60e-6,
-    "rigid_id_machine_batch_per_sample_s": 25e-6,
-    "rigid_batch_over_floor": 2.5,
+    "rigid_id_machine_batch_per_sample_s": 12e-6,
+    "rigid_batch_over_floor": 1.0,
     "rigid_batch_over_mujoco": 1.0,
-    "compliant_id_machine_per_sample_s": 500e-6,
+    "compliant_id_machine_per_sample_s": 60e-6,
     "compliant_geometric_machine_per_sample_s": 5e-3,
-    "forward_simulation_real_time_factor": 10.0,
+    "forward_simulation_real_time_factor": 30.0,
     "forward_simulation_midpoint_real_time_factor": 10.0,
     "forward_simulation_euler_real_time_factor": 10.0,
 }
@@ -235,6 +238,8 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
         )
     r["rk4_plate_tracking_error_m"] = float(np.abs(poses["rk4"] - sl.pose)[:, :3].max())
 
+    r.update(kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r))
+
     # Ratios.
     r["rigid_batch_over_floor"] = (
         r["rigid_id_machine_batch_per_sample_s"] / r["floor_per_sample_s"]
@@ -271,6 +276,71 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
         )
         r["validate_peak_rss_bytes"] = int(out.stdout.strip().splitlines()[-1]) * 1024
     return r
+
+
+def kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r) -> dict:
+    """The compiled kernel: the real-time call, the C++ step alone, the numpy route.
+
+    The rt call walks the 1 kHz ``paper`` s = 0.01 motion sample by sample (the
+    warm-started Newton sees a control loop's steps); the numpy route's batch
+    is timed in the same run for the ratio.
+    """
+    from ski_pin.engine import kernel
+
+    out: dict = {}
+    rt = sim.realtime()
+    n = 100 if quick else 2000
+    P = np.ascontiguousarray(np.stack([fast_l.pose[:n], fast_r.pose[:n]], axis=1))
+    T = np.ascontiguousarray(np.stack([fast_l.twist[:n], fast_r.twist[:n]], axis=1))
+    A = np.ascontiguousarray(np.stack([fast_l.accel[:n], fast_r.accel[:n]], axis=1))
+
+    def walk():
+        for i in range(n):
+            rt.inverse_dynamics(P[i], T[i], A[i])
+
+    out["rt_machine_call_s"] = median_time(walk, repeat) / n
+    out["rt_machine_over_floor"] = out["rt_machine_call_s"] / r["floor_per_sample_s"]
+    module, _ = kernel._load()
+    if module is not None:
+        k = kernel.chain_kernel(sim.left)
+        k.seed(sim.left.closed_configuration(fast_l.pose[0]))
+        out["kernel_step_per_leg_s"] = min(
+            module._time_steps(
+                k, np.ascontiguousarray(fast_l.pose[:n]),
+                np.ascontiguousarray(fast_l.twist[:n]),
+                np.ascontiguousarray(fast_l.accel[:n]), 3,
+            )
+            for _ in range(3)
+        )  # fmt: skip
+        # The numpy route in the same run (the reference and the fallback).
+        saved = kernel._STATE
+        kernel._STATE = (None, dict(saved[1], route="numpy"))
+        try:
+            out["numpy_rigid_id_machine_batch_per_sample_s"] = median_time(
+                lambda: sim.inverse_dynamics(bl, br), max(1, repeat // 2)
+            ) / len(bl.time)
+            one_l = (fast_l.pose[0], fast_l.twist[0], fast_l.accel[0])
+            one_r = (fast_r.pose[0], fast_r.twist[0], fast_r.accel[0])
+            out["numpy_rigid_id_machine_single_call_s"] = median_time(
+                lambda: (
+                    sim.left.inverse_dynamics(*one_l),
+                    sim.right.inverse_dynamics(*one_r),
+                ),
+                repeat,
+            )
+        finally:
+            kernel._STATE = saved
+    # The control loop's tick distribution (10 s at 1 kHz; 0.5 s when quick).
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import control_loop
+
+    loop = control_loop.run(0.5 if quick else 10.0)
+    out["control_loop_call_p50_s"] = loop["feedforward_call_us"]["p50"] * 1e-6
+    out["control_loop_call_p99_s"] = loop["feedforward_call_us"]["p99"] * 1e-6
+    out["control_loop_tracking_error_max_m"] = (
+        loop["plate_tracking_error_max_mm"] * 1e-3
+    )
+    return out
 
 
 def _noop(x):
@@ -372,6 +442,7 @@ def main(argv=None) -> int:
         "numpy": np.__version__,
         "machine": machine_description(),
         "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "kernel": kernel_info(),
         "quick": args.quick,
         "results": results,
         "targets": TARGETS,

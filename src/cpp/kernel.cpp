@@ -353,7 +353,7 @@ class ChainKernel {
     const int ns = (int)rows_.size(), np = (int)pas_v_.size(), na = (int)act_v_.size();
     Vec ds(ns);
     for (int i = 0; i < ns; ++i) ds[i] = F[rows_[i]];
-    const Vec y = P_ * ds;
+    const Vec y = lu_p_.solve(ds);
     const Vec xa = lu_e_.solve(Vec(F.tail<6>() - JE_p_ * y));
     const Vec xp = K_ * xa + y;
     Vec dq(model_.nv);
@@ -438,8 +438,8 @@ class ChainKernel {
       for (int k = 0; k < np; ++k) JE_p_.col(k) = A_.col(pas_v_[k]).tail(6);
       for (int k = 0; k < na; ++k) JE_a_.col(k) = A_.col(act_v_[k]).tail(6);
       lu_p_.compute(Js_p_);
-      P_ = lu_p_.inverse();
-      K_ = -P_ * Js_a_;
+      K_ = -lu_p_.solve(Js_a_);
+      lu_pt_.compute(Js_p_.transpose());
       lu_e_.compute(JE_a_ + JE_p_ * K_);
       const Vec va = lu_e_.solve(vE_);
       const Vec vp = K_ * va;
@@ -481,7 +481,7 @@ class ChainKernel {
       const int ns = (int)rows_.size();
       Vec ds(ns);
       for (int i = 0; i < ns; ++i) ds[i] = drift_[rows_[i]];
-      const Vec y = P_ * ds;
+      const Vec y = lu_p_.solve(ds);
       const Vec aa = lu_e_.solve(Vec(rhs.tail<6>() + JE_p_ * y));
       const Vec ap = K_ * aa - y;
       for (int k = 0; k < na; ++k) a_[act_v_[k]] = aa[k];
@@ -532,14 +532,14 @@ class ChainKernel {
       const int ns = (int)rows_.size(), kr = (int)red_.size();
       Vec tau_p(np);
       for (int k = 0; k < np; ++k) tau_p[k] = tau_[pas_v_[k]];
-      const Vec mu = P_.transpose() * tau_p;
+      const Vec mu = lu_pt_.solve(tau_p);
       for (int k = 0; k < na; ++k) u_[k] = tau_[act_v_[k]] - Js_a_.col(k).dot(mu);
       Vec z = mu;
       if (kr > 0) {
         Mat Jr_p(kr, np);
         for (int i = 0; i < kr; ++i)
           for (int k = 0; k < np; ++k) Jr_p(i, k) = A_(red_[i], pas_v_[k]);
-        const Mat Cr = Jr_p * P_;  // (kr, ns)
+        const Mat Cr = lu_pt_.solve(Jr_p.transpose()).transpose();  // (kr, ns)
         const Mat small = Mat::Identity(kr, kr) + Cr * Cr.transpose();
         z = mu - Cr.transpose() * small.ldlt().solve(Cr * mu);
         const Vec zr = Cr * z;
@@ -631,8 +631,8 @@ class ChainKernel {
   bool velocity_products_, inertia_, seeded_ = false, fallback_ = false, have_chord_ = false;
   bool rows_chosen_ = false, split_ = false, used_split_ = false, keep_tree_ = true;
   std::vector<int> rows_, red_;
-  Mat Js_p_, Js_a_, JE_a_, JE_p_, P_, K_;
-  Eigen::PartialPivLU<Mat> lu_p_, lu_e_;
+  Mat Js_p_, Js_a_, JE_a_, JE_p_, K_;
+  Eigen::PartialPivLU<Mat> lu_p_, lu_pt_, lu_e_;
   std::string label_;
   std::vector<std::vector<double>> sign_;
   pin::SE3 target_;

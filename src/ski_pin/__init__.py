@@ -25,7 +25,6 @@ from ski_pin.machines.stewart.platform import StewartParameters, StewartPlatform
 __version__ = "0.1.0"
 
 __all__ = [
-    "kernel_info",
     "ACTUATOR_NAMES",
     "ClosureFileError",
     "ConvergenceError",
@@ -49,5 +48,6 @@ __all__ = [
     "__version__",
     "carving",
     "carving_skier",
+    "kernel_info",
     "paper",
 ]

@@ -20,6 +20,15 @@ from ski_pin.machines.ski.motions import carving, carving_skier, paper
 from ski_pin.validation.metrics import ABLATIONS
 
 
+@pytest.fixture(autouse=True)
+def numpy_route(monkeypatch):
+    # These tests hold the numpy route's batch against its per-sample route;
+    # the compiled kernel is compared with the numpy route in test_kernel.py.
+    from ski_pin.engine import kernel
+
+    monkeypatch.setattr(kernel, "available", lambda: False)
+
+
 def _state_inputs(mech, n=60, rng=None):
     rng = np.random.default_rng(3) if rng is None else rng
     traj = paper(0.01, 1000.0, side=getattr(mech, "side", "left"))

@@ -257,31 +257,16 @@ class Mechanism(ClosedChain):
             With ``"compliant"``: re-solve at the deflected plate pose until
             the forces change by less than 1e-9 (the seed's Fig. 10).
 
-        Returns
-        -------
-        InverseDynamicsResult with ``actuator_forces (N, n_act)`` [N, N m] and
-        ``reactions`` by joint name.
+        Returns an InverseDynamicsResult (forces [N, N m], reactions by name);
+        its rigid part runs on the compiled kernel where available.
         """
-        from ski_pin.engine import kernel
-
         _check_split(self, reaction_split, geometric_correction)
         traj = self._as_trajectory(trajectory, twist, accel)
-        if kernel.available():
-            times = traj.time if isinstance(trajectory, Trajectory) else None
-            q = np.atleast_2d(self.closed_configuration(traj.pose, times))
-            state, rigid = kernel.inverse_dynamics(self, q, traj, load, terms, times)
-        else:
-            state = self.kinematic_state(
-                trajectory if isinstance(trajectory, Trajectory) else traj
-            )
-            rigid = inverse_dynamics(
-                self, state, self.plate_frame, traj.pose, load, terms
-            )
+        times = traj.time if isinstance(trajectory, Trajectory) else None
+        state, rigid = _rigid(self, traj, times, load, terms)
         if reaction_split == "min_norm":
             return rigid
-        comp = compliant_inverse_dynamics(
-            self, state, traj.pose, load, terms, rigid=rigid
-        )
+        comp = compliant_inverse_dynamics(self, state, traj.pose, load, terms, rigid=rigid)
         if geometric_correction:
             return geometric_iteration(
                 self, self.kinematic_state, traj, load, terms, comp
@@ -289,11 +274,7 @@ class Mechanism(ClosedChain):
         return comp
 
     def realtime(self, terms: Terms = FULL):
-        """The real-time inverse dynamics of this chain (``engine.realtime``).
-
-        ``rt.inverse_dynamics(pose, twist, accel)`` takes ``(6,)`` arrays and
-        returns the ``(n_act,)`` forces; ``rt.reactions``, ``rt.multipliers``.
-        """
+        """Real-time inverse dynamics, ``rt.inverse_dynamics(pose, twist, accel)``."""
         from ski_pin.engine.realtime import realtime
 
         return realtime([self], True, terms)
@@ -362,6 +343,20 @@ class Mechanism(ClosedChain):
                 raise InputError("pass either a Trajectory or pose/twist/accel arrays")
             return pose
         return as_trajectory(pose, twist, accel)
+
+
+def _rigid(mech: Mechanism, traj: Trajectory, times, load, terms):
+    """The kinematic state and the rigid result: the kernel, else numpy."""
+    from ski_pin.engine import kernel
+
+    q = np.atleast_2d(mech.closed_configuration(traj.pose, times))
+    if kernel.available():
+        return kernel.inverse_dynamics(mech, q, traj, load, terms, times)
+    vel, acc = plate_spatial_targets(traj.pose, traj.twist, traj.accel)
+    state = solve_state(mech, q, mech.plate_frame, vel, acc, times)
+    return state, inverse_dynamics(
+        mech, state, mech.plate_frame, traj.pose, load, terms
+    )
 
 
 def _check_split(

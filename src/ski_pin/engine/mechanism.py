@@ -266,7 +266,9 @@ class Mechanism(ClosedChain):
         state, rigid = _rigid(self, traj, times, load, terms)
         if reaction_split == "min_norm":
             return rigid
-        comp = compliant_inverse_dynamics(self, state, traj.pose, load, terms, rigid=rigid)
+        comp = compliant_inverse_dynamics(
+            self, state, traj.pose, load, terms, rigid=rigid
+        )
         if geometric_correction:
             return geometric_iteration(
                 self, self.kinematic_state, traj, load, terms, comp

@@ -269,11 +269,9 @@ class Mechanism(ClosedChain):
         comp = compliant_inverse_dynamics(
             self, state, traj.pose, load, terms, rigid=rigid
         )
-        if geometric_correction:
-            return geometric_iteration(
-                self, self.kinematic_state, traj, load, terms, comp
-            )
-        return comp
+        if not geometric_correction:
+            return comp
+        return geometric_iteration(self, self.kinematic_state, traj, load, terms, comp)
 
     def realtime(self, terms: Terms = FULL):
         """Real-time inverse dynamics, ``rt.inverse_dynamics(pose, twist, accel)``."""

@@ -313,9 +313,7 @@ def kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r) -> dict:
             for _ in range(3)
         )  # fmt: skip
         # The numpy route in the same run (the reference and the fallback).
-        saved = kernel._STATE
-        kernel._STATE = (None, dict(saved[1], route="numpy"))
-        try:
+        with kernel.numpy_route():
             out["numpy_rigid_id_machine_batch_per_sample_s"] = median_time(
                 lambda: sim.inverse_dynamics(bl, br), max(1, repeat // 2)
             ) / len(bl.time)
@@ -328,8 +326,6 @@ def kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r) -> dict:
                 ),
                 repeat,
             )
-        finally:
-            kernel._STATE = saved
     # The control loop's tick distribution (10 s at 1 kHz; 0.5 s when quick).
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import control_loop

@@ -21,12 +21,13 @@ from ski_pin.validation.metrics import ABLATIONS
 
 
 @pytest.fixture(autouse=True)
-def numpy_route(monkeypatch):
+def numpy_route():
     # These tests hold the numpy route's batch against its per-sample route;
     # the compiled kernel is compared with the numpy route in test_kernel.py.
     from ski_pin.engine import kernel
 
-    monkeypatch.setattr(kernel, "available", lambda: False)
+    with kernel.numpy_route():
+        yield
 
 
 def _state_inputs(mech, n=60, rng=None):

@@ -19,9 +19,10 @@ batch route).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import warnings
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 from numpy.typing import NDArray
@@ -86,7 +87,8 @@ def available() -> bool:
     """Whether the compiled kernel runs (says once why not)."""
     global _WARNED
     module, info = _load()
-    if module is None and not _WARNED and "SKI_PIN_KERNEL=0" not in info["reason"]:
+    quiet = "SKI_PIN_KERNEL=0" in info["reason"] or "numpy_route()" in info["reason"]
+    if module is None and not _WARNED and not quiet:
         _WARNED = True
         warnings.warn(
             f"ski_pin runs on its numpy route: {info['reason']}",
@@ -94,6 +96,18 @@ def available() -> bool:
             stacklevel=3,
         )
     return module is not None
+
+
+@contextlib.contextmanager
+def numpy_route() -> Iterator[None]:
+    """Run the block on the numpy route (benchmarks and tests; no warning)."""
+    global _STATE
+    saved = _load()
+    _STATE = (None, dict(saved[1], route="numpy", reason="forced by numpy_route()"))
+    try:
+        yield
+    finally:
+        _STATE = saved
 
 
 def _reset_for_tests() -> None:

@@ -197,7 +197,7 @@ def test_the_time_readout_runs_in_headless_chromium(replay):
                 "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
                 "--disable-background-networking", "--disable-component-update",
                 "--disable-sync", "--host-resolver-rules=MAP * ~NOTFOUND",
-                f"--user-data-dir={profile}", "--virtual-time-budget=4000",
+                f"--user-data-dir={profile}", "--virtual-time-budget=1500",
                 "--dump-dom", replay.resolve().as_uri(),
             ],
             check=True, capture_output=True, text=True, timeout=120,

@@ -197,7 +197,7 @@ def test_the_time_readout_runs_in_headless_chromium(replay):
                 "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
                 "--disable-background-networking", "--disable-component-update",
                 "--disable-sync", "--host-resolver-rules=MAP * ~NOTFOUND",
-                f"--user-data-dir={profile}", "--virtual-time-budget=1500",
+                f"--user-data-dir={profile}", "--virtual-time-budget=500",
                 "--dump-dom", replay.resolve().as_uri(),
             ],
             check=True, capture_output=True, text=True, timeout=120,
@@ -205,4 +205,7 @@ def test_the_time_readout_runs_in_headless_chromium(replay):
     match = re.search(r'id="ski-pin-time"[^>]*>t = ([0-9.]+) s<', dom)
     assert match, dom[-500:]
     # The animation plays: the readout has moved on from the first sample.
+    # (The 2 s clip plays once and the readout returns to 0 after it; measured
+    # readouts: 0.87 s at a 400 ms virtual-time budget, 1.2-1.3 s at 800 ms,
+    # and 0.00 from about 1.5 s on, so the budget stays well inside the clip.)
     assert float(match.group(1)) > 0.1

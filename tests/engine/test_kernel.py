@@ -237,3 +237,32 @@ def test_the_control_loop_example_runs_for_a_fifth_of_a_second(tmp_path):
     c = r["feedforward_call_us"]
     assert 0 < c["p50"] <= c["p99"] <= c["max"]
     assert "p99" in run.stdout
+
+
+@needs_kernel
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_the_simulation_step_equals_the_numpy_rk4_over_100_steps(side):
+    from ski_pin import carving, carving_skier
+    from ski_pin.engine.simulation import tracking_controller
+    from ski_pin.validation.cases import _truncate
+
+    leg = problems.leg(side)
+    traj = _truncate(carving(1000.0, side=side), 0.1)  # 101 samples, 100 steps
+    load = carving_skier(traj, 9.81)
+    ref = leg.inverse_dynamics(traj, load=load)
+    for inp in (None, tracking_controller(leg, ref, 2e4, 300)):
+        for integrator in ("rk4", "midpoint"):
+            if integrator == "midpoint" and inp is not None:
+                continue  # the stiff PD is unstable at 1 ms with midpoint (both routes)
+            got = leg.simulate(traj, inp, load=load, integrator=integrator)
+            with kernel.numpy_route():
+                want = leg.simulate(traj, inp, load=load, integrator=integrator)
+            assert len(got.time) == 101
+            assert np.abs(got.q - want.q).max() < 1e-12  # [m, rad]
+            assert np.abs(got.v - want.v).max() < 1e-9
+            np.testing.assert_allclose(
+                got.actuator_forces, want.actuator_forces, rtol=0, atol=1e-8
+            )
+            np.testing.assert_allclose(
+                got.closure_error, want.closure_error, atol=1e-12
+            )

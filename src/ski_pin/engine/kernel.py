@@ -12,7 +12,9 @@ pin it was built with; else the numpy route, said once in a warning.
 ``SKI_PIN_KERNEL=0`` forces the numpy route. :func:`kernel_info` says which
 route runs and why.
 
-What stays on the numpy route: the compliant split, the forward simulation,
+The forward-simulation step has its own class in the kernel
+(:func:`ski_pin.engine.simulation.simulate` takes it for schedules and the
+tracking controller). What stays on the numpy route: the compliant split and
 the closed-form IK of the ski leg (vectorised numpy, fed to the kernel's
 batch route).
 """

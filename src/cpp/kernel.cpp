@@ -143,6 +143,7 @@ class ChainKernel {
     v_ = Vec::Zero(nv);
     a_ = Vec::Zero(nv);
     tau_ = Vec::Zero(nv);
+    zero_ = Vec::Zero(nv);
     A_ = Mat::Zero(nc_ + 6, nv);
     Jnewton_ = Mat::Zero(nc_ + 6, nv);
     F_ = Vec::Zero(nc_ + 6);
@@ -453,7 +454,7 @@ class ChainKernel {
       qr_.compute(A_);
       v_ = qr_.solve(rhs);
     }
-    pin::forwardKinematics(model_, data_, q_, v_, Vec::Zero(nv));
+    pin::forwardKinematics(model_, data_, q_, v_, zero_);
     drift_.resize(nc_);
     int r = 0;
     for (const Closure &c : closures_) {
@@ -502,9 +503,8 @@ class ChainKernel {
 
   void dynamics() {
     const int nj = model_.njoints;
-    const Vec zero = Vec::Zero(model_.nv);
-    const Vec &vd = (velocity_products_ && inertia_) ? v_ : zero;
-    const Vec &ad = inertia_ ? a_ : zero;
+    const Vec &vd = (velocity_products_ && inertia_) ? v_ : zero_;
+    const Vec &ad = inertia_ ? a_ : zero_;
     if ((int)fext_.size() != nj) fext_.assign(nj, pin::Force::Zero());
     if (!load_.isZero(0.0)) {
       const Mat3 Rt = target_.rotation().transpose();
@@ -638,7 +638,7 @@ class ChainKernel {
   std::string label_;
   std::vector<std::vector<double>> sign_;
   pin::SE3 target_;
-  Vec q_, v_, a_, tau_, F_, u_, lam_, drift_;
+  Vec q_, v_, a_, tau_, F_, u_, lam_, drift_, zero_;
   Vec6 vE_, aE_, load_;
   Mat A_, Jnewton_, JE_, JEl_;
   Mat6x J1_, J2_;
@@ -663,6 +663,16 @@ using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
 
 
 static nb::handle g_asarray;
+
+// A zeroed float64 numpy array of ``shape`` that owns its buffer.
+nb::ndarray<double, nb::numpy> new_array(std::initializer_list<size_t> shape) {
+  size_t total = 1;
+  for (size_t x : shape) total *= x;
+  double *buf = new double[total]();
+  nb::capsule owner(buf, [](void *p) noexcept { delete[] (double *)p; });
+  std::vector<size_t> sh(shape);
+  return nb::ndarray<double, nb::numpy>(buf, sh.size(), sh.data(), owner);
+}
 
 // Any array-like as a C-contiguous float64 array (no copy when it is one).
 In as_in(nb::handle h, const char *what, nb::object &keep) {
@@ -812,17 +822,9 @@ nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load) 
     input_error("batch: every input needs one row per sample");
   const size_t nv = k.v().size(), na = k.n_act(), nc = k.nc(), nr = k.n_reactions(),
                nj = k.f0().rows();
-  auto make = [](std::initializer_list<size_t> shape) {
-    size_t total = 1;
-    for (size_t s : shape) total *= s;
-    double *buf = new double[total]();
-    nb::capsule owner(buf, [](void *p) noexcept { delete[] (double *)p; });
-    std::vector<size_t> sh(shape);
-    return nb::ndarray<double, nb::numpy>(buf, sh.size(), sh.data(), owner);
-  };
-  auto V = make({n, nv}), Aa = make({n, nv}), U = make({n, na}), L = make({n, nc}),
-       RJ = make({n, nr, 6}), RW = make({n, nr, 6}), F0 = make({n, nj, 6}), PL = make({n, nj, 4, 4}),
-       JC = make({n, nc, nv}), RES = make({n}), PE = make({n}), VE = make({n}), AE = make({n});
+  auto V = new_array({n, nv}), Aa = new_array({n, nv}), U = new_array({n, na}), L = new_array({n, nc}),
+       RJ = new_array({n, nr, 6}), RW = new_array({n, nr, 6}), F0 = new_array({n, nj, 6}), PL = new_array({n, nj, 4, 4}),
+       JC = new_array({n, nc, nv}), RES = new_array({n}), PE = new_array({n}), VE = new_array({n}), AE = new_array({n});
   for (size_t i = 0; i < n; ++i) {
     if (load.shape(0) == n) k.set_load(Eigen::Map<const Vec>(load.data() + 6 * i, 6));
     k.at(q.data() + i * q.shape(1), pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
@@ -886,17 +888,9 @@ class Simulator {
     const bool sched = schedule.shape(0) > 0;
     int mode = integrator == "euler" ? 0 : integrator == "midpoint" ? 1 : 2;
     pin::ProximalSettings prox(1e-12, mu_, iterations_);
-    auto make = [](std::initializer_list<size_t> shape) {
-      size_t total = 1;
-      for (size_t x : shape) total *= x;
-      double *buf = new double[total]();
-      nb::capsule owner(buf, [](void *p) noexcept { delete[] (double *)p; });
-      std::vector<size_t> sh(shape);
-      return nb::ndarray<double, nb::numpy>(buf, sh.size(), sh.data(), owner);
-    };
     const size_t N = steps + 1;
-    auto Q = make({N, (size_t)nq}), V = make({N, (size_t)nv}), ACC = make({N, (size_t)nv}),
-         U = make({N, (size_t)na}), ERR = make({N});
+    auto Q = new_array({N, (size_t)nq}), V = new_array({N, (size_t)nv}), ACC = new_array({N, (size_t)nv}),
+         U = new_array({N, (size_t)na}), ERR = new_array({N});
     const size_t n_ctrl = ctrl_t.shape(0);
     auto force = [&](int k, double t, const Vec &q, const Vec &v) {
       Vec u(na);

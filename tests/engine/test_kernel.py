@@ -244,10 +244,10 @@ def test_the_control_loop_example_runs_for_a_fifth_of_a_second(tmp_path):
 def test_the_simulation_step_equals_the_numpy_rk4_over_100_steps(side):
     from ski_pin import carving, carving_skier
     from ski_pin.engine.simulation import tracking_controller
-    from ski_pin.validation.cases import _truncate
+    from ski_pin.validation.cases import truncate
 
     leg = problems.leg(side)
-    traj = _truncate(carving(1000.0, side=side), 0.1)  # 101 samples, 100 steps
+    traj = truncate(carving(1000.0, side=side), 0.1)  # 101 samples, 100 steps
     load = carving_skier(traj, 9.81)
     ref = leg.inverse_dynamics(traj, load=load)
     for inp in (None, tracking_controller(leg, ref, 2e4, 300)):

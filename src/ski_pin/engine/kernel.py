@@ -148,7 +148,7 @@ def chain_kernel(mech, terms=None):
     return cache[terms]
 
 
-def _load_rows(mech, poses, load, n) -> NDArray[np.float64]:
+def _load_rows(load, n: int) -> NDArray[np.float64]:
     """The plate load ``(N, 6)`` (world force, moment at E), or ``(0, 6)``."""
     if load is None:
         return np.zeros((0, 6))
@@ -177,7 +177,7 @@ def inverse_dynamics(mech, q, traj, load, terms, times):
         c(traj.pose, dtype=float),
         c(traj.twist, dtype=float),
         c(traj.accel, dtype=float),
-        _load_rows(mech, traj.pose, load, n),
+        _load_rows(load, n),
     )
     nc = mech.n_closure_rows
     Jc = out["closure_jacobians"]

@@ -1,7 +1,8 @@
 """What a design study measures on one design of the ski leg.
 
 Each metric has a unit in its name. They come in three groups, timed apart
-(the ``seconds_*`` columns), and a design computes only the groups its
+(the ``seconds_*`` columns; a design's legs and motions are built once, by
+the first group that needs them), and a design computes only the groups its
 metrics need:
 
 workspace
@@ -25,12 +26,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Mapping, Sequence, Union
+from typing import Callable, Mapping, Union
 
 import numpy as np
 
 from ski_pin.engine.structure import conditioning
-from ski_pin.engine.trajectory import Trajectory
 from ski_pin.exceptions import InputError
 from ski_pin.machines.ski.leg import Leg
 from ski_pin.machines.ski.parameters import MechanismParameters
@@ -135,17 +135,44 @@ def box_poses(ev: Evaluation) -> np.ndarray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 6)
 
 
-def _truncate(traj: Trajectory, duration: float) -> Trajectory:
-    k = int(np.searchsorted(traj.time, traj.time[0] + duration, side="right"))
-    k = max(k, 2)
-    return Trajectory(
-        traj.time[:k], traj.pose[:k], traj.twist[:k], traj.accel[:k], name=traj.name
-    )
+class _Design:
+    """One design's parameters, with its legs and motions built once.
+
+    Every metric group of the design shares them (a leg is a generated URDF
+    and a Pinocchio model); the first group that needs one pays for it.
+    """
+
+    def __init__(self, params: MechanismParameters, ev: Evaluation) -> None:
+        self.params, self.ev = params, ev
+        self._legs: dict[tuple[str, bool], Leg] = {}
+        self._motions: list | None = None
+
+    def leg(self, side: str, gravity: bool = True) -> Leg:
+        """The design's leg (``gravity=False``: the same leg, gravity off)."""
+        key = (side, gravity)
+        if key not in self._legs:
+            g = None if gravity else 0.0
+            self._legs[key] = Leg(side, self.params, gravity=g)
+        return self._legs[key]
+
+    @property
+    def motions(self) -> list:
+        """``[(name, side, trajectory, load)]`` of the study's motions."""
+        if self._motions is None:
+            from ski_pin.validation.cases import default_motions, truncate
+
+            self._motions = []
+            for m in default_motions(gravity=self.params.gravity):
+                if m.name in self.ev.motions:
+                    for side in ("left", "right"):
+                        traj = truncate(m.trajectory(side), self.ev.duration_s)
+                        self._motions.append((m.name, side, traj, m.load(traj)))
+        return self._motions
 
 
-def _workspace(params: MechanismParameters, ev: Evaluation) -> dict[str, float]:
-    leg = Leg("left", params)
-    poses = box_poses(ev)
+def _workspace(design: _Design) -> dict[str, float]:
+    leg = design.leg("left")
+    poses = box_poses(design.ev)
     act, limiting = leg.reachability(poses)
     ok = ~np.isnan(act).any(axis=1) & ~np.array(
         [str(s).startswith("stroke") for s in limiting]
@@ -159,26 +186,12 @@ def _workspace(params: MechanismParameters, ev: Evaluation) -> dict[str, float]:
     }
 
 
-def _motions(params: MechanismParameters, ev: Evaluation, names: Sequence[str]):
-    from ski_pin.validation.cases import default_motions
-
-    out = []
-    for m in default_motions(gravity=params.gravity):
-        if m.name in names:
-            for side in ("left", "right"):
-                traj = _truncate(m.trajectory(side), ev.duration_s)
-                load = m.load(traj)
-                out.append((m.name, side, traj, load))
-    return out
-
-
-def _dynamics(params: MechanismParameters, ev: Evaluation) -> dict[str, float]:
-    legs = {s: Leg(s, params) for s in ("left", "right")}
+def _dynamics(design: _Design) -> dict[str, float]:
     force = torque = speed = rate = power = 0.0
     margin = np.inf
-    ratings = params.ratings
-    for _, side, traj, load in _motions(params, ev, ev.motions):
-        res = legs[side].inverse_dynamics(traj, load=load)
+    ratings = design.params.ratings
+    for _, side, traj, load in design.motions:
+        res = design.leg(side).inverse_dynamics(traj, load=load)
         u = res.actuator_forces
         v = res.state.actuator_velocities
         force = max(force, float(np.abs(u[:, :4]).max()))
@@ -207,12 +220,12 @@ def _dynamics(params: MechanismParameters, ev: Evaluation) -> dict[str, float]:
     return out
 
 
-def _compliance(params: MechanismParameters, ev: Evaluation) -> dict[str, float]:
+def _compliance(d: _Design) -> dict[str, float]:
     from ski_pin.validation import design
 
     pose = np.array(SELF_CHECK_POSE)
-    leg = Leg("left", params)
-    stiff = design.plate_stiffness(Leg("left", params, gravity=0.0), pose)
+    leg = d.leg("left")
+    stiff = design.plate_stiffness(d.leg("left", gravity=False), pose)
     M = design.end_effector_inertia(leg, leg.closed_configuration(pose))
     freqs = design.natural_frequencies(stiff, M)
     out = {
@@ -221,18 +234,15 @@ def _compliance(params: MechanismParameters, ev: Evaluation) -> dict[str, float]
         ),
         "first_frequency_hz": float(freqs[0]),
     }
-    loaded = [m for m in _motions(params, ev, ev.motions) if m[3] is not None]
-    runs = loaded or _motions(params, ev, ev.motions)
+    runs = [m for m in d.motions if m[3] is not None] or d.motions
     trans = rot = 0.0
     for _, side, traj, load in runs:
-        res = Leg(side, params).inverse_dynamics(
-            traj, load=load, reaction_split="compliant"
-        )
-        d = res.plate_deflection
-        if d is None:  # pragma: no cover - the compliant split always sets it
+        res = d.leg(side).inverse_dynamics(traj, load=load, reaction_split="compliant")
+        defl = res.plate_deflection
+        if defl is None:  # pragma: no cover - the compliant split always sets it
             raise InputError("the compliant split gave no plate deflection")
-        trans = max(trans, float(1e3 * np.linalg.norm(d[:, :3], axis=1).max()))
-        rot = max(rot, float(1e3 * np.linalg.norm(d[:, 3:], axis=1).max()))
+        trans = max(trans, float(1e3 * np.linalg.norm(defl[:, :3], axis=1).max()))
+        rot = max(rot, float(1e3 * np.linalg.norm(defl[:, 3:], axis=1).max()))
     out["peak_deflection_mm"] = trans
     out["peak_rotation_mrad"] = rot
     return out
@@ -244,10 +254,11 @@ _GROUPS = {"workspace": _workspace, "dynamics": _dynamics, "compliance": _compli
 def evaluate(params: MechanismParameters, ev: Evaluation) -> dict[str, float]:
     """The metrics of one design, and the seconds each group took."""
     out: dict[str, float] = {}
+    design = _Design(params, ev)
     for group in ("workspace", "dynamics", "compliance"):
         if group in ev.groups:
             t0 = time.perf_counter()
-            values = _GROUPS[group](params, ev)
+            values = _GROUPS[group](design)
             out.update({k: v for k, v in values.items() if k in ev.metrics})
             out[f"seconds_{group}"] = time.perf_counter() - t0
     for m in ev.metrics:

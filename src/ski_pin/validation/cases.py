@@ -46,8 +46,10 @@ class Motion:
         return self.title or self.name
 
 
-def _truncate(traj: Trajectory, duration: float) -> Trajectory:
+def truncate(traj: Trajectory, duration: float) -> Trajectory:
+    """The first ``duration`` seconds of ``traj`` (at least two samples)."""
     k = int(np.searchsorted(traj.time, traj.time[0] + duration, side="right"))
+    k = max(k, 2)
     return Trajectory(
         traj.time[:k], traj.pose[:k], traj.twist[:k], traj.accel[:k], name=traj.name
     )
@@ -62,7 +64,7 @@ def default_motions(quick: bool = False, gravity: float = 9.81) -> list[Motion]:
     def shorten(fn):
         if not quick:
             return fn
-        return lambda side: _truncate(fn(side), 0.3)
+        return lambda side: truncate(fn(side), 0.3)
 
     rate = 1000.0  # the co-simulation step: the 2e4 PD needs <= 1 ms
     return [

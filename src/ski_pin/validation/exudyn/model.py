@@ -121,6 +121,8 @@ class _Attachment:
     free_axis: int | None = None  # the axis an actuator drives, if any
     actuator: int | None = None  # index in actuator order
     slide: NDArray[np.float64] | None = None  # world axis of a prismatic joint
+    nodes: dict[int, int] = field(default_factory=dict)  # member body -> node
+    where: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))  # acts at
 
 
 @dataclass
@@ -223,6 +225,28 @@ class ElasticModel:
                 z0, z1 = (m.z_start, m.z_end) if ext is None else (ext[0][0], ext[1][0])
                 self._beams[body] = _Beam(m, np.linspace(z0, z1, self.elements + 1))
         self._attachments = self._attachments_at_pose()
+        for att in self._attachments:
+            self._place(att)
+
+    def _place(self, att: _Attachment) -> None:
+        """The member nodes an attachment acts on, and the point it acts at.
+
+        On a member it acts at the node that carries it (both members' nodes
+        must meet); between rigid bodies, at the compliance module's point.
+        """
+        point = None
+        for side in (att.parent, att.child):
+            if side in self._beams:
+                beam = self._beams[side]
+                k = self._attach_node(beam, side, att)
+                p = self._node_position(side, float(beam.z[k]))
+                if point is not None and np.linalg.norm(p - point) > 1e-9:
+                    raise InputError(
+                        f"{att.name!r}: the member ends it joins do not meet "
+                        f"({np.linalg.norm(p - point):.3g} m apart)"
+                    )
+                att.nodes[side], point = k, p
+        att.where = att.point.copy() if point is None else point
 
     # -- geometry ---------------------------------------------------------
     def _attachments_at_pose(self) -> list[_Attachment]:
@@ -323,22 +347,7 @@ class ElasticModel:
 
         joints = []
         for att in self._attachments:
-            markers, point = [], None
-            for side in (att.parent, att.child):
-                if side in self._beams:
-                    beam = self._beams[side]
-                    k = self._attach_node(beam, side, att)
-                    p = self._node_position(side, float(beam.z[k]))
-                    if point is not None and np.linalg.norm(p - point) > 1e-9:
-                        raise InputError(
-                            f"{att.name!r}: the member ends it joins do not meet "
-                            f"({np.linalg.norm(p - point):.3g} m apart)"
-                        )
-                    point = p
-            if point is None:
-                point = self._oMi[att.child].translation.copy()
-                if att.name not in model.names:
-                    point = att.point.copy()
+            markers, point = [], att.where
             for side in (att.parent, att.child):
                 if side == 0:
                     ht = exu.HT(rotation=att.rotation, translation=point)
@@ -347,7 +356,7 @@ class ElasticModel:
                     )
                 elif side in self._beams:
                     beam = self._beams[side]
-                    k = self._attach_node(beam, side, att)
+                    k = att.nodes[side]
                     Rn = self._oMi[side].rotation @ _AXIS_TO_Z
                     ht = exu.HT(
                         rotation=Rn.T @ att.rotation, translation=[0.0, 0.0, 0.0]

@@ -645,7 +645,7 @@ class ChainKernel {
   std::vector<pin::SE3> rel_;
   std::vector<Mat6x> blocks_;
   RowMat react_joint_, react_world_, f0_, placements_;
-  pin::container::aligned_vector<pin::Force> fext_;
+  std::vector<pin::Force> fext_;  // what rnea takes (aligned_vector is deprecated)
   // A and the Newton Jacobian have full column rank: no pivoting needed.
   Eigen::HouseholderQR<Mat> qr_, qr_newton_;
   Eigen::ColPivHouseholderQR<Mat> qr_p_;
@@ -860,8 +860,8 @@ nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load) 
 // semi-implicit Euler; the actuator forces come from a schedule or the
 // tracking controller, the plate load is held per sample.
 
-using ConstraintModels = PINOCCHIO_STD_VECTOR_WITH_EIGEN_ALLOCATOR(pin::RigidConstraintModel);
-using ConstraintDatas = PINOCCHIO_STD_VECTOR_WITH_EIGEN_ALLOCATOR(pin::RigidConstraintData);
+using ConstraintModels = std::vector<pin::RigidConstraintModel>;
+using ConstraintDatas = std::vector<pin::RigidConstraintData>;
 
 class Simulator {
  public:

@@ -317,3 +317,29 @@ def test_optimise_takes_scipy_constraints_on_the_metrics_row():
     c = NonlinearConstraint(lambda row: row["geometry.rod_length"], -np.inf, 0.8)
     res = optimise(study, "bowl", [c], maxiter=30, seed=4)
     assert res.design["geometry.rod_length"] == pytest.approx(0.8, abs=3e-3)
+
+
+def test_the_rating_margin_is_the_sizing_reports_smallest_margin():
+    # Against the sizing module's own margins (rated / peak per actuator and
+    # kind), on the same motions and loads: the study takes their minimum.
+    import dataclasses
+
+    from ski_pin.machines.ski.ratings import example_ratings_path, read_ratings
+    from ski_pin.machines.ski.sizing import actuator_report
+    from ski_pin.validation.cases import default_motions, truncate
+
+    params = dataclasses.replace(NOMINAL, ratings=read_ratings(example_ratings_path()))
+    study = Study(
+        {"geometry.rod_length": (0.75, 0.9)}, metrics=["rating_margin"],
+        nominal=params, duration_s=0.2,
+    )  # fmt: skip
+    df = study.run([{"geometry.rod_length": 0.8}], progress=False)
+    assert df["error_class"][0] == ""
+    carving = next(m for m in default_motions() if m.name == "carving_skier")
+    margins = []
+    for side in ("left", "right"):
+        traj = truncate(carving.trajectory(side), 0.2)
+        res = Leg(side, params).inverse_dynamics(traj, load=carving.load(traj))
+        for a in actuator_report(res, params.ratings).actuators:
+            margins += [a.force_margin, a.speed_margin, a.power_margin]
+    assert df["rating_margin"][0] == pytest.approx(min(margins), rel=1e-12)

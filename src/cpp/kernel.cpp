@@ -35,6 +35,7 @@
 #include <pinocchio/spatial.hpp>
 
 #include <Eigen/QR>
+#include <Eigen/SVD>
 
 #include <algorithm>
 #include <chrono>
@@ -57,7 +58,8 @@ using Vec3 = Eigen::Vector3d;
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // Held for the process lifetime (never released: no decref after finalisation).
-static nb::handle g_stroke_error, g_convergence_error, g_input_error, g_diverged_error;
+static nb::handle g_stroke_error, g_convergence_error, g_input_error, g_diverged_error,
+    g_singular_error;
 
 namespace {
 
@@ -85,6 +87,61 @@ struct NewtonError : std::runtime_error {
 struct Closure {
   int parent_frame, child_frame, parent_joint, child_joint, rows;
 };
+
+// A motion passes a configuration where the redundancy changes.
+struct SingularError : std::runtime_error {
+  int rank, expected;
+  SingularError(int r, int e) : std::runtime_error("singular"), rank(r), expected(e) {}
+};
+
+// An elastic member (compliance.member_segment): a straight Euler-Bernoulli bar
+// along z of its joint's frame, loaded at its known end.
+struct Member {
+  int joint, loaded_by;  // joint ids: the member's body, and the joint loading its known end
+  bool known_start;
+  double z_start, z_end, z_known, mass_start, mass_end, density;
+  double C[6];  // compliance per length of (N, Vx, Vy, Mx, My, T); shear rigid
+  int free_q;   // the q index of the joint giving its free length, or -1
+  double free_offset;
+};
+
+// 5-point Gauss-Legendre on [-1, 1].
+constexpr double kGaussX[5] = {-0.9061798459386639927976269, -0.5384693101056830910363144, 0.0,
+                               0.5384693101056830910363144, 0.9061798459386639927976269};
+constexpr double kGaussW[5] = {0.2369268850561890875142640, 0.4786286704993664680412915,
+                               0.5688888888888888888888889, 0.4786286704993664680412915,
+                               0.2369268850561890875142640};
+
+// beams.internal_forces at station s: (N, Vx, Vy, Mx, My, T) for the wrench W
+// at the known end (moment about z_known), with the distributed load per kg
+// p(z) = L0 + z L1 when load is set.
+Vec6 internal_force(const Member &m, const Vec6 &W, double s, bool load, const Vec3 &L0,
+                    const Vec3 &L1) {
+  Vec3 F = W.head<3>();
+  Vec3 M = W.tail<3>();
+  const double lz = m.z_known - s;
+  M[0] += -lz * F[1];
+  M[1] += lz * F[0];
+  if (load && m.density > 0.0) {
+    double a, b;
+    if (m.known_start) {
+      a = m.mass_start;
+      b = std::min(std::max(s, m.mass_start), m.mass_end);
+    } else {
+      a = std::min(std::max(s, m.mass_start), m.mass_end);
+      b = m.mass_end;
+    }
+    const double i0 = b - a, i1 = 0.5 * (b * b - a * a), i2 = (b * b * b - a * a * a) / 3.0;
+    F += m.density * (i0 * L0 + i1 * L1);
+    const Vec3 lever = (i1 - s * i0) * L0 + (i2 - s * i1) * L1;
+    M[0] += -m.density * lever[1];
+    M[1] += m.density * lever[0];
+  }
+  const double sign = m.known_start ? 1.0 : -1.0;
+  Vec6 out;
+  out << -sign * F[2], -F[0], -F[1], -M[0], -M[1], -M[2];
+  return out;
+}
 
 const pin::Model &extract_model(nb::handle obj) {
   boost::python::extract<const pin::Model &> ex(obj.ptr());
@@ -199,6 +256,240 @@ class ChainKernel {
     rates();
     dynamics();
   }
+
+  // --- the compliant split (compliance.compliant_inverse_dynamics) ----------
+  // One row per member: joint id, known-joint id, known end (1 start, 0 end),
+  // z_start, z_end [m], EA [N], EI, GJ [N m^2], mass_start, mass_end [m],
+  // line density [kg/m], z_known [m], free-length q index (-1: fixed), offset [m].
+  void set_members(const std::vector<std::vector<double>> &rows, int n_stations) {
+    members_.clear();
+    for (const auto &r : rows) {
+      if (r.size() != 14) input_error("a member row has 14 numbers");
+      Member m;
+      m.joint = (int)r[0];
+      m.loaded_by = (int)r[1];
+      if (m.joint < 1 || m.joint >= (int)model_.njoints || m.loaded_by < 1 ||
+          m.loaded_by >= (int)model_.njoints)
+        input_error("member joint id out of range");
+      m.known_start = r[2] != 0.0;
+      m.z_start = r[3];
+      m.z_end = r[4];
+      const double EA = r[5], EI = r[6], GJ = r[7];
+      if (!(EA > 0.0 && EI > 0.0 && GJ > 0.0)) input_error("member stiffnesses must be positive");
+      m.C[0] = 1.0 / EA;
+      m.C[1] = m.C[2] = 0.0;
+      m.C[3] = m.C[4] = 1.0 / EI;
+      m.C[5] = 1.0 / GJ;
+      m.mass_start = r[8];
+      m.mass_end = r[9];
+      m.density = r[10];
+      m.z_known = r[11];
+      m.free_q = (int)r[12];
+      m.free_offset = r[13];
+      if (m.free_q >= (int)model_.nq) input_error("member free-length index out of range");
+      members_.push_back(m);
+    }
+    if (n_stations < 2) input_error("n_stations must be at least 2");
+    n_stations_ = n_stations;
+    const size_t nm = members_.size(), S = n_stations_;
+    lam_c_ = Vec::Zero(nc_);
+    react_joint_c_ = RowMat::Zero(n_react_, 6);
+    react_world_c_ = RowMat::Zero(n_react_, 6);
+    member_st_ = RowMat::Zero(nm, S);
+    member_f_ = RowMat::Zero(nm, S * 6);
+    member_end_ = RowMat::Zero(nm, 6);
+    k_null_ = -1;
+  }
+
+  // The compatible split at the current sample (after step or at): sample 0
+  // of a run fixes the null-space dimension, a later sample that differs is
+  // a singular configuration.
+  void compliant(size_t sample) {
+    const int nv = model_.nv, nc = nc_, na = (int)act_v_.size();
+    // An orthonormal basis of the null space of J^T.
+    Mat N;
+    int expected = -1;
+    if (used_split_) {
+      const int kr = (int)red_.size(), ns = (int)rows_.size();
+      N.resize(nc, kr);
+      if (kr > 0) {
+        prepare_redundant();
+        Mat B = Mat::Zero(nc, kr);  // lam_r = e_j, lam_s = -Cr^T e_j
+        for (int j = 0; j < kr; ++j) {
+          B(red_[j], j) = 1.0;
+          for (int i = 0; i < ns; ++i) B(rows_[i], j) = -Cr_(j, i);
+        }
+        Eigen::HouseholderQR<Mat> qr(B);
+        N = qr.householderQ() * Mat::Identity(nc, kr);
+      }
+    } else {
+      Eigen::JacobiSVD<Mat> svd(A_.topRows(nc), Eigen::ComputeFullU);
+      const Vec &sv = svd.singularValues();
+      int rank = 0;
+      for (int i = 0; i < sv.size(); ++i)
+        if (sv[i] > 1e-9 * sv[0]) ++rank;
+      N = svd.matrixU().rightCols(nc - rank);
+      expected = nc - rank;
+    }
+    const int k = (int)N.cols();
+    if (sample == 0 || k_null_ < 0) {
+      k_null_ = k;
+    } else if (k != k_null_) {
+      throw SingularError(nc - k, nc - k_null_);
+    }
+    (void)expected;
+    // The null moves' and the unit plate wrenches' closure wrenches (world).
+    null_w_.resize(k);
+    for (int j = 0; j < k; ++j) closure_world(N.col(j), null_w_[j]);
+    const Mat3 Rt = target_.rotation().transpose();
+    const pin::SE3 &Xf = model_.frames[plate_frame_].placement;
+    const pin::SE3 &oP = data_.oMi[plate_joint_];
+    Jw_.setZero(6, nv);
+    pin::getJointJacobian(model_, data_, plate_joint_, pin::WORLD, Jw_);
+    Vec uu(na), ll(nc), tau(nv);
+    double res;
+    for (int m = 0; m < 6; ++m) {
+      Vec6 e = Vec6::Zero();
+      e[m] = 1.0;
+      const pin::Force fl = Xf.act(pin::Force(Rt * e.head<3>(), Rt * e.tail<3>()));
+      unit_body_[m] = oP.act(fl);  // on the plate's body, world origin
+      tau.noalias() = -(Jw_.transpose() * unit_body_[m].toVector());
+      solve_multipliers(tau, uu, ll, res);
+      closure_world(ll, unit_w_[m]);
+    }
+    // Per member: the known-end wrench of each case, the fields at the
+    // Gauss stations, the energy's Hessian and gradient.
+    Mat H = Mat::Zero(k, k);
+    Vec g = Vec::Zero(k);
+    const Vec3 ez(0.0, 0.0, 1.0);
+    fields_.resize(members_.size());
+    for (size_t im = 0; im < members_.size(); ++im) {
+      const Member &mb = members_[im];
+      Field &fd = fields_[im];
+      const int kj = mb.known_start ? mb.joint : mb.loaded_by;
+      Mat3 Rrel = Mat3::Identity();
+      if (!mb.known_start)
+        Rrel = data_.oMi[mb.joint].rotation().transpose() * data_.oMi[mb.loaded_by].rotation();
+      auto known = [&](const Vec6 &w) -> Vec6 {
+        if (mb.known_start) return w;
+        Vec6 W;
+        W << -(Rrel * w.head<3>()), -(Rrel * w.tail<3>());
+        return W;
+      };
+      fd.W0 = known(react_joint_.row(kj - 1).transpose());
+      fd.Wn.resize(k);
+      for (int j = 0; j < k; ++j) fd.Wn[j] = known(closure_share(kj, null_w_[j]));
+      const bool below = holds(kj, plate_joint_);
+      for (int m = 0; m < 6; ++m) {
+        Vec6 w = closure_share(kj, unit_w_[m]);
+        if (below) w -= data_.oMi[kj].actInv(unit_body_[m]).toVector();
+        fd.Wu[m] = known(w);
+      }
+      // The member's own distributed load (gravity minus d'Alembert), body axes.
+      const pin::Motion &vb = dyn_data_.v[mb.joint];
+      const pin::Motion &ab = dyn_data_.a_gf[mb.joint];
+      const Vec3 om = vb.angular();
+      fd.L0 = -(ab.linear() + om.cross(vb.linear()));
+      fd.L1 = -(ab.angular().cross(ez) + om.cross(om.cross(ez)));
+      // Extent and Gauss stations (cut where the bar's mass starts and ends).
+      double z0 = mb.z_start, z1 = mb.z_end;
+      if (mb.free_q >= 0) {
+        const double free = std::max(q_[mb.free_q] - mb.free_offset, 1e-6);
+        if (mb.known_start)
+          z1 = z0 + free;
+        else
+          z0 = z1 - free;
+      }
+      fd.z0 = z0;
+      fd.z1 = z1;
+      double edges[4];
+      int ne = 0;
+      edges[ne++] = z0;
+      if (mb.density > 0.0) {
+        edges[ne++] = std::min(std::max(mb.mass_start, z0), z1);
+        edges[ne++] = std::min(std::max(mb.mass_end, z0), z1);
+      }
+      edges[ne++] = z1;
+      fd.z.clear();
+      fd.w.clear();
+      for (int p = 0; p + 1 < ne; ++p) {
+        const double half = 0.5 * (edges[p + 1] - edges[p]), mid = 0.5 * (edges[p + 1] + edges[p]);
+        for (int i = 0; i < 5; ++i) {
+          fd.z.push_back(mid + half * kGaussX[i]);
+          fd.w.push_back(half * kGaussW[i]);
+        }
+      }
+      const size_t S = fd.z.size();
+      fd.F0.resize(S);
+      fd.D.assign(k, std::vector<Vec6>(S));
+      for (int m = 0; m < 6; ++m) fd.U[m].resize(S);
+      for (size_t s = 0; s < S; ++s) {
+        const double zs = fd.z[s];
+        fd.F0[s] = internal_force(mb, fd.W0, zs, true, fd.L0, fd.L1);
+        for (int j = 0; j < k; ++j) fd.D[j][s] = internal_force(mb, fd.Wn[j], zs, false, fd.L0, fd.L1);
+        for (int m = 0; m < 6; ++m) fd.U[m][s] = internal_force(mb, fd.Wu[m], zs, false, fd.L0, fd.L1);
+        Vec6 wc;
+        for (int c = 0; c < 6; ++c) wc[c] = fd.w[s] * mb.C[c];
+        for (int i = 0; i < k; ++i) {
+          const Vec6 di = fd.D[i][s].cwiseProduct(wc);
+          g[i] += di.dot(fd.F0[s]);
+          for (int j = 0; j < k; ++j) H(i, j) += di.dot(fd.D[j][s]);
+        }
+      }
+    }
+    // c = -H^+ g (directions that store no energy keep c = 0).
+    coef_ = Vec::Zero(k);
+    if (k > 0) {
+      Eigen::JacobiSVD<Mat> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      svd.setThreshold(1e-12);
+      coef_ = -svd.solve(g);
+    }
+    lam_c_ = lam_ + N * coef_;
+    deflection_.setZero();
+    const size_t S = n_stations_;
+    for (size_t im = 0; im < members_.size(); ++im) {
+      const Member &mb = members_[im];
+      const Field &fd = fields_[im];
+      Vec6 end = Vec6::Zero();
+      const double far = mb.known_start ? fd.z1 : fd.z0;
+      for (size_t s = 0; s < fd.z.size(); ++s) {
+        Vec6 tr = fd.F0[s];
+        for (int j = 0; j < k; ++j) tr += coef_[j] * fd.D[j][s];
+        Vec6 wc;
+        for (int c = 0; c < 6; ++c) wc[c] = fd.w[s] * mb.C[c];
+        for (int m = 0; m < 6; ++m) deflection_[m] += fd.U[m][s].cwiseProduct(wc).dot(tr);
+        const double eps = tr[0] * mb.C[0], kx = tr[3] * mb.C[3], ky = tr[4] * mb.C[4],
+                     tw = tr[5] * mb.C[5], w = fd.w[s], lever = far - fd.z[s];
+        end[0] += w * eps;
+        end[1] += w * ky * lever;
+        end[2] -= w * kx * lever;
+        end[3] += w * kx;
+        end[4] += w * ky;
+        end[5] += w * tw;
+      }
+      member_end_.row(im) = end.transpose();
+      Vec6 Wt = fd.W0;
+      for (int j = 0; j < k; ++j) Wt += coef_[j] * fd.Wn[j];
+      for (size_t s = 0; s < S; ++s) {
+        const double zs = s + 1 == S ? fd.z1 : fd.z0 + (fd.z1 - fd.z0) * double(s) / double(S - 1);
+        member_st_(im, s) = zs;
+        member_f_.block<1, 6>(im, 6 * s) = internal_force(mb, Wt, zs, true, fd.L0, fd.L1).transpose();
+      }
+    }
+    reactions_for(lam_c_, react_joint_c_, react_world_c_);
+  }
+
+  bool has_members() const { return !members_.empty(); }
+  int n_members() const { return (int)members_.size(); }
+  int n_stations() const { return n_stations_; }
+  const Vec &lam_c() const { return lam_c_; }
+  const Vec &coef() const { return coef_; }
+  const Vec6 &deflection() const { return deflection_; }
+  const RowMat &react_joint_c() const { return react_joint_c_; }
+  const RowMat &react_world_c() const { return react_world_c_; }
+  const RowMat &member_st() const { return member_st_; }
+  const RowMat &member_f() const { return member_f_; }
+  const RowMat &member_end() const { return member_end_; }
 
   // --- accessors ----------------------------------------------------------
   const Vec &q() const { return q_; }
@@ -426,6 +717,7 @@ class ChainKernel {
       rows_chosen_ = true;
     }
     used_split_ = false;
+    cr_ready_ = false;
     Vec rhs = Vec::Zero(nc_ + 6);
     rhs.tail<6>() = vE_;
     if (split_) {
@@ -526,34 +818,48 @@ class ChainKernel {
   }
 
   void actuation() {
+    fallback_ = !solve_multipliers(tau_, u_, lam_, residual_);
+  }
+
+  // The passive split's reduction of the redundant rows (once per sample):
+  // Cr = J_rp J_sp^-1 (kr, ns) and the LDLT of I + Cr Cr^T.
+  void prepare_redundant() {
+    if (cr_ready_) return;
+    const int np = (int)pas_v_.size(), kr = (int)red_.size();
+    Mat Jr_p(kr, np);
+    for (int i = 0; i < kr; ++i)
+      for (int k = 0; k < np; ++k) Jr_p(i, k) = A_(red_[i], pas_v_[k]);
+    Cr_ = lu_pt_.solve(Jr_p.transpose()).transpose();
+    small_.compute(Mat::Identity(kr, kr) + Cr_ * Cr_.transpose());
+    cr_ready_ = true;
+  }
+
+  // [S, J^T][u; lam] = tau with the minimum-norm lam (actuation.solve_actuation);
+  // false when the complete orthogonal decomposition had to serve.
+  bool solve_multipliers(const Vec &tau, Vec &u, Vec &lam, double &residual) {
     const int np = (int)pas_v_.size(), na = (int)act_v_.size(), nv = model_.nv;
-    fallback_ = false;
     bool ok = false;
     if (used_split_) {
       // actuation._min_norm_multipliers with the passive inverse.
       const int ns = (int)rows_.size(), kr = (int)red_.size();
       Vec tau_p(np);
-      for (int k = 0; k < np; ++k) tau_p[k] = tau_[pas_v_[k]];
+      for (int k = 0; k < np; ++k) tau_p[k] = tau[pas_v_[k]];
       const Vec mu = lu_pt_.solve(tau_p);
-      for (int k = 0; k < na; ++k) u_[k] = tau_[act_v_[k]] - Js_a_.col(k).dot(mu);
+      for (int k = 0; k < na; ++k) u[k] = tau[act_v_[k]] - Js_a_.col(k).dot(mu);
       Vec z = mu;
       if (kr > 0) {
-        Mat Jr_p(kr, np);
-        for (int i = 0; i < kr; ++i)
-          for (int k = 0; k < np; ++k) Jr_p(i, k) = A_(red_[i], pas_v_[k]);
-        const Mat Cr = lu_pt_.solve(Jr_p.transpose()).transpose();  // (kr, ns)
-        const Mat small = Mat::Identity(kr, kr) + Cr * Cr.transpose();
-        z = mu - Cr.transpose() * small.ldlt().solve(Cr * mu);
-        const Vec zr = Cr * z;
-        for (int i = 0; i < kr; ++i) lam_[red_[i]] = zr[i];
+        prepare_redundant();
+        z = mu - Cr_.transpose() * small_.solve(Cr_ * mu);
+        const Vec zr = Cr_ * z;
+        for (int i = 0; i < kr; ++i) lam[red_[i]] = zr[i];
       }
-      for (int i = 0; i < ns; ++i) lam_[rows_[i]] = z[i];
+      for (int i = 0; i < ns; ++i) lam[rows_[i]] = z[i];
       ok = true;
     } else if (nc_ >= np && np > 0) {
       Mat Jp(nc_, np);
       for (int k = 0; k < np; ++k) Jp.col(k) = A_.col(pas_v_[k]).head(nc_);
       Vec tau_p(np);
-      for (int k = 0; k < np; ++k) tau_p[k] = tau_[pas_v_[k]];
+      for (int k = 0; k < np; ++k) tau_p[k] = tau[pas_v_[k]];
       qr_p_.compute(Jp);
       const auto &R = qr_p_.matrixR();
       const double r0 = std::abs(R(0, 0));
@@ -566,65 +872,124 @@ class ChainKernel {
         const Vec y = R.topLeftCorner(np, np).transpose().triangularView<Eigen::Lower>().solve(pt);
         Vec zz = Vec::Zero(nc_);
         zz.head(np) = y;
-        lam_ = qr_p_.householderQ() * zz;
-        for (int k = 0; k < na; ++k) u_[k] = tau_[act_v_[k]] - A_.col(act_v_[k]).head(nc_).dot(lam_);
+        lam = qr_p_.householderQ() * zz;
+        for (int k = 0; k < na; ++k) u[k] = tau[act_v_[k]] - A_.col(act_v_[k]).head(nc_).dot(lam);
       }
     }
     if (ok) {  // the whole system's residual: ||S u + J^T lam - tau||
-      Vec res = tau_;
-      for (int k = 0; k < na; ++k) res[act_v_[k]] -= u_[k];
-      res.noalias() -= A_.topRows(nc_).transpose() * lam_;
-      residual_ = res.norm();
-      ok = residual_ <= 1e-9 * (1.0 + tau_.cwiseAbs().maxCoeff());
+      Vec res = tau;
+      for (int k = 0; k < na; ++k) res[act_v_[k]] -= u[k];
+      res.noalias() -= A_.topRows(nc_).transpose() * lam;
+      residual = res.norm();
+      ok = residual <= 1e-9 * (1.0 + tau.cwiseAbs().maxCoeff());
     }
     if (!ok) {  // near-singular sample: the minimum-norm solution of the whole system
-      fallback_ = true;
       Mat M = Mat::Zero(nv, na + nc_);
       for (int k = 0; k < na; ++k) M(act_v_[k], k) = 1.0;
       M.rightCols(nc_) = A_.topRows(nc_).transpose();
       Eigen::CompleteOrthogonalDecomposition<Mat> cod(M);
       cod.setThreshold(1e-10);
-      const Vec x = cod.solve(tau_);
-      u_ = x.head(na);
-      lam_ = x.tail(nc_);
-      residual_ = (M * x - tau_).norm();
+      const Vec x = cod.solve(tau);
+      u = x.head(na);
+      lam = x.tail(nc_);
+      residual = (M * x - tau).norm();
+    }
+    return ok;
+  }
+
+  // Each closure's frame (its parent side, world) at the sample.
+  void closure_frames() {
+    Rc_.resize(closures_.size());
+    pc_.resize(closures_.size());
+    for (size_t k = 0; k < closures_.size(); ++k) {
+      const Closure &c = closures_[k];
+      const pin::SE3 oc1 = data_.oMi[c.parent_joint] * model_.frames[c.parent_frame].placement;
+      Rc_[k] = oc1.rotation();
+      pc_[k] = oc1.translation();
+    }
+  }
+
+  // The closures' wrenches of multipliers lam at the world origin, world axes.
+  void closure_world(const Vec &lam, std::vector<Vec6> &w) const {
+    w.resize(closures_.size());
+    int r = 0;
+    for (size_t k = 0; k < closures_.size(); ++k) {
+      const int rows = closures_[k].rows;
+      Vec6 l = Vec6::Zero();
+      l.head(rows) = lam.segment(r, rows);
+      const Vec3 fw = Rc_[k] * l.head<3>();
+      w[k] << fw, Rc_[k] * l.tail<3>() + pc_[k].cross(fw);
+      r += rows;
+    }
+  }
+
+  // The closures' share of joint i's wrench (joint frame) for world wrenches w.
+  Vec6 closure_share(int i, const std::vector<Vec6> &w) const {
+    Vec6 dw = Vec6::Zero();
+    for (size_t k = 0; k < closures_.size(); ++k) dw += sign_[i][k] * w[k];
+    const Mat3 &R = data_.oMi[i].rotation();
+    const Vec3 &p = data_.oMi[i].translation();
+    Vec6 loc;
+    loc << R.transpose() * dw.head<3>(), R.transpose() * (dw.tail<3>() - p.cross(dw.head<3>()));
+    return loc;
+  }
+
+  // Every joint's and closure's reaction for multipliers lam: joint frames
+  // and world axes (reactions.reactions_from).
+  void reactions_for(const Vec &lam, RowMat &joint, RowMat &world) {
+    const int nj = model_.njoints;
+    closure_world(lam, wbuf_);
+    int r = 0;
+    for (size_t k = 0; k < closures_.size(); ++k) {
+      const int rows = closures_[k].rows;
+      Vec6 l = Vec6::Zero();
+      l.head(rows) = lam.segment(r, rows);
+      const int row = nj - 1 + (int)k;
+      joint.row(row) = l.transpose();
+      world.row(row) << (Rc_[k] * l.head<3>()).transpose(), (Rc_[k] * l.tail<3>()).transpose();
+      r += rows;
+    }
+    for (int i = 1; i < nj; ++i) {
+      const Vec6 loc = closure_share(i, wbuf_) + dyn_data_.f[i].toVector();
+      const Mat3 &R = data_.oMi[i].rotation();
+      joint.row(i - 1) = loc.transpose();
+      world.row(i - 1) << (R * loc.head<3>()).transpose(), (R * loc.tail<3>()).transpose();
     }
   }
 
   void reactions() {
-    const int nj = model_.njoints;
-    // Each closure's wrench at the world origin, world axes.
-    std::vector<Vec6> w(closures_.size());
-    std::vector<Mat3> Rc(closures_.size());
-    int r = 0;
-    for (size_t k = 0; k < closures_.size(); ++k) {
-      const Closure &c = closures_[k];
-      const pin::SE3 oc1 = data_.oMi[c.parent_joint] * model_.frames[c.parent_frame].placement;
-      Vec6 l = Vec6::Zero();
-      l.head(c.rows) = lam_.segment(r, c.rows);
-      const Vec3 fw = oc1.rotation() * l.head<3>();
-      w[k] << fw, oc1.rotation() * l.tail<3>() + oc1.translation().cross(fw);
-      Rc[k] = oc1.rotation();
-      const int row = nj - 1 + (int)k;
-      react_joint_.row(row) = l.transpose();
-      react_world_.row(row) << (Rc[k] * l.head<3>()).transpose(), (Rc[k] * l.tail<3>()).transpose();
-      r += c.rows;
-    }
-    for (int i = 1; i < nj; ++i) {
-      Vec6 dw = Vec6::Zero();
-      for (size_t k = 0; k < closures_.size(); ++k) dw += sign_[i][k] * w[k];
-      const Mat3 &R = data_.oMi[i].rotation();
-      const Vec3 &p = data_.oMi[i].translation();
-      Vec6 loc;
-      loc << R.transpose() * dw.head<3>(), R.transpose() * (dw.tail<3>() - p.cross(dw.head<3>()));
-      loc += dyn_data_.f[i].toVector();
-      react_joint_.row(i - 1) = loc.transpose();
-      react_world_.row(i - 1) << (R * loc.head<3>()).transpose(), (R * loc.tail<3>()).transpose();
-    }
+    closure_frames();
+    reactions_for(lam_, react_joint_, react_world_);
   }
+
+  // One member's load cases and fields at the Gauss stations.
+  struct Field {
+    Vec6 W0, Wu[6];
+    std::vector<Vec6> Wn, F0, U[6];
+    std::vector<std::vector<Vec6>> D;
+    std::vector<double> z, w;
+    Vec3 L0, L1;
+    double z0 = 0.0, z1 = 0.0;
+  };
 
   pin::Model model_, dyn_;
   pin::Data data_, dyn_data_;
+  std::vector<Member> members_;
+  std::vector<Field> fields_;
+  int n_stations_ = 11, k_null_ = -1;
+  bool cr_ready_ = false;
+  Mat Cr_;
+  Eigen::LDLT<Mat> small_;
+  std::vector<Mat3> Rc_;
+  std::vector<Vec3> pc_;
+  std::vector<Vec6> wbuf_;
+  std::vector<std::vector<Vec6>> null_w_;
+  std::vector<Vec6> unit_w_[6];
+  pin::Force unit_body_[6];
+  Mat6x Jw_;
+  Vec lam_c_, coef_;
+  Vec6 deflection_ = Vec6::Zero();
+  RowMat react_joint_c_, react_world_c_, member_st_, member_f_, member_end_;
   std::vector<Closure> closures_;
   int nc_ = 0, plate_frame_, plate_joint_ = 0, n_react_ = 0, iterations_ = 0;
   std::vector<int> act_v_, act_q_, pas_v_;
@@ -814,17 +1179,26 @@ class RealTime {
   nb::object forces_, lam_obj_, react_obj_;
 };
 
-// Batch over samples at given closed q: every output the numpy route makes.
-nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load) {
+// Batch over samples at given closed q: every output the numpy route makes;
+// with compliant, the compatible split's too (the mechanism's members).
+nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load, bool compliant) {
   const size_t n = q.shape(0);
   if (pose.shape(0) != n || twist.shape(0) != n || accel.shape(0) != n ||
       (load.shape(0) != n && load.shape(0) != 0))
     input_error("batch: every input needs one row per sample");
+  if (compliant && !k.has_members()) input_error("batch: the kernel has no elastic members");
   const size_t nv = k.v().size(), na = k.n_act(), nc = k.nc(), nr = k.n_reactions(),
                nj = k.f0().rows();
   auto V = new_array({n, nv}), Aa = new_array({n, nv}), U = new_array({n, na}), L = new_array({n, nc}),
        RJ = new_array({n, nr, 6}), RW = new_array({n, nr, 6}), F0 = new_array({n, nj, 6}), PL = new_array({n, nj, 4, 4}),
        JC = new_array({n, nc, nv}), RES = new_array({n}), PE = new_array({n}), VE = new_array({n}), AE = new_array({n});
+  const size_t nm = compliant ? k.n_members() : 0, S = compliant ? k.n_stations() : 0;
+  const size_t nc_c = compliant ? nc : 0, nr_c = compliant ? nr : 0, n_c = compliant ? n : 0;
+  auto LC = new_array({n_c, nc_c}), RJC = new_array({n_c, nr_c, 6}), RWC = new_array({n_c, nr_c, 6}),
+       DEF = new_array({n_c, 6}), MST = new_array({n_c, nm, S}), MF = new_array({n_c, nm, S, 6}),
+       MEND = new_array({n_c, nm, 6});
+  nb::ndarray<double, nb::numpy> COEF;
+  size_t kn = 0;
   for (size_t i = 0; i < n; ++i) {
     if (load.shape(0) == n) k.set_load(Eigen::Map<const Vec>(load.data() + 6 * i, 6));
     k.at(q.data() + i * q.shape(1), pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
@@ -842,6 +1216,28 @@ nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load) 
     PE.data()[i] = k.pos_err();
     VE.data()[i] = k.vel_err();
     AE.data()[i] = k.acc_err();
+    if (!compliant) continue;
+    try {
+      k.compliant(i);
+    } catch (const SingularError &e) {
+      std::ostringstream msg;
+      msg << "closure Jacobian rank " << e.rank << " at sample " << i << " differs from "
+          << e.expected << " at sample 0: the motion passes a singular configuration";
+      PyErr_SetString(g_singular_error.ptr(), msg.str().c_str());
+      throw nb::python_error();
+    }
+    if (i == 0) {
+      kn = k.coef().size();
+      COEF = new_array({n, kn});
+    }
+    std::copy(k.lam_c().data(), k.lam_c().data() + nc, LC.data() + i * nc);
+    std::copy(k.react_joint_c().data(), k.react_joint_c().data() + nr * 6, RJC.data() + i * nr * 6);
+    std::copy(k.react_world_c().data(), k.react_world_c().data() + nr * 6, RWC.data() + i * nr * 6);
+    std::copy(k.deflection().data(), k.deflection().data() + 6, DEF.data() + i * 6);
+    std::copy(k.coef().data(), k.coef().data() + kn, COEF.data() + i * kn);
+    std::copy(k.member_st().data(), k.member_st().data() + nm * S, MST.data() + i * nm * S);
+    std::copy(k.member_f().data(), k.member_f().data() + nm * S * 6, MF.data() + i * nm * S * 6);
+    std::copy(k.member_end().data(), k.member_end().data() + nm * 6, MEND.data() + i * nm * 6);
   }
   if (load.shape(0) == n) k.set_load(Vec::Zero(6));
   nb::dict out;
@@ -850,6 +1246,11 @@ nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load) 
   out["placements"] = PL; out["closure_jacobians"] = JC; out["residual"] = RES;
   out["closure_position_error"] = PE; out["closure_velocity_error"] = VE;
   out["closure_acceleration_error"] = AE;
+  if (compliant) {
+    out["lam_c"] = LC; out["reactions_joint_c"] = RJC; out["reactions_world_c"] = RWC;
+    out["deflection"] = DEF; out["coefficients"] = n ? nb::object(nb::cast(COEF)) : nb::none();
+    out["member_stations"] = MST; out["member_forces"] = MF; out["member_end"] = MEND;
+  }
   return out;
 }
 
@@ -1012,6 +1413,7 @@ NB_MODULE(_kernel, m) {
   g_convergence_error = nb::object(exc.attr("ConvergenceError")).release();
   g_input_error = nb::object(exc.attr("InputError")).release();
   g_diverged_error = nb::object(exc.attr("SimulationDivergedError")).release();
+  g_singular_error = nb::object(exc.attr("SingularConfigurationError")).release();
   g_asarray = nb::object(nb::module_::import_("numpy").attr("ascontiguousarray")).release();
 
   nb::class_<ChainKernel>(m, "ChainKernel")
@@ -1019,6 +1421,8 @@ NB_MODULE(_kernel, m) {
                     std::vector<int>, std::vector<std::string>, Vec, Vec, bool, bool, std::string>())
       .def("seed", &ChainKernel::seed)
       .def("set_load", &ChainKernel::set_load)
+      .def("set_members", &ChainKernel::set_members)
+      .def_prop_ro("has_members", &ChainKernel::has_members)
       .def_prop_ro("seeded", &ChainKernel::seeded)
       .def_prop_ro("q", &ChainKernel::q)
       .def_prop_ro("newton_iterations", &ChainKernel::newton_iterations)
@@ -1034,7 +1438,8 @@ NB_MODULE(_kernel, m) {
       .def_prop_ro("reactions", &RealTime::reactions)
       .def("__len__", &RealTime::size);
 
-  m.def("batch", &batch);
+  m.def("batch", &batch, nb::arg("kernel"), nb::arg("q"), nb::arg("pose"), nb::arg("twist"),
+        nb::arg("accel"), nb::arg("load"), nb::arg("compliant") = false);
   nb::class_<Simulator>(m, "Simulator")
       .def(nb::init<nb::handle, std::vector<nb::handle>, std::vector<int>, std::vector<int>,
                     std::vector<int>, double, int, bool>())

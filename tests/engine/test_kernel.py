@@ -71,7 +71,7 @@ def _random_motion(mech, poses, seed):
 
 def _assert_routes_agree(mech, traj, load, terms, tol=1e-9):
     q = np.atleast_2d(mech.closed_configuration(traj.pose))
-    state, res = kernel.inverse_dynamics(mech, q, traj, load, terms, None)
+    state, res, _ = kernel.inverse_dynamics(mech, q, traj, load, terms, None)
     ref_state = mech.kinematic_state(traj)
     ref = numpy_inverse_dynamics(
         mech, ref_state, mech.plate_frame, traj.pose, load, terms
@@ -129,9 +129,67 @@ def test_the_regular_api_runs_on_the_kernel_and_keeps_its_dataclasses():
         leg, leg.kinematic_state(traj), leg.plate_frame, traj.pose, load
     )
     assert _rel(res.actuator_forces, ref.actuator_forces) < 1e-9
-    # The compliant split on top of the kernel's rigid result.
     comp = leg.inverse_dynamics(traj, load=load, reaction_split="compliant")
     assert comp.reaction_split == "compliant" and comp.plate_deflection is not None
+
+
+def _assert_compliant_agree(got, ref, tol=1e-9):
+    """Every output of the compatible split, against the numpy route."""
+    assert got.reaction_split == ref.reaction_split == "compliant"
+    assert _rel(got.actuator_forces, ref.actuator_forces) < tol
+    assert _rel(got.multipliers, ref.multipliers) < tol
+    assert _rel(got.plate_deflection, ref.plate_deflection) < tol
+    # The null-space basis is each route's own (defined up to a rotation), so
+    # the coefficients agree in norm; the multipliers above carry the move.
+    assert _rel(
+        np.linalg.norm(got.split_coefficients, axis=1),
+        np.linalg.norm(ref.split_coefficients, axis=1),
+    ) < tol
+    scale = max(np.abs(r.world).max() for r in ref.reactions.values())
+    for name, r in ref.reactions.items():
+        assert np.abs(got.reactions[name].world - r.world).max() < tol * scale, name
+        assert np.abs(got.reactions[name].joint - r.joint).max() < tol * scale, name
+    assert list(got.members) == list(ref.members)
+    for name, m in ref.members.items():
+        g = got.members[name]
+        assert np.array_equal(g.stations.shape, m.stations.shape), name
+        assert _rel(g.stations, m.stations) < 1e-12, name
+        assert _rel(g.internal_forces, m.internal_forces) < tol, name
+        assert _rel(g.end_deformation, m.end_deformation) < tol, name
+
+
+@needs_kernel
+@pytest.mark.parametrize("terms", VARIANTS, ids=lambda t: t.label)
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_the_compliant_split_in_the_kernel_equals_the_numpy_route(side, terms):
+    leg = problems.leg(side)
+    traj, load = _random_motion(leg, problems.poses(side, 20, seed=13), seed=4)
+    got = leg.inverse_dynamics(traj, load=load, terms=terms, reaction_split="compliant")
+    with kernel.numpy_route():
+        ref = leg.inverse_dynamics(
+            traj, load=load, terms=terms, reaction_split="compliant"
+        )
+    _assert_compliant_agree(got, ref)
+
+
+@needs_kernel
+def test_the_geometric_correction_runs_on_the_kernel():
+    from ski_pin import carving, carving_skier
+
+    leg = Leg("left")
+    traj = carving(200.0)
+    load = carving_skier(traj)
+    got = leg.inverse_dynamics(
+        traj, load=load, reaction_split="compliant", geometric_correction=True
+    )
+    with kernel.numpy_route():
+        ref = leg.inverse_dynamics(
+            traj, load=load, reaction_split="compliant", geometric_correction=True
+        )
+    assert got.geometric_iterations == ref.geometric_iterations
+    _assert_compliant_agree(got, ref)
+    # A difference of nearly equal forces (~1e-5 to 3e-2 of the peak): 5e-13 measured.
+    assert _rel(got.force_correction, ref.force_correction) < 1e-9
 
 
 @needs_kernel

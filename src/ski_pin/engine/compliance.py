@@ -370,19 +370,17 @@ def deflected_poses(
 
 
 def geometric_iteration(
-    mech: ClosedChain,
-    kinematic_state: Callable[[Trajectory], KinematicState],
+    solve: Callable[[Trajectory], InverseDynamicsResult],
     trajectory: Trajectory,
-    load: Load | None,
-    terms: Terms,
     first: InverseDynamicsResult,
     tol: float = 1e-9,
     max_iter: int = 20,
 ) -> InverseDynamicsResult:
     """Re-solve at the deflected configuration until the forces settle.
 
-    ``kinematic_state`` maps a trajectory to its closed-loop state (the
-    mechanism's :meth:`~ski_pin.engine.mechanism.Mechanism.kinematic_state`).
+    ``solve`` maps a trajectory to its compliant result (the mechanism's
+    :meth:`~ski_pin.engine.mechanism.Mechanism.inverse_dynamics` with
+    ``reaction_split="compliant"``, on whichever route runs).
 
     A fixed-point loop (the seed's Fig. 10): the end-effector pose is moved by the
     compliant deflection, the rigid and compliant dynamics are solved there,
@@ -405,9 +403,7 @@ def geometric_iteration(
             trajectory.accel,
             name=trajectory.name,
         )
-        state = kinematic_state(moved)
-        rigid = inverse_dynamics(mech, state, mech.plate_frame, poses, load, terms)
-        nxt = compliant_inverse_dynamics(mech, state, poses, load, terms, rigid=rigid)
+        nxt = solve(moved)
         change = float(
             np.max(np.abs(nxt.actuator_forces - current.actuator_forces) / scale)
         )

@@ -14,9 +14,10 @@ route runs and why.
 
 The forward-simulation step has its own class in the kernel
 (:func:`ski_pin.engine.simulation.simulate` takes it for schedules and the
-tracking controller). What stays on the numpy route: the compliant split and
-the closed-form IK of the ski leg (vectorised numpy, fed to the kernel's
-batch route).
+tracking controller). The compliant split of a mechanism with elastic members
+runs in the batch route too (:func:`inverse_dynamics` with ``compliant``).
+What stays on the numpy route: the closed-form IK of the ski leg (vectorised
+numpy, fed to the kernel's batch route).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import os
 import warnings
+from dataclasses import replace
 from typing import Any, Iterator
 
 import numpy as np
@@ -148,6 +150,47 @@ def chain_kernel(mech, terms=None):
     return cache[terms]
 
 
+def _member_rows(mech) -> list[list[float]]:
+    """The members as the kernel's rows (see ``ChainKernel.set_members``)."""
+    from ski_pin.engine.compliance import member_segment
+
+    rows = []
+    for m in mech.members:
+        seg = member_segment(m)
+        kid = mech.joint_id(m.loaded_by)
+        start = m.known_end == "start"
+        z_known = 0.0 if start else float(mech.model.jointPlacements[kid].translation[2])
+        free = -1 if m.free_length_joint is None else mech.q_index(m.free_length_joint)
+        rows.append(
+            [
+                float(mech.joint_id(m.joint)),
+                float(kid),
+                1.0 if start else 0.0,
+                seg.z_start,
+                seg.z_end,
+                seg.stiffness.EA,
+                seg.stiffness.EI,
+                seg.stiffness.GJ,
+                seg.mass_start,
+                seg.mass_end,
+                seg.line_density,
+                z_known,
+                float(free),
+                float(m.free_length_offset),
+            ]
+        )
+    return rows
+
+
+def _with_members(k, mech, terms, n_stations: int):
+    """The kernel with the mechanism's members set for ``n_stations``."""
+    stations = mech.__dict__.setdefault("_kernel_stations", {})
+    if stations.get(terms) != n_stations:
+        k.set_members(_member_rows(mech), int(n_stations))
+        stations[terms] = n_stations
+    return k
+
+
 def _load_rows(load, n: int) -> NDArray[np.float64]:
     """The plate load ``(N, 6)`` (world force, moment at E), or ``(0, 6)``."""
     if load is None:
@@ -156,12 +199,14 @@ def _load_rows(load, n: int) -> NDArray[np.float64]:
     return np.ascontiguousarray(np.hstack([f, m]), dtype=float)
 
 
-def inverse_dynamics(mech, q, traj, load, terms, times):
-    """The kinematic state and the rigid result on the kernel (batch route).
+def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stations=11):
+    """The kinematic state, the rigid result and the compliant one on the kernel.
 
     ``q (N, nq)`` are the closed configurations (the machine's closed form or
     Newton); the kernel gives everything else, in the numpy route's
-    dataclasses.
+    dataclasses. With ``compliant`` the third value is the compatible split
+    (:func:`ski_pin.engine.compliance.compliant_inverse_dynamics`), else
+    ``None``.
     """
     from ski_pin.engine.dynamics import InverseDynamicsResult
     from ski_pin.engine.kinematics import KinematicState, _independent_rows
@@ -169,6 +214,8 @@ def inverse_dynamics(mech, q, traj, load, terms, times):
 
     module, _ = _load()
     k = chain_kernel(mech, terms)
+    if compliant:
+        k = _with_members(k, mech, terms, n_stations)
     n = q.shape[0]
     c = np.ascontiguousarray
     out = module.batch(
@@ -178,6 +225,7 @@ def inverse_dynamics(mech, q, traj, load, terms, times):
         c(traj.twist, dtype=float),
         c(traj.accel, dtype=float),
         _load_rows(load, n),
+        compliant=bool(compliant),
     )
     nc = mech.n_closure_rows
     Jc = out["closure_jacobians"]
@@ -224,4 +272,37 @@ def inverse_dynamics(mech, q, traj, load, terms, times):
         joint_placements=out["placements"],
         actuator_units=mech.actuator_units,
     )
-    return state, result
+    if not compliant:
+        return state, result, None
+    return state, result, _compliant_result(mech, names, result, out)
+
+
+def _compliant_result(mech, names, rigid, out):
+    """The rigid result with the kernel's compatible split."""
+    from ski_pin.engine.compliance import MemberResult
+    from ski_pin.engine.reactions import JointReaction
+
+    reactions = {
+        name: JointReaction(
+            name, out["reactions_joint_c"][:, i], out["reactions_world_c"][:, i]
+        )
+        for i, name in enumerate(names)
+    }
+    members = {
+        m.name: MemberResult(
+            m.name,
+            out["member_stations"][0, i].copy(),
+            out["member_forces"][:, i],
+            out["member_end"][:, i],
+        )
+        for i, m in enumerate(mech.members)
+    }
+    return replace(
+        rigid,
+        reactions=reactions,
+        multipliers=out["lam_c"],
+        reaction_split="compliant",
+        members=members,
+        plate_deflection=out["deflection"],
+        split_coefficients=out["coefficients"],
+    )

@@ -263,15 +263,17 @@ class Mechanism(ClosedChain):
         _check_split(self, reaction_split, geometric_correction)
         traj = self._as_trajectory(trajectory, twist, accel)
         times = traj.time if isinstance(trajectory, Trajectory) else None
-        state, rigid = _rigid(self, traj, times, load, terms)
-        if reaction_split == "min_norm":
+        compliant = reaction_split == "compliant"
+        _, rigid, comp = _solve(self, traj, times, load, terms, compliant)
+        if not compliant:
             return rigid
-        comp = compliant_inverse_dynamics(
-            self, state, traj.pose, load, terms, rigid=rigid
-        )
         if not geometric_correction:
             return comp
-        return geometric_iteration(self, self.kinematic_state, traj, load, terms, comp)
+
+        def solve(moved: Trajectory) -> InverseDynamicsResult:
+            return _solve(self, moved, times, load, terms, True)[2]
+
+        return geometric_iteration(solve, traj, comp)
 
     def realtime(self, terms: Terms = FULL):
         """Real-time inverse dynamics, ``rt.inverse_dynamics(pose, twist, accel)``."""
@@ -345,18 +347,21 @@ class Mechanism(ClosedChain):
         return as_trajectory(pose, twist, accel)
 
 
-def _rigid(mech: Mechanism, traj: Trajectory, times, load, terms):
-    """The kinematic state and the rigid result: the kernel, else numpy."""
+def _solve(mech: Mechanism, traj: Trajectory, times, load, terms, compliant: bool):
+    """The kinematic state, the rigid result and (with ``compliant``) the
+    compatible split, else ``None``: on the kernel, else on numpy."""
     from ski_pin.engine import kernel
 
     q = np.atleast_2d(mech.closed_configuration(traj.pose, times))
     if kernel.available():
-        return kernel.inverse_dynamics(mech, q, traj, load, terms, times)
+        return kernel.inverse_dynamics(mech, q, traj, load, terms, times, compliant)
     vel, acc = plate_spatial_targets(traj.pose, traj.twist, traj.accel)
     state = solve_state(mech, q, mech.plate_frame, vel, acc, times)
-    return state, inverse_dynamics(
-        mech, state, mech.plate_frame, traj.pose, load, terms
-    )
+    rigid = inverse_dynamics(mech, state, mech.plate_frame, traj.pose, load, terms)
+    if not compliant:
+        return state, rigid, None
+    comp = compliant_inverse_dynamics(mech, state, traj.pose, load, terms, rigid=rigid)
+    return state, rigid, comp
 
 
 def _check_split(

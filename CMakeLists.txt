@@ -1,4 +1,4 @@
-# ski_pin's compiled kernel (src/cpp/kernel.cpp), built by `pip install`
+# ski_pin's compiled kernel (src/cpp/), built by `pip install`
 # through scikit-build-core. It links the pin wheel's own libpinocchio and
 # boost.python, found in the Python environment the build runs in.
 #
@@ -40,7 +40,23 @@ if(NOT EXISTS "${CMEEL_PREFIX}/include/eigen3/Eigen/Core")
   message(FATAL_ERROR "Eigen headers not found under ${CMEEL_PREFIX}/include/eigen3 (cmeel-eigen)")
 endif()
 
-nanobind_add_module(_kernel NOMINSIZE src/cpp/kernel.cpp)
+# Three units that share only src/cpp/kernel.hpp (Eigen's core): the chain
+# kernel, the simulation (Pinocchio's constraintDynamics, the heaviest
+# template) and the bindings. Each unit of Pinocchio's templates peaks near
+# 2 GB in the compiler, so by default they compile one at a time
+# (SKI_PIN_BUILD_JOBS=2 compiles two at once: faster, twice the memory).
+set(SKI_PIN_BUILD_JOBS 1)
+if(DEFINED ENV{SKI_PIN_BUILD_JOBS})
+  set(SKI_PIN_BUILD_JOBS "$ENV{SKI_PIN_BUILD_JOBS}")
+endif()
+set_property(GLOBAL APPEND PROPERTY JOB_POOLS ski_pin_compile=${SKI_PIN_BUILD_JOBS})
+nanobind_add_module(_kernel NOMINSIZE src/cpp/module.cpp src/cpp/chain.cpp src/cpp/sim.cpp)
+set_property(TARGET _kernel PROPERTY JOB_POOL_COMPILE ski_pin_compile)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC collects its garbage sooner: about 10 % less peak memory for the
+  # same time (measured on chain.cpp: 2.37 -> 2.17 GB).
+  target_compile_options(_kernel PRIVATE --param=ggc-min-expand=20 --param=ggc-min-heapsize=131072)
+endif()
 target_include_directories(_kernel SYSTEM PRIVATE
   "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
 # The definitions Pinocchio's own CMake targets set.

@@ -1,5 +1,5 @@
-// ski_pin's compiled kernel: the closed-loop state and the rigid inverse
-// dynamics with every reaction, per sample, on Pinocchio's C++ library.
+// ski_pin's compiled kernel, the chain: the closed-loop state and the rigid
+// inverse dynamics with every reaction, per sample, on Pinocchio's C++ library.
 //
 // It computes exactly what the numpy route of ski_pin.engine computes
 // (kinematics.solve_state, dynamics.inverse_dynamics, actuation, reactions):
@@ -17,16 +17,9 @@
 // The Python pin.Model is read through boost.python (the pin wheel's own
 // converter registry), copied once.
 
-#include <boost/python.hpp>
+#include "kernel.hpp"
+#include "pin_model.hpp"
 
-#include <nanobind/eigen/dense.h>
-#include <nanobind/nanobind.h>
-#include <nanobind/ndarray.h>
-#include <nanobind/stl/string.h>
-#include <nanobind/stl/vector.h>
-
-#include <pinocchio/multibody.hpp>
-#include <pinocchio/algorithm/constrained-dynamics.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
@@ -34,64 +27,18 @@
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/spatial.hpp>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <Eigen/QR>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
-#include <chrono>
-#include <cstdio>
 #include <cmath>
-#include <sstream>
-#include <stdexcept>
-#include <string>
-#include <vector>
-
-namespace nb = nanobind;
-namespace pin = pinocchio;
-
-using Vec = Eigen::VectorXd;
-using Mat = Eigen::MatrixXd;
-using Mat6x = Eigen::Matrix<double, 6, Eigen::Dynamic>;
-using Vec6 = Eigen::Matrix<double, 6, 1>;
-using Mat3 = Eigen::Matrix3d;
-using Vec3 = Eigen::Vector3d;
-using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-// Held for the process lifetime (never released: no decref after finalisation).
-static nb::handle g_stroke_error, g_convergence_error, g_input_error, g_diverged_error,
-    g_singular_error;
 
 namespace {
 
-// Bad input: ski_pin.exceptions.InputError with the message.
-[[noreturn]] void input_error(const std::string &msg) {
-  PyErr_SetString(g_input_error.ptr(), msg.c_str());
-  throw nb::python_error();
-}
-
-// A stroke violation, raised in Python as ski_pin.exceptions.StrokeLimitError.
-struct StrokeError : std::runtime_error {
-  std::string actuator;
-  double value, lower, upper;
-  StrokeError(const std::string &a, double v, double lo, double hi)
-      : std::runtime_error("stroke"), actuator(a), value(v), lower(lo), upper(hi) {}
-};
-
-// Newton did not converge (Python re-seeds from the closed form once).
-struct NewtonError : std::runtime_error {
-  double residual;
-  int iterations;
-  NewtonError(double r, int it) : std::runtime_error("newton"), residual(r), iterations(it) {}
-};
-
 struct Closure {
   int parent_frame, child_frame, parent_joint, child_joint, rows;
-};
-
-// A motion passes a configuration where the redundancy changes.
-struct SingularError : std::runtime_error {
-  int rank, expected;
-  SingularError(int r, int e) : std::runtime_error("singular"), rank(r), expected(e) {}
 };
 
 // An elastic member (compliance.member_segment): a straight Euler-Bernoulli bar
@@ -143,12 +90,6 @@ Vec6 internal_force(const Member &m, const Vec6 &W, double s, bool load, const V
   return out;
 }
 
-const pin::Model &extract_model(nb::handle obj) {
-  boost::python::extract<const pin::Model &> ex(obj.ptr());
-  if (!ex.check())
-    throw nb::type_error("expected a pinocchio.Model (the pin wheel the kernel was built on)");
-  return ex();
-}
 
 Mat3 euler_xyz(double a, double b, double c) {
   return (Eigen::AngleAxisd(a, Vec3::UnitX()) * Eigen::AngleAxisd(b, Vec3::UnitY()) *
@@ -156,14 +97,15 @@ Mat3 euler_xyz(double a, double b, double c) {
       .toRotationMatrix();
 }
 
+
 }  // namespace
 
-class ChainKernel {
+struct ChainKernel::Impl {
  public:
-  ChainKernel(nb::handle model, nb::handle dyn_model, std::vector<std::vector<int>> closures,
-              int plate_frame, std::vector<int> act_v, std::vector<int> act_q,
-              std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
-              bool inertia, std::string label)
+  Impl(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
+       int plate_frame, std::vector<int> act_v, std::vector<int> act_q,
+       std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
+       bool inertia, std::string label)
       : model_(extract_model(model)), dyn_(extract_model(dyn_model)), data_(model_),
         dyn_data_(dyn_), plate_frame_(plate_frame), act_v_(act_v), act_q_(act_q),
         act_names_(act_names), lower_(lower), upper_(upper),
@@ -323,12 +265,12 @@ class ChainKernel {
         N = qr.householderQ() * Mat::Identity(nc, kr);
       }
     } else {
-      Eigen::JacobiSVD<Mat> svd(A_.topRows(nc), Eigen::ComputeFullU);
-      const Vec &sv = svd.singularValues();
-      int rank = 0;
-      for (int i = 0; i < sv.size(); ++i)
-        if (sv[i] > 1e-9 * sv[0]) ++rank;
-      N = svd.matrixU().rightCols(nc - rank);
+      // range(J) is spanned by the first rank columns of Q in J P = Q R.
+      Eigen::ColPivHouseholderQR<Mat> qr(A_.topRows(nc));
+      qr.setThreshold(1e-9);
+      const int rank = (int)qr.rank();
+      const Mat Q = qr.householderQ();
+      N = Q.rightCols(nc - rank);
       expected = nc - rank;
     }
     const int k = (int)N.cols();
@@ -346,17 +288,16 @@ class ChainKernel {
     const pin::SE3 &oP = data_.oMi[plate_joint_];
     Jw_.setZero(6, nv);
     pin::getJointJacobian(model_, data_, plate_joint_, pin::WORLD, Jw_);
-    Vec uu(na), ll(nc), tau(nv);
-    double res;
+    Mat T(nv, 6);
     for (int m = 0; m < 6; ++m) {
       Vec6 e = Vec6::Zero();
       e[m] = 1.0;
       const pin::Force fl = Xf.act(pin::Force(Rt * e.head<3>(), Rt * e.tail<3>()));
       unit_body_[m] = oP.act(fl);  // on the plate's body, world origin
-      tau.noalias() = -(Jw_.transpose() * unit_body_[m].toVector());
-      solve_multipliers(tau, uu, ll, res);
-      closure_world(ll, unit_w_[m]);
+      T.col(m).noalias() = -(Jw_.transpose() * unit_body_[m].toVector());
     }
+    multipliers_block(T, unit_lam_);
+    for (int m = 0; m < 6; ++m) closure_world(unit_lam_.col(m), unit_w_[m]);
     // Per member: the known-end wrench of each case, the fields at the
     // Gauss stations, the energy's Hessian and gradient.
     Mat H = Mat::Zero(k, k);
@@ -421,7 +362,8 @@ class ChainKernel {
       }
       const size_t S = fd.z.size();
       fd.F0.resize(S);
-      fd.D.assign(k, std::vector<Vec6>(S));
+      fd.D.resize(k);
+      for (auto &d : fd.D) d.resize(S);
       for (int m = 0; m < 6; ++m) fd.U[m].resize(S);
       for (size_t s = 0; s < S; ++s) {
         const double zs = fd.z[s];
@@ -440,9 +382,13 @@ class ChainKernel {
     // c = -H^+ g (directions that store no energy keep c = 0).
     coef_ = Vec::Zero(k);
     if (k > 0) {
-      Eigen::JacobiSVD<Mat> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-      svd.setThreshold(1e-12);
-      coef_ = -svd.solve(g);
+      // The pseudo-inverse of the symmetric H (numpy's pinv, rcond 1e-12).
+      Eigen::SelfAdjointEigenSolver<Mat> eig(H);
+      const Vec &ev = eig.eigenvalues();
+      const double cut = 1e-12 * ev.cwiseAbs().maxCoeff();
+      Vec y = eig.eigenvectors().transpose() * g;
+      for (int i = 0; i < k; ++i) y[i] = std::abs(ev[i]) > cut ? y[i] / ev[i] : 0.0;
+      coef_ = -(eig.eigenvectors() * y);
     }
     lam_c_ = lam_ + N * coef_;
     deflection_.setZero();
@@ -897,6 +843,41 @@ class ChainKernel {
     return ok;
   }
 
+  // solve_multipliers for the columns of T at once (one pass through the
+  // passive split); a column the split leaves a residual on is redone alone.
+  void multipliers_block(const Mat &T, Mat &Lam) {
+    const int np = (int)pas_v_.size(), na = (int)act_v_.size(), m = (int)T.cols();
+    Lam.resize(nc_, m);
+    std::vector<bool> done(m, false);
+    if (used_split_) {
+      const int ns = (int)rows_.size(), kr = (int)red_.size();
+      Mat Tp(np, m);
+      for (int k = 0; k < np; ++k) Tp.row(k) = T.row(pas_v_[k]);
+      const Mat Mu = lu_pt_.solve(Tp);
+      Mat Z = Mu;
+      if (kr > 0) {
+        prepare_redundant();
+        Z -= Cr_.transpose() * small_.solve(Cr_ * Mu);
+        const Mat Zr = Cr_ * Z;
+        for (int i = 0; i < kr; ++i) Lam.row(red_[i]) = Zr.row(i);
+      }
+      for (int i = 0; i < ns; ++i) Lam.row(rows_[i]) = Z.row(i);
+      // The whole system's residual, S u + J^T Lam - T, with u = T_a - J_sa^T Mu.
+      Mat R = T;
+      R.noalias() -= A_.topRows(nc_).transpose() * Lam;
+      for (int k = 0; k < na; ++k) R.row(act_v_[k]) -= T.row(act_v_[k]) - Js_a_.col(k).transpose() * Mu;
+      for (int j = 0; j < m; ++j)
+        done[j] = R.col(j).norm() <= 1e-9 * (1.0 + T.col(j).cwiseAbs().maxCoeff());
+    }
+    Vec u(na), lam(nc_);
+    double res;
+    for (int j = 0; j < m; ++j) {
+      if (done[j]) continue;
+      solve_multipliers(T.col(j), u, lam, res);
+      Lam.col(j) = lam;
+    }
+  }
+
   // Each closure's frame (its parent side, world) at the sample.
   void closure_frames() {
     Rc_.resize(closures_.size());
@@ -985,6 +966,7 @@ class ChainKernel {
   std::vector<Vec6> wbuf_;
   std::vector<std::vector<Vec6>> null_w_;
   std::vector<Vec6> unit_w_[6];
+  Mat unit_lam_;
   pin::Force unit_body_[6];
   Mat6x Jw_;
   Vec lam_c_, coef_;
@@ -1017,442 +999,51 @@ class ChainKernel {
   double residual_ = 0.0, pos_err_ = 0.0;
 };
 
-// ---------------------------------------------------------------------------
-// Python bindings
-
-using Arr1 = nb::ndarray<double, nb::numpy, nb::ndim<1>, nb::c_contig>;
-using Arr2 = nb::ndarray<double, nb::numpy, nb::ndim<2>, nb::c_contig>;
-using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
-
-
-static nb::handle g_asarray;
-
-// A zeroed float64 numpy array of ``shape`` that owns its buffer.
-nb::ndarray<double, nb::numpy> new_array(std::initializer_list<size_t> shape) {
-  size_t total = 1;
-  for (size_t x : shape) total *= x;
-  double *buf = new double[total]();
-  nb::capsule owner(buf, [](void *p) noexcept { delete[] (double *)p; });
-  std::vector<size_t> sh(shape);
-  return nb::ndarray<double, nb::numpy>(buf, sh.size(), sh.data(), owner);
-}
-
-// Any array-like as a C-contiguous float64 array (no copy when it is one).
-In as_in(nb::handle h, const char *what, nb::object &keep) {
-  In out;
-  if (nb::try_cast<In>(h, out, false)) return out;
-  try {
-    keep = g_asarray(h, "float64");
-  } catch (nb::python_error &e) {
-    input_error(std::string(what) + " must be an array of numbers [m, rad ...]");
-  }
-  if (!nb::try_cast<In>(keep, out, false)) input_error(std::string(what) + " must be numbers");
-  return out;
-}
-
-// A group of chains solved in one call: one leg, or the two legs of the machine.
-// inverse_dynamics returns the same array object every call (a view of the
-// kernel's buffer, overwritten by the next call): no allocation per call.
-class RealTime {
- public:
-  RealTime(std::vector<ChainKernel *> chains, nb::object seeder, bool squeeze)
-      : chains_(chains), seeder_(seeder), squeeze_(squeeze && chains.size() == 1) {
-    if (chains_.empty()) input_error("no chains");
-    for (auto *c : chains_) {
-      if (c->n_act() != chains_[0]->n_act() || c->n_reactions() != chains_[0]->n_reactions() ||
-          c->nc() != chains_[0]->nc())
-        input_error("the chains of one real-time group must have the same shape");
-    }
-    const size_t n = chains_.size(), na = chains_[0]->n_act(), nr = chains_[0]->n_reactions(),
-                 nc = chains_[0]->nc();
-    u_.assign(n * na, 0.0);
-    lam_.assign(n * nc, 0.0);
-    react_.assign(n * nr * 6, 0.0);
-  }
-
-  // pose, twist, accel: (n, 6) or, for one chain, (6,) -> forces (same shape).
-  nb::object inverse_dynamics(nb::handle pose_h, nb::handle twist_h, nb::handle accel_h,
-                              nb::handle load) {
-    nb::object keep[3];
-    In pose = as_in(pose_h, "pose", keep[0]), twist = as_in(twist_h, "twist", keep[1]),
-       accel = as_in(accel_h, "accel", keep[2]);
-    const size_t n = chains_.size();
-    if (pose.size() != 6 * n || twist.size() != 6 * n || accel.size() != 6 * n) {
-      std::ostringstream msg;
-      msg << "pose, twist and accel must each hold " << n << " x 6 numbers [m, rad; /s; /s^2]";
-      input_error(msg.str().c_str());
-    }
-    if (!load.is_none()) set_loads(load);
-    for (size_t i = 0; i < n; ++i)
-      run(i, pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
-    return forces();
-  }
-
-  // (n, 6) or (6,) world force [N] and moment [N m] at E per chain.
-  void set_loads(nb::handle load) {
-    nb::object keep;
-    In w = as_in(load, "load", keep);
-    const size_t n = chains_.size();
-    if (w.size() != 6 * n) {
-      std::ostringstream msg;
-      msg << "load must hold " << n << " x 6 numbers: force [N], moment [N m] at E, world";
-      input_error(msg.str().c_str());
-    }
-    for (size_t i = 0; i < n; ++i) chains_[i]->set_load(Eigen::Map<const Vec>(w.data() + 6 * i, 6));
-  }
-
-  nb::object forces() {
-    if (!forces_.is_valid()) {
-      const size_t n = chains_.size(), na = chains_[0]->n_act();
-      if (squeeze_)
-        forces_ = nb::cast(Arr1(u_.data(), {na}, nb::find(this)));
-      else
-        forces_ = nb::cast(Arr2(u_.data(), {n, na}, nb::find(this)));
-    }
-    return forces_;
-  }
-  nb::object multipliers() {
-    if (!lam_obj_.is_valid()) {
-      const size_t n = chains_.size(), nc = chains_[0]->nc();
-      if (squeeze_)
-        lam_obj_ = nb::cast(Arr1(lam_.data(), {nc}, nb::find(this)));
-      else
-        lam_obj_ = nb::cast(Arr2(lam_.data(), {n, nc}, nb::find(this)));
-    }
-    return lam_obj_;
-  }
-  nb::object reactions() {
-    if (!react_obj_.is_valid()) {
-      const size_t n = chains_.size(), nr = chains_[0]->n_reactions();
-      if (squeeze_) {
-        react_obj_ = nb::cast(Arr2(react_.data(), {nr, 6}, nb::find(this)));
-      } else {
-        size_t shape[3] = {n, nr, 6};
-        react_obj_ = nb::cast(
-            nb::ndarray<double, nb::numpy, nb::ndim<3>>(react_.data(), 3, shape, nb::find(this)));
-      }
-    }
-    return react_obj_;
-  }
-  size_t size() const { return chains_.size(); }
-
- private:
-  void run(size_t i, const double *pose, const double *twist, const double *accel) {
-    ChainKernel &c = *chains_[i];
-    for (int attempt = 0; attempt < 2; ++attempt) {
-      try {
-        if (!c.seeded()) {
-          Vec p = Eigen::Map<const Vec>(pose, 6);
-          nb::object q = seeder_(i, nb::cast(p));  // the closed form, once
-          c.seed(nb::cast<Vec>(q));
-        }
-        c.step(pose, twist, accel);
-        break;
-      } catch (const NewtonError &e) {
-        if (attempt == 1) {
-          nb::object err = g_convergence_error(
-              (c.label().empty() ? std::string("") : c.label() + " leg ") +
-                  "loop closure (compiled kernel)",
-              e.iterations, e.residual, 1e-12);
-          PyErr_SetObject(g_convergence_error.ptr(), err.ptr());
-          throw nb::python_error();
-        }
-      } catch (const StrokeError &e) {
-        nb::object err = g_stroke_error(e.actuator, 0, nb::none(), e.value, e.lower, e.upper,
-                                        c.label().empty() ? nb::none() : nb::cast(c.label()));
-        PyErr_SetObject(g_stroke_error.ptr(), err.ptr());
-        throw nb::python_error();
-      }
-    }
-    const size_t na = c.n_act(), nc = c.nc(), nr = c.n_reactions();
-    std::copy(c.u().data(), c.u().data() + na, u_.data() + i * na);
-    std::copy(c.lam().data(), c.lam().data() + nc, lam_.data() + i * nc);
-    std::copy(c.react_world().data(), c.react_world().data() + nr * 6, react_.data() + i * nr * 6);
-  }
-
-  std::vector<ChainKernel *> chains_;
-  nb::object seeder_;
-  bool squeeze_;
-  std::vector<double> u_, lam_, react_;
-  nb::object forces_, lam_obj_, react_obj_;
-};
-
-// Batch over samples at given closed q: every output the numpy route makes;
-// with compliant, the compatible split's too (the mechanism's members).
-nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load, bool compliant) {
-  const size_t n = q.shape(0);
-  if (pose.shape(0) != n || twist.shape(0) != n || accel.shape(0) != n ||
-      (load.shape(0) != n && load.shape(0) != 0))
-    input_error("batch: every input needs one row per sample");
-  if (compliant && !k.has_members()) input_error("batch: the kernel has no elastic members");
-  const size_t nv = k.v().size(), na = k.n_act(), nc = k.nc(), nr = k.n_reactions(),
-               nj = k.f0().rows();
-  auto V = new_array({n, nv}), Aa = new_array({n, nv}), U = new_array({n, na}), L = new_array({n, nc}),
-       RJ = new_array({n, nr, 6}), RW = new_array({n, nr, 6}), F0 = new_array({n, nj, 6}), PL = new_array({n, nj, 4, 4}),
-       JC = new_array({n, nc, nv}), RES = new_array({n}), PE = new_array({n}), VE = new_array({n}), AE = new_array({n});
-  const size_t nm = compliant ? k.n_members() : 0, S = compliant ? k.n_stations() : 0;
-  const size_t nc_c = compliant ? nc : 0, nr_c = compliant ? nr : 0, n_c = compliant ? n : 0;
-  auto LC = new_array({n_c, nc_c}), RJC = new_array({n_c, nr_c, 6}), RWC = new_array({n_c, nr_c, 6}),
-       DEF = new_array({n_c, 6}), MST = new_array({n_c, nm, S}), MF = new_array({n_c, nm, S, 6}),
-       MEND = new_array({n_c, nm, 6});
-  nb::ndarray<double, nb::numpy> COEF;
-  size_t kn = 0;
-  for (size_t i = 0; i < n; ++i) {
-    if (load.shape(0) == n) k.set_load(Eigen::Map<const Vec>(load.data() + 6 * i, 6));
-    k.at(q.data() + i * q.shape(1), pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
-    std::copy(k.v().data(), k.v().data() + nv, V.data() + i * nv);
-    std::copy(k.a().data(), k.a().data() + nv, Aa.data() + i * nv);
-    std::copy(k.u().data(), k.u().data() + na, U.data() + i * na);
-    std::copy(k.lam().data(), k.lam().data() + nc, L.data() + i * nc);
-    std::copy(k.react_joint().data(), k.react_joint().data() + nr * 6, RJ.data() + i * nr * 6);
-    std::copy(k.react_world().data(), k.react_world().data() + nr * 6, RW.data() + i * nr * 6);
-    std::copy(k.f0().data(), k.f0().data() + nj * 6, F0.data() + i * nj * 6);
-    std::copy(k.placements().data(), k.placements().data() + nj * 16, PL.data() + i * nj * 16);
-    const RowMat Jc = k.Jc();
-    std::copy(Jc.data(), Jc.data() + nc * nv, JC.data() + i * nc * nv);
-    RES.data()[i] = k.residual();
-    PE.data()[i] = k.pos_err();
-    VE.data()[i] = k.vel_err();
-    AE.data()[i] = k.acc_err();
-    if (!compliant) continue;
-    try {
-      k.compliant(i);
-    } catch (const SingularError &e) {
-      std::ostringstream msg;
-      msg << "closure Jacobian rank " << e.rank << " at sample " << i << " differs from "
-          << e.expected << " at sample 0: the motion passes a singular configuration";
-      PyErr_SetString(g_singular_error.ptr(), msg.str().c_str());
-      throw nb::python_error();
-    }
-    if (i == 0) {
-      kn = k.coef().size();
-      COEF = new_array({n, kn});
-    }
-    std::copy(k.lam_c().data(), k.lam_c().data() + nc, LC.data() + i * nc);
-    std::copy(k.react_joint_c().data(), k.react_joint_c().data() + nr * 6, RJC.data() + i * nr * 6);
-    std::copy(k.react_world_c().data(), k.react_world_c().data() + nr * 6, RWC.data() + i * nr * 6);
-    std::copy(k.deflection().data(), k.deflection().data() + 6, DEF.data() + i * 6);
-    std::copy(k.coef().data(), k.coef().data() + kn, COEF.data() + i * kn);
-    std::copy(k.member_st().data(), k.member_st().data() + nm * S, MST.data() + i * nm * S);
-    std::copy(k.member_f().data(), k.member_f().data() + nm * S * 6, MF.data() + i * nm * S * 6);
-    std::copy(k.member_end().data(), k.member_end().data() + nm * 6, MEND.data() + i * nm * 6);
-  }
-  if (load.shape(0) == n) k.set_load(Vec::Zero(6));
-  nb::dict out;
-  out["v"] = V; out["a"] = Aa; out["u"] = U; out["lam"] = L;
-  out["reactions_joint"] = RJ; out["reactions_world"] = RW; out["f0"] = F0;
-  out["placements"] = PL; out["closure_jacobians"] = JC; out["residual"] = RES;
-  out["closure_position_error"] = PE; out["closure_velocity_error"] = VE;
-  out["closure_acceleration_error"] = AE;
-  if (compliant) {
-    out["lam_c"] = LC; out["reactions_joint_c"] = RJC; out["reactions_world_c"] = RWC;
-    out["deflection"] = DEF; out["coefficients"] = n ? nb::object(nb::cast(COEF)) : nb::none();
-    out["member_stations"] = MST; out["member_forces"] = MF; out["member_end"] = MEND;
-  }
-  return out;
-}
-
-// ---------------------------------------------------------------------------
-// Forward simulation (engine.simulation.simulate on the kernel): each stage
-// calls Pinocchio's constraintDynamics (Baumgarte-stabilised closures, the
-// proximal solver), positions advance by RK4, the explicit midpoint rule or
-// semi-implicit Euler; the actuator forces come from a schedule or the
-// tracking controller, the plate load is held per sample.
-
-using ConstraintModels = std::vector<pin::RigidConstraintModel>;
-using ConstraintDatas = std::vector<pin::RigidConstraintData>;
-
-class Simulator {
- public:
-  Simulator(nb::handle model, std::vector<nb::handle> constraints, std::vector<int> rows,
-            std::vector<int> act_v, std::vector<int> act_q, double mu, int iterations,
-            bool plain_sum)
-      : model_(extract_model(model)), data_(model_), rows_(rows), act_v_(act_v), act_q_(act_q),
-        mu_(mu), iterations_(iterations), plain_sum_(plain_sum) {
-    for (nb::handle h : constraints) {
-      boost::python::extract<const pin::RigidConstraintModel &> ex(h.ptr());
-      if (!ex.check()) input_error("expected pinocchio.RigidConstraintModel objects");
-      cms_.push_back(ex());
-    }
-    for (const auto &cm : cms_) cds_.push_back(pin::RigidConstraintData(cm));
-    pin::initConstraintDynamics(model_, data_, cms_, cds_);
-    tau_ = Vec::Zero(model_.nv);
-  }
-
-  nb::dict run(const Vec &q0, const Vec &v0, double dt, int steps, double t0,
-               const std::string &integrator, In2 schedule, In1 ctrl_t, In2 ctrl_offset,
-               In2 ctrl_slope, double kp, double kd, int load_frame, In2 load_table,
-               double load_t0, double load_h) {
-    const int nv = model_.nv, nq = model_.nq, na = (int)act_v_.size();
-    const bool sched = schedule.shape(0) > 0;
-    int mode = integrator == "euler" ? 0 : integrator == "midpoint" ? 1 : 2;
-    pin::ProximalSettings prox(1e-12, mu_, iterations_);
-    const size_t N = steps + 1;
-    auto Q = new_array({N, (size_t)nq}), V = new_array({N, (size_t)nv}), ACC = new_array({N, (size_t)nv}),
-         U = new_array({N, (size_t)na}), ERR = new_array({N});
-    const size_t n_ctrl = ctrl_t.shape(0);
-    auto force = [&](int k, double t, const Vec &q, const Vec &v) {
-      Vec u(na);
-      if (sched) {
-        const double s = std::min(std::max((t - t0) / dt - k, 0.0), 1.0);
-        for (int j = 0; j < na; ++j)
-          u[j] = k == steps ? schedule(k, j)
-                            : (1 - s) * schedule(k, j) + s * schedule(k + 1, j);
-      } else {
-        // bisect_right(times, t) - 1, clamped to [0, n - 2]
-        size_t i = std::upper_bound(ctrl_t.data(), ctrl_t.data() + n_ctrl, t) - ctrl_t.data();
-        long ii = std::min(std::max((long)i - 1, 0L), (long)n_ctrl - 2);
-        const double h = std::min(std::max(t - ctrl_t(ii), 0.0), ctrl_t(ii + 1) - ctrl_t(ii));
-        for (int j = 0; j < na; ++j)
-          u[j] = ctrl_offset(ii, j) + h * ctrl_slope(ii, j) - kp * q[act_q_[j]] - kd * v[act_v_[j]];
-      }
-      if (!u.allFinite()) {
-        std::ostringstream msg;
-        msg << "actuator input at step " << k << " (t = " << t << " s) must be " << na
-            << " finite numbers";
-        input_error(msg.str());
-      }
-      return u;
-    };
-    Mat6x J = Mat6x::Zero(6, nv);
-    auto accel = [&](const Vec &q, const Vec &v, const Vec &u, double t) -> Vec {
-      tau_.setZero();
-      for (int j = 0; j < na; ++j) tau_[act_v_[j]] = u[j];
-      if (load_frame >= 0) {
-        pin::computeJointJacobians(model_, data_, q);
-        J.setZero();
-        pin::getFrameJacobian(model_, data_, load_frame, pin::LOCAL_WORLD_ALIGNED, J);
-        const long last = (long)load_table.shape(0) - 1;
-        long r = (long)std::nearbyint((t - load_t0) / load_h);
-        r = std::min(std::max(r, 0L), last);
-        Vec6 w;
-        for (int c = 0; c < 6; ++c) w[c] = load_table(r, c);
-        tau_.noalias() += J.transpose() * w;
-      }
-      return pin::constraintDynamics(model_, data_, q, v, tau_, cms_, cds_, prox);
-    };
-    auto integrate = [&](const Vec &q, const Vec &dq) -> Vec {
-      if (plain_sum_) return q + dq;
-      return pin::integrate(model_, q, dq);
-    };
-    Vec q = q0, v = v0;
-    const double h2 = 0.5 * dt, h6 = dt / 6.0;
-    for (int k = 0; k <= steps; ++k) {
-      const double t = t0 + dt * k;
-      const Vec u = force(k, t, q, v);
-      const Vec a1 = accel(q, v, u, t);
-      std::copy(q.data(), q.data() + nq, Q.data() + k * nq);
-      std::copy(v.data(), v.data() + nv, V.data() + k * nv);
-      std::copy(a1.data(), a1.data() + nv, ACC.data() + k * nv);
-      std::copy(u.data(), u.data() + na, U.data() + k * na);
-      double err = 0.0;
-      for (size_t c = 0; c < cds_.size(); ++c) {
-        const Vec6 e = cds_[c].contact_placement_error.toVector();
-        err = std::max(err, e.head(rows_[c]).cwiseAbs().maxCoeff());
-      }
-      ERR.data()[k] = err;
-      if (k == steps) break;
-      if (mode == 0) {
-        v = v + dt * a1;
-        q = integrate(q, dt * v);
-      } else if (mode == 1) {
-        const double th = t + h2;
-        const Vec v2 = v + h2 * a1;
-        const Vec q2 = integrate(q, h2 * v);
-        const Vec a2 = accel(q2, v2, force(k, th, q2, v2), th);
-        q = integrate(q, dt * v2);
-        v = v + dt * a2;
-      } else {
-        const double th = t + h2, t1 = t + dt;
-        const Vec v2 = v + h2 * a1;
-        const Vec q2 = integrate(q, h2 * v);
-        const Vec a2 = accel(q2, v2, force(k, th, q2, v2), th);
-        const Vec v3 = v + h2 * a2;
-        const Vec q3 = integrate(q, h2 * v2);
-        const Vec a3 = accel(q3, v3, force(k, th, q3, v3), th);
-        const Vec v4 = v + dt * a3;
-        const Vec q4 = integrate(q, dt * v3);
-        const Vec a4 = accel(q4, v4, force(k, t1, q4, v4), t1);
-        q = integrate(q, h6 * (v + 2.0 * (v2 + v3) + v4));
-        v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4);
-      }
-      if (!std::isfinite(q.sum() + v.sum())) {
-        char buf[160];
-        std::snprintf(buf, sizeof buf, "simulation diverged at step %d (t = %.6g s)", k + 1,
-                      t0 + dt * (k + 1));
-        PyErr_SetString(g_diverged_error.ptr(), buf);
-        throw nb::python_error();
-      }
-    }
-    nb::dict out;
-    out["q"] = Q; out["v"] = V; out["a"] = ACC; out["u"] = U; out["closure_error"] = ERR;
-    return out;
-  }
-
- private:
-  pin::Model model_;
-  pin::Data data_;
-  ConstraintModels cms_;
-  ConstraintDatas cds_;
-  std::vector<int> rows_, act_v_, act_q_;
-  double mu_;
-  int iterations_;
-  bool plain_sum_;
-  Vec tau_;
-};
-
-NB_MODULE(_kernel, m) {
-  m.doc() = "ski_pin's compiled kernel on Pinocchio (see ski_pin.engine.kernel)";
-  m.attr("PIN_VERSION") = PINOCCHIO_VERSION;
-  // The kernels live as long as their mechanisms' caches, some until exit.
-  nb::set_leak_warnings(false);
-  nb::module_ exc = nb::module_::import_("ski_pin.exceptions");
-  g_stroke_error = nb::object(exc.attr("StrokeLimitError")).release();
-  g_convergence_error = nb::object(exc.attr("ConvergenceError")).release();
-  g_input_error = nb::object(exc.attr("InputError")).release();
-  g_diverged_error = nb::object(exc.attr("SimulationDivergedError")).release();
-  g_singular_error = nb::object(exc.attr("SingularConfigurationError")).release();
-  g_asarray = nb::object(nb::module_::import_("numpy").attr("ascontiguousarray")).release();
-
-  nb::class_<ChainKernel>(m, "ChainKernel")
-      .def(nb::init<nb::handle, nb::handle, std::vector<std::vector<int>>, int, std::vector<int>,
-                    std::vector<int>, std::vector<std::string>, Vec, Vec, bool, bool, std::string>())
-      .def("seed", &ChainKernel::seed)
-      .def("set_load", &ChainKernel::set_load)
-      .def("set_members", &ChainKernel::set_members)
-      .def_prop_ro("has_members", &ChainKernel::has_members)
-      .def_prop_ro("seeded", &ChainKernel::seeded)
-      .def_prop_ro("q", &ChainKernel::q)
-      .def_prop_ro("newton_iterations", &ChainKernel::newton_iterations)
-      .def_prop_ro("fallback", &ChainKernel::fallback);
-
-  nb::class_<RealTime>(m, "RealTime")
-      .def(nb::init<std::vector<ChainKernel *>, nb::object, bool>(), nb::keep_alive<1, 2>())
-      .def("inverse_dynamics", &RealTime::inverse_dynamics, nb::arg("pose"), nb::arg("twist"),
-           nb::arg("accel"), nb::arg("load") = nb::none())
-      .def("_set_loads", &RealTime::set_loads)
-      .def_prop_ro("forces", &RealTime::forces)
-      .def_prop_ro("multipliers", &RealTime::multipliers)
-      .def_prop_ro("reactions", &RealTime::reactions)
-      .def("__len__", &RealTime::size);
-
-  m.def("batch", &batch, nb::arg("kernel"), nb::arg("q"), nb::arg("pose"), nb::arg("twist"),
-        nb::arg("accel"), nb::arg("load"), nb::arg("compliant") = false);
-  nb::class_<Simulator>(m, "Simulator")
-      .def(nb::init<nb::handle, std::vector<nb::handle>, std::vector<int>, std::vector<int>,
-                    std::vector<int>, double, int, bool>())
-      .def("run", &Simulator::run);
-  // Seconds per step of the kernel alone (no Python in the loop): the
-  // benchmark's measure of what the binding costs on top.
-  m.def("_time_steps", [](ChainKernel &k, In2 pose, In2 twist, In2 accel, int repeat) {
-    const size_t n = pose.shape(0);
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int r = 0; r < repeat; ++r)
-      for (size_t i = 0; i < n; ++i)
-        k.step(pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
-    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return dt / double(n * repeat);
-  });
-}
+ChainKernel::ChainKernel(PyObject *model, PyObject *dyn_model,
+                         std::vector<std::vector<int>> closures, int plate_frame,
+                         std::vector<int> act_v, std::vector<int> act_q,
+                         std::vector<std::string> act_names, Vec lower, Vec upper,
+                         bool velocity_products, bool inertia, std::string label)
+    : p_(new Impl(model, dyn_model, closures, plate_frame, act_v, act_q, act_names, lower, upper,
+                  velocity_products, inertia, label)) {}
+ChainKernel::~ChainKernel() = default;
+const char *pin_version() { return PINOCCHIO_VERSION; }
+void ChainKernel::seed(const Eigen::Ref<const Vec> &q) { return p_->seed(q); }
+bool ChainKernel::seeded() const { return p_->seeded(); }
+void ChainKernel::set_load(const Eigen::Ref<const Vec> &w) { return p_->set_load(w); }
+void ChainKernel::step(const double *pose, const double *twist, const double *accel) { return p_->step(pose, twist, accel); }
+void ChainKernel::at(const double *q, const double *pose, const double *twist, const double *accel) { return p_->at(q, pose, twist, accel); }
+void ChainKernel::set_members(const std::vector<std::vector<double>> &rows, int n_stations) { return p_->set_members(rows, n_stations); }
+void ChainKernel::compliant(size_t sample) { return p_->compliant(sample); }
+bool ChainKernel::has_members() const { return p_->has_members(); }
+int ChainKernel::n_members() const { return p_->n_members(); }
+int ChainKernel::n_stations() const { return p_->n_stations(); }
+const Vec &ChainKernel::lam_c() const { return p_->lam_c(); }
+const Vec &ChainKernel::coef() const { return p_->coef(); }
+const Vec6 &ChainKernel::deflection() const { return p_->deflection(); }
+const RowMat &ChainKernel::react_joint_c() const { return p_->react_joint_c(); }
+const RowMat &ChainKernel::react_world_c() const { return p_->react_world_c(); }
+const RowMat &ChainKernel::member_st() const { return p_->member_st(); }
+const RowMat &ChainKernel::member_f() const { return p_->member_f(); }
+const RowMat &ChainKernel::member_end() const { return p_->member_end(); }
+const Vec &ChainKernel::q() const { return p_->q(); }
+const Vec &ChainKernel::v() const { return p_->v(); }
+const Vec &ChainKernel::a() const { return p_->a(); }
+const Vec &ChainKernel::u() const { return p_->u(); }
+const Vec &ChainKernel::lam() const { return p_->lam(); }
+RowMat &ChainKernel::react_joint() { return p_->react_joint(); }
+RowMat &ChainKernel::react_world() { return p_->react_world(); }
+const RowMat &ChainKernel::f0() const { return p_->f0(); }
+const RowMat &ChainKernel::placements() const { return p_->placements(); }
+Mat ChainKernel::Jc() const { return p_->Jc(); }
+double ChainKernel::residual() const { return p_->residual(); }
+double ChainKernel::pos_err() const { return p_->pos_err(); }
+double ChainKernel::vel_err() const { return p_->vel_err(); }
+double ChainKernel::acc_err() const { return p_->acc_err(); }
+int ChainKernel::newton_iterations() const { return p_->newton_iterations(); }
+bool ChainKernel::fallback() const { return p_->fallback(); }
+int ChainKernel::n_reactions() const { return p_->n_reactions(); }
+int ChainKernel::nc() const { return p_->nc(); }
+int ChainKernel::n_act() const { return p_->n_act(); }
+const std::string &ChainKernel::label() const { return p_->label(); }
+const std::vector<std::string> &ChainKernel::act_names() const { return p_->act_names(); }

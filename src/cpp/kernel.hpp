@@ -1,0 +1,108 @@
+// ski_pin's compiled kernel: what its translation units share.
+//
+// chain.cpp holds the chain kernel (the closed-loop state, the rigid inverse
+// dynamics, the compliant split) on Pinocchio; sim.cpp the forward
+// simulation; module.cpp the Python bindings. Only this header, Eigen's
+// core and the standard library pass between them, so each unit compiles
+// apart from the others' templates (the build's memory).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+struct _object;
+typedef _object PyObject;
+
+using Vec = Eigen::VectorXd;
+using Mat = Eigen::MatrixXd;
+using Mat6x = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat3 = Eigen::Matrix3d;
+using Vec3 = Eigen::Vector3d;
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Bad input: raises ski_pin.exceptions.InputError with the message (module.cpp).
+[[noreturn]] void input_error(const std::string &msg);
+// A Python TypeError with the message (module.cpp).
+[[noreturn]] void type_error(const std::string &msg);
+// The Pinocchio version the kernel was compiled against (chain.cpp).
+const char *pin_version();
+
+// A stroke violation, raised in Python as ski_pin.exceptions.StrokeLimitError.
+struct StrokeError : std::runtime_error {
+  std::string actuator;
+  double value, lower, upper;
+  StrokeError(const std::string &a, double v, double lo, double hi)
+      : std::runtime_error("stroke"), actuator(a), value(v), lower(lo), upper(hi) {}
+};
+
+// Newton did not converge (Python re-seeds from the closed form once).
+struct NewtonError : std::runtime_error {
+  double residual;
+  int iterations;
+  NewtonError(double r, int it) : std::runtime_error("newton"), residual(r), iterations(it) {}
+};
+
+// A motion passes a configuration where the redundancy changes.
+struct SingularError : std::runtime_error {
+  int rank, expected;
+  SingularError(int r, int e) : std::runtime_error("singular"), rank(r), expected(e) {}
+};
+
+// The kernel of one closed chain (see chain.cpp). The Python pin.Model
+// objects are read through boost.python, the pin wheel's own converters.
+class ChainKernel {
+ public:
+  ChainKernel(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
+              int plate_frame, std::vector<int> act_v, std::vector<int> act_q,
+              std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
+              bool inertia, std::string label);
+  ~ChainKernel();
+  void seed(const Eigen::Ref<const Vec> &q);
+  bool seeded() const;
+  void set_load(const Eigen::Ref<const Vec> &w);
+  void step(const double *pose, const double *twist, const double *accel);
+  void at(const double *q, const double *pose, const double *twist, const double *accel);
+  void set_members(const std::vector<std::vector<double>> &rows, int n_stations);
+  void compliant(size_t sample);
+  bool has_members() const;
+  int n_members() const;
+  int n_stations() const;
+  const Vec &lam_c() const;
+  const Vec &coef() const;
+  const Vec6 &deflection() const;
+  const RowMat &react_joint_c() const;
+  const RowMat &react_world_c() const;
+  const RowMat &member_st() const;
+  const RowMat &member_f() const;
+  const RowMat &member_end() const;
+  const Vec &q() const;
+  const Vec &v() const;
+  const Vec &a() const;
+  const Vec &u() const;
+  const Vec &lam() const;
+  RowMat &react_joint();
+  RowMat &react_world();
+  const RowMat &f0() const;
+  const RowMat &placements() const;
+  Mat Jc() const;
+  double residual() const;
+  double pos_err() const;
+  double vel_err() const;
+  double acc_err() const;
+  int newton_iterations() const;
+  bool fallback() const;
+  int n_reactions() const;
+  int nc() const;
+  int n_act() const;
+  const std::string &label() const;
+  const std::vector<std::string> &act_names() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> p_;
+};

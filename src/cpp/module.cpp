@@ -1,0 +1,304 @@
+// ski_pin's compiled kernel: the Python bindings (nanobind). The chain
+// kernel (chain.cpp) and the simulation (sim.cpp) do the work; this unit
+// passes arrays and turns the kernel's errors into ski_pin's exceptions.
+
+#include "bind.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <sstream>
+
+// Held for the process lifetime (never released: no decref after finalisation).
+static nb::handle g_stroke_error, g_convergence_error, g_input_error, g_singular_error,
+    g_asarray;
+nb::handle g_diverged_error;
+
+[[noreturn]] void input_error(const std::string &msg) {
+  PyErr_SetString(g_input_error.ptr(), msg.c_str());
+  throw nb::python_error();
+}
+
+[[noreturn]] void type_error(const std::string &msg) { throw nb::type_error(msg.c_str()); }
+
+// A zeroed float64 numpy array of ``shape`` that owns its buffer.
+nb::ndarray<double, nb::numpy> new_array(std::initializer_list<size_t> shape) {
+  size_t total = 1;
+  for (size_t x : shape) total *= x;
+  double *buf = new double[total]();
+  nb::capsule owner(buf, [](void *p) noexcept { delete[] (double *)p; });
+  std::vector<size_t> sh(shape);
+  return nb::ndarray<double, nb::numpy>(buf, sh.size(), sh.data(), owner);
+}
+
+// Any array-like as a C-contiguous float64 array (no copy when it is one).
+In as_in(nb::handle h, const char *what, nb::object &keep) {
+  In out;
+  if (nb::try_cast<In>(h, out, false)) return out;
+  try {
+    keep = g_asarray(h, "float64");
+  } catch (nb::python_error &e) {
+    input_error(std::string(what) + " must be an array of numbers [m, rad ...]");
+  }
+  if (!nb::try_cast<In>(keep, out, false)) input_error(std::string(what) + " must be numbers");
+  return out;
+}
+
+// A group of chains solved in one call: one leg, or the two legs of the machine.
+// inverse_dynamics returns the same array object every call (a view of the
+// kernel's buffer, overwritten by the next call): no allocation per call.
+class RealTime {
+ public:
+  RealTime(std::vector<ChainKernel *> chains, nb::object seeder, bool squeeze)
+      : chains_(chains), seeder_(seeder), squeeze_(squeeze && chains.size() == 1) {
+    if (chains_.empty()) input_error("no chains");
+    for (auto *c : chains_) {
+      if (c->n_act() != chains_[0]->n_act() || c->n_reactions() != chains_[0]->n_reactions() ||
+          c->nc() != chains_[0]->nc())
+        input_error("the chains of one real-time group must have the same shape");
+    }
+    const size_t n = chains_.size(), na = chains_[0]->n_act(), nr = chains_[0]->n_reactions(),
+                 nc = chains_[0]->nc();
+    u_.assign(n * na, 0.0);
+    lam_.assign(n * nc, 0.0);
+    react_.assign(n * nr * 6, 0.0);
+  }
+
+  // pose, twist, accel: (n, 6) or, for one chain, (6,) -> forces (same shape).
+  nb::object inverse_dynamics(nb::handle pose_h, nb::handle twist_h, nb::handle accel_h,
+                              nb::handle load) {
+    nb::object keep[3];
+    In pose = as_in(pose_h, "pose", keep[0]), twist = as_in(twist_h, "twist", keep[1]),
+       accel = as_in(accel_h, "accel", keep[2]);
+    const size_t n = chains_.size();
+    if (pose.size() != 6 * n || twist.size() != 6 * n || accel.size() != 6 * n) {
+      std::ostringstream msg;
+      msg << "pose, twist and accel must each hold " << n << " x 6 numbers [m, rad; /s; /s^2]";
+      input_error(msg.str().c_str());
+    }
+    if (!load.is_none()) set_loads(load);
+    for (size_t i = 0; i < n; ++i)
+      run(i, pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
+    return forces();
+  }
+
+  // (n, 6) or (6,) world force [N] and moment [N m] at E per chain.
+  void set_loads(nb::handle load) {
+    nb::object keep;
+    In w = as_in(load, "load", keep);
+    const size_t n = chains_.size();
+    if (w.size() != 6 * n) {
+      std::ostringstream msg;
+      msg << "load must hold " << n << " x 6 numbers: force [N], moment [N m] at E, world";
+      input_error(msg.str().c_str());
+    }
+    for (size_t i = 0; i < n; ++i) chains_[i]->set_load(Eigen::Map<const Vec>(w.data() + 6 * i, 6));
+  }
+
+  nb::object forces() {
+    if (!forces_.is_valid()) {
+      const size_t n = chains_.size(), na = chains_[0]->n_act();
+      if (squeeze_)
+        forces_ = nb::cast(Arr1(u_.data(), {na}, nb::find(this)));
+      else
+        forces_ = nb::cast(Arr2(u_.data(), {n, na}, nb::find(this)));
+    }
+    return forces_;
+  }
+  nb::object multipliers() {
+    if (!lam_obj_.is_valid()) {
+      const size_t n = chains_.size(), nc = chains_[0]->nc();
+      if (squeeze_)
+        lam_obj_ = nb::cast(Arr1(lam_.data(), {nc}, nb::find(this)));
+      else
+        lam_obj_ = nb::cast(Arr2(lam_.data(), {n, nc}, nb::find(this)));
+    }
+    return lam_obj_;
+  }
+  nb::object reactions() {
+    if (!react_obj_.is_valid()) {
+      const size_t n = chains_.size(), nr = chains_[0]->n_reactions();
+      if (squeeze_) {
+        react_obj_ = nb::cast(Arr2(react_.data(), {nr, 6}, nb::find(this)));
+      } else {
+        size_t shape[3] = {n, nr, 6};
+        react_obj_ = nb::cast(
+            nb::ndarray<double, nb::numpy, nb::ndim<3>>(react_.data(), 3, shape, nb::find(this)));
+      }
+    }
+    return react_obj_;
+  }
+  size_t size() const { return chains_.size(); }
+
+ private:
+  void run(size_t i, const double *pose, const double *twist, const double *accel) {
+    ChainKernel &c = *chains_[i];
+    for (int attempt = 0; attempt < 2; ++attempt) {
+      try {
+        if (!c.seeded()) {
+          Vec p = Eigen::Map<const Vec>(pose, 6);
+          nb::object q = seeder_(i, nb::cast(p));  // the closed form, once
+          c.seed(nb::cast<Vec>(q));
+        }
+        c.step(pose, twist, accel);
+        break;
+      } catch (const NewtonError &e) {
+        if (attempt == 1) {
+          nb::object err = g_convergence_error(
+              (c.label().empty() ? std::string("") : c.label() + " leg ") +
+                  "loop closure (compiled kernel)",
+              e.iterations, e.residual, 1e-12);
+          PyErr_SetObject(g_convergence_error.ptr(), err.ptr());
+          throw nb::python_error();
+        }
+      } catch (const StrokeError &e) {
+        nb::object err = g_stroke_error(e.actuator, 0, nb::none(), e.value, e.lower, e.upper,
+                                        c.label().empty() ? nb::none() : nb::cast(c.label()));
+        PyErr_SetObject(g_stroke_error.ptr(), err.ptr());
+        throw nb::python_error();
+      }
+    }
+    const size_t na = c.n_act(), nc = c.nc(), nr = c.n_reactions();
+    std::copy(c.u().data(), c.u().data() + na, u_.data() + i * na);
+    std::copy(c.lam().data(), c.lam().data() + nc, lam_.data() + i * nc);
+    std::copy(c.react_world().data(), c.react_world().data() + nr * 6, react_.data() + i * nr * 6);
+  }
+
+  std::vector<ChainKernel *> chains_;
+  nb::object seeder_;
+  bool squeeze_;
+  std::vector<double> u_, lam_, react_;
+  nb::object forces_, lam_obj_, react_obj_;
+};
+
+// Batch over samples at given closed q: every output the numpy route makes;
+// with compliant, the compatible split's too (the mechanism's members).
+nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load, bool compliant) {
+  const size_t n = q.shape(0);
+  if (pose.shape(0) != n || twist.shape(0) != n || accel.shape(0) != n ||
+      (load.shape(0) != n && load.shape(0) != 0))
+    input_error("batch: every input needs one row per sample");
+  if (compliant && !k.has_members()) input_error("batch: the kernel has no elastic members");
+  const size_t nv = k.v().size(), na = k.n_act(), nc = k.nc(), nr = k.n_reactions(),
+               nj = k.f0().rows();
+  auto V = new_array({n, nv}), Aa = new_array({n, nv}), U = new_array({n, na}), L = new_array({n, nc}),
+       RJ = new_array({n, nr, 6}), RW = new_array({n, nr, 6}), F0 = new_array({n, nj, 6}), PL = new_array({n, nj, 4, 4}),
+       JC = new_array({n, nc, nv}), RES = new_array({n}), PE = new_array({n}), VE = new_array({n}), AE = new_array({n});
+  const size_t nm = compliant ? k.n_members() : 0, S = compliant ? k.n_stations() : 0;
+  const size_t nc_c = compliant ? nc : 0, nr_c = compliant ? nr : 0, n_c = compliant ? n : 0;
+  auto LC = new_array({n_c, nc_c}), RJC = new_array({n_c, nr_c, 6}), RWC = new_array({n_c, nr_c, 6}),
+       DEF = new_array({n_c, 6}), MST = new_array({n_c, nm, S}), MF = new_array({n_c, nm, S, 6}),
+       MEND = new_array({n_c, nm, 6});
+  nb::ndarray<double, nb::numpy> COEF;
+  size_t kn = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (load.shape(0) == n) k.set_load(Eigen::Map<const Vec>(load.data() + 6 * i, 6));
+    k.at(q.data() + i * q.shape(1), pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
+    std::copy(k.v().data(), k.v().data() + nv, V.data() + i * nv);
+    std::copy(k.a().data(), k.a().data() + nv, Aa.data() + i * nv);
+    std::copy(k.u().data(), k.u().data() + na, U.data() + i * na);
+    std::copy(k.lam().data(), k.lam().data() + nc, L.data() + i * nc);
+    std::copy(k.react_joint().data(), k.react_joint().data() + nr * 6, RJ.data() + i * nr * 6);
+    std::copy(k.react_world().data(), k.react_world().data() + nr * 6, RW.data() + i * nr * 6);
+    std::copy(k.f0().data(), k.f0().data() + nj * 6, F0.data() + i * nj * 6);
+    std::copy(k.placements().data(), k.placements().data() + nj * 16, PL.data() + i * nj * 16);
+    const RowMat Jc = k.Jc();
+    std::copy(Jc.data(), Jc.data() + nc * nv, JC.data() + i * nc * nv);
+    RES.data()[i] = k.residual();
+    PE.data()[i] = k.pos_err();
+    VE.data()[i] = k.vel_err();
+    AE.data()[i] = k.acc_err();
+    if (!compliant) continue;
+    try {
+      k.compliant(i);
+    } catch (const SingularError &e) {
+      std::ostringstream msg;
+      msg << "closure Jacobian rank " << e.rank << " at sample " << i << " differs from "
+          << e.expected << " at sample 0: the motion passes a singular configuration";
+      PyErr_SetString(g_singular_error.ptr(), msg.str().c_str());
+      throw nb::python_error();
+    }
+    if (i == 0) {
+      kn = k.coef().size();
+      COEF = new_array({n, kn});
+    }
+    std::copy(k.lam_c().data(), k.lam_c().data() + nc, LC.data() + i * nc);
+    std::copy(k.react_joint_c().data(), k.react_joint_c().data() + nr * 6, RJC.data() + i * nr * 6);
+    std::copy(k.react_world_c().data(), k.react_world_c().data() + nr * 6, RWC.data() + i * nr * 6);
+    std::copy(k.deflection().data(), k.deflection().data() + 6, DEF.data() + i * 6);
+    std::copy(k.coef().data(), k.coef().data() + kn, COEF.data() + i * kn);
+    std::copy(k.member_st().data(), k.member_st().data() + nm * S, MST.data() + i * nm * S);
+    std::copy(k.member_f().data(), k.member_f().data() + nm * S * 6, MF.data() + i * nm * S * 6);
+    std::copy(k.member_end().data(), k.member_end().data() + nm * 6, MEND.data() + i * nm * 6);
+  }
+  if (load.shape(0) == n) k.set_load(Vec::Zero(6));
+  nb::dict out;
+  out["v"] = V; out["a"] = Aa; out["u"] = U; out["lam"] = L;
+  out["reactions_joint"] = RJ; out["reactions_world"] = RW; out["f0"] = F0;
+  out["placements"] = PL; out["closure_jacobians"] = JC; out["residual"] = RES;
+  out["closure_position_error"] = PE; out["closure_velocity_error"] = VE;
+  out["closure_acceleration_error"] = AE;
+  if (compliant) {
+    out["lam_c"] = LC; out["reactions_joint_c"] = RJC; out["reactions_world_c"] = RWC;
+    out["deflection"] = DEF; out["coefficients"] = n ? nb::object(nb::cast(COEF)) : nb::none();
+    out["member_stations"] = MST; out["member_forces"] = MF; out["member_end"] = MEND;
+  }
+  return out;
+}
+
+NB_MODULE(_kernel, m) {
+  m.doc() = "ski_pin's compiled kernel on Pinocchio (see ski_pin.engine.kernel)";
+  m.attr("PIN_VERSION") = pin_version();
+  // The kernels live as long as their mechanisms' caches, some until exit.
+  nb::set_leak_warnings(false);
+  nb::module_ exc = nb::module_::import_("ski_pin.exceptions");
+  g_stroke_error = nb::object(exc.attr("StrokeLimitError")).release();
+  g_convergence_error = nb::object(exc.attr("ConvergenceError")).release();
+  g_input_error = nb::object(exc.attr("InputError")).release();
+  g_diverged_error = nb::object(exc.attr("SimulationDivergedError")).release();
+  g_singular_error = nb::object(exc.attr("SingularConfigurationError")).release();
+  g_asarray = nb::object(nb::module_::import_("numpy").attr("ascontiguousarray")).release();
+
+  nb::class_<ChainKernel>(m, "ChainKernel")
+      .def("__init__",
+           [](ChainKernel *self, nb::handle model, nb::handle dyn_model,
+              std::vector<std::vector<int>> closures, int plate_frame, std::vector<int> act_v,
+              std::vector<int> act_q, std::vector<std::string> act_names, Vec lower, Vec upper,
+              bool velocity_products, bool inertia, std::string label) {
+             new (self) ChainKernel(model.ptr(), dyn_model.ptr(), closures, plate_frame, act_v,
+                                    act_q, act_names, lower, upper, velocity_products, inertia,
+                                    label);
+           })
+      .def("seed", &ChainKernel::seed)
+      .def("set_load", &ChainKernel::set_load)
+      .def("set_members", &ChainKernel::set_members)
+      .def_prop_ro("has_members", &ChainKernel::has_members)
+      .def_prop_ro("seeded", &ChainKernel::seeded)
+      .def_prop_ro("q", &ChainKernel::q)
+      .def_prop_ro("newton_iterations", &ChainKernel::newton_iterations)
+      .def_prop_ro("fallback", &ChainKernel::fallback);
+
+  nb::class_<RealTime>(m, "RealTime")
+      .def(nb::init<std::vector<ChainKernel *>, nb::object, bool>(), nb::keep_alive<1, 2>())
+      .def("inverse_dynamics", &RealTime::inverse_dynamics, nb::arg("pose"), nb::arg("twist"),
+           nb::arg("accel"), nb::arg("load") = nb::none())
+      .def("_set_loads", &RealTime::set_loads)
+      .def_prop_ro("forces", &RealTime::forces)
+      .def_prop_ro("multipliers", &RealTime::multipliers)
+      .def_prop_ro("reactions", &RealTime::reactions)
+      .def("__len__", &RealTime::size);
+
+  m.def("batch", &batch, nb::arg("kernel"), nb::arg("q"), nb::arg("pose"), nb::arg("twist"),
+        nb::arg("accel"), nb::arg("load"), nb::arg("compliant") = false);
+  bind_simulator(m);
+  // Seconds per step of the kernel alone (no Python in the loop): the
+  // benchmark's measure of what the binding costs on top.
+  m.def("_time_steps", [](ChainKernel &k, In2 pose, In2 twist, In2 accel, int repeat) {
+    const size_t n = pose.shape(0);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < repeat; ++r)
+      for (size_t i = 0; i < n; ++i)
+        k.step(pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return dt / double(n * repeat);
+  });
+}

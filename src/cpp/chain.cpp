@@ -164,6 +164,7 @@ struct ChainKernel::Impl {
     q_ = q;
     seeded_ = true;
     have_chord_ = false;
+    history_ = 0;
   }
 
   bool seeded() const { return seeded_; }
@@ -181,7 +182,14 @@ struct ChainKernel::Impl {
         input_error("pose, twist and accel must be finite");
     target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
     keep_tree_ = false;
-    newton();
+    const Vec6 p = Eigen::Map<const Vec6>(pose);
+    newton(predictable(p));
+    // The history of converged samples, for the next sample's predictor.
+    q_older_ = q_old_;
+    q_old_ = q_;
+    pose_older_ = pose_old_;
+    pose_old_ = p;
+    history_ = std::min(history_ + 1, 2);
     check_strokes();
     spatial_targets(pose, twist, accel);
     rates();
@@ -193,6 +201,7 @@ struct ChainKernel::Impl {
     for (int i = 0; i < model_.nq; ++i) q_[i] = q[i];
     target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
     keep_tree_ = true;
+    history_ = 0;
     closure_pass(true);
     spatial_targets(pose, twist, accel);
     rates();
@@ -471,8 +480,11 @@ struct ChainKernel::Impl {
 
   // Closure rows of A (and their residual F) at q_; fills data_ with FK and
   // the joint Jacobians. With newton, the Newton Jacobian too.
-  void closure_pass(bool jacobian_only) {
-    pin::computeJointJacobians(model_, data_, q_);
+  void closure_pass(bool jacobian_only, bool fk_done = false) {
+    if (fk_done)  // data_ holds forward kinematics at q_ (the last residual pass)
+      pin::computeJointJacobians(model_, data_);
+    else
+      pin::computeJointJacobians(model_, data_, q_);
     int r = 0;
     pos_err_ = 0.0;
     rel_.resize(closures_.size());
@@ -550,22 +562,40 @@ struct ChainKernel::Impl {
     F_.segment<3>(nc_ + 3) = pin::log3(E);
   }
 
-  void newton() {
+  // Whether the motion is smooth enough at this sample for the predictor:
+  // the target moved by about as much as at the last sample.
+  bool predictable(const Vec6 &p) const {
+    if (history_ < 2 || !have_chord_) return false;
+    const Vec6 d1 = p - pose_old_, d0 = pose_old_ - pose_older_;
+    return (d1 - d0).cwiseAbs().maxCoeff() <= 0.25 * d1.cwiseAbs().maxCoeff();
+  }
+
+  void newton(bool predict = false) {
     if (!seeded_) throw NewtonError(INFINITY, 0);
     const double tol = 1e-12;
     iterations_ = 0;
+    bool fk_done = false;
     if (have_chord_) {  // chord iterations: cheap passes on the last factorisation
+      // On a smooth motion the last two samples' configurations extrapolate
+      // to the next to second order: one chord step fewer.
+      if (predict) q_ = pin::integrate(model_, q_old_, pin::difference(model_, q_older_, q_old_));
       double prev = INFINITY;
       for (int it = 0; it < 20; ++it, ++iterations_) {
         residual_pass();
         const double res = F_.cwiseAbs().maxCoeff();
-        if (!std::isfinite(res) || res < tol || res > 0.5 * prev) break;
+        if (res < tol) {
+          fk_done = true;
+          break;
+        }
+        if (!std::isfinite(res) || res > 0.5 * prev) break;
         prev = res;
-        q_ = pin::integrate(model_, q_, Vec(-chord(F_)));
+        chord(F_, ws_x_);
+        step_back(ws_x_);
       }
     }
     for (int it = 0; it < 30; ++it, ++iterations_) {
-      closure_pass(false);
+      closure_pass(false, fk_done);
+      fk_done = false;
       const pin::SE3 &oE = data_.oMf[plate_frame_];
       plate_residual(oE);
       const double res = F_.cwiseAbs().maxCoeff();
@@ -583,23 +613,38 @@ struct ChainKernel::Impl {
     }
     seeded_ = false;  // the next call re-seeds
     have_chord_ = false;
+    history_ = 0;
     throw NewtonError(F_.cwiseAbs().maxCoeff(), iterations_);
   }
 
   // The last sample's A solved for a residual: the passive split (closure
   // rows restricted to the independent ones) or the QR of A.
-  Vec chord(const Vec &F) {
-    if (!used_split_) return qr_.solve(F);
+  // (Into the workspace: no allocation on the split's path.)
+  void chord(const Vec &F, Vec &dq) {
+    if (!used_split_) {
+      dq = qr_.solve(F);
+      return;
+    }
     const int ns = (int)rows_.size(), np = (int)pas_v_.size(), na = (int)act_v_.size();
-    Vec ds(ns);
-    for (int i = 0; i < ns; ++i) ds[i] = F[rows_[i]];
-    const Vec y = lu_p_.solve(ds);
-    const Vec xa = lu_e_.solve(Vec(F.tail<6>() - JE_p_ * y));
-    const Vec xp = K_ * xa + y;
-    Vec dq(model_.nv);
+    ws_s_.resize(ns);
+    for (int i = 0; i < ns; ++i) ws_s_[i] = F[rows_[i]];
+    ws_y_ = lu_p_.solve(ws_s_);
+    Vec6 r6 = F.tail<6>();
+    r6.noalias() -= JE_p_ * ws_y_;
+    const Vec6 xa = lu_e_.solve(r6);
+    ws_p_ = ws_y_;
+    ws_p_.noalias() += K_ * xa;
+    dq.resize(model_.nv);
     for (int k = 0; k < na; ++k) dq[act_v_[k]] = xa[k];
-    for (int k = 0; k < np; ++k) dq[pas_v_[k]] = xp[k];
-    return dq;
+    for (int k = 0; k < np; ++k) dq[pas_v_[k]] = ws_p_[k];
+  }
+
+  // q <- q (+) (-dq), through the workspace.
+  void step_back(const Vec &dq) {
+    ws_dq_ = -dq;
+    ws_q_.resize(model_.nq);
+    pin::integrate(model_, q_, ws_dq_, ws_q_);
+    q_.swap(ws_q_);
   }
 
   void check_strokes() {
@@ -664,7 +709,8 @@ struct ChainKernel::Impl {
     }
     used_split_ = false;
     cr_ready_ = false;
-    Vec rhs = Vec::Zero(nc_ + 6);
+    Vec &rhs = rhs_;
+    rhs.setZero(nc_ + 6);
     rhs.tail<6>() = vE_;
     if (split_) {
       const int ns = (int)rows_.size();
@@ -679,14 +725,18 @@ struct ChainKernel::Impl {
       for (int k = 0; k < np; ++k) JE_p_.col(k) = A_.col(pas_v_[k]).tail(6);
       for (int k = 0; k < na; ++k) JE_a_.col(k) = A_.col(act_v_[k]).tail(6);
       lu_p_.compute(Js_p_);
-      K_ = -lu_p_.solve(Js_a_);
-      lu_pt_.compute(Js_p_.transpose());
-      lu_e_.compute(JE_a_ + JE_p_ * K_);
-      const Vec va = lu_e_.solve(vE_);
-      const Vec vp = K_ * va;
+      K_ = lu_p_.solve(Js_a_);
+      K_ *= -1.0;
+      ws_E_ = JE_a_;
+      ws_E_.noalias() += JE_p_ * K_;
+      lu_e_.compute(ws_E_);
+      const Vec6 va = lu_e_.solve(vE_);
+      ws_p_.noalias() = K_ * va;
       for (int k = 0; k < na; ++k) v_[act_v_[k]] = va[k];
-      for (int k = 0; k < np; ++k) v_[pas_v_[k]] = vp[k];
-      used_split_ = (A_ * v_ - rhs).cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + vE_.cwiseAbs().maxCoeff());
+      for (int k = 0; k < np; ++k) v_[pas_v_[k]] = ws_p_[k];
+      ws_r_.noalias() = A_ * v_;
+      ws_r_ -= rhs;
+      used_split_ = ws_r_.cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + vE_.cwiseAbs().maxCoeff());
     }
     if (!used_split_) {
       qr_.compute(A_);
@@ -720,14 +770,19 @@ struct ChainKernel::Impl {
     bool ok = false;
     if (used_split_) {
       const int ns = (int)rows_.size();
-      Vec ds(ns);
-      for (int i = 0; i < ns; ++i) ds[i] = drift_[rows_[i]];
-      const Vec y = lu_p_.solve(ds);
-      const Vec aa = lu_e_.solve(Vec(rhs.tail<6>() + JE_p_ * y));
-      const Vec ap = K_ * aa - y;
+      ws_s_.resize(ns);
+      for (int i = 0; i < ns; ++i) ws_s_[i] = drift_[rows_[i]];
+      ws_y_ = lu_p_.solve(ws_s_);
+      Vec6 r6 = rhs.tail<6>();
+      r6.noalias() += JE_p_ * ws_y_;
+      const Vec6 aa = lu_e_.solve(r6);
+      ws_p_.noalias() = K_ * aa;
+      ws_p_ -= ws_y_;
       for (int k = 0; k < na; ++k) a_[act_v_[k]] = aa[k];
-      for (int k = 0; k < np; ++k) a_[pas_v_[k]] = ap[k];
-      ok = (A_ * a_ - rhs).cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + rhs.cwiseAbs().maxCoeff());
+      for (int k = 0; k < np; ++k) a_[pas_v_[k]] = ws_p_[k];
+      ws_r_.noalias() = A_ * a_;
+      ws_r_ -= rhs;
+      ok = ws_r_.cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + rhs.cwiseAbs().maxCoeff());
     }
     if (!ok) {
       if (used_split_) {
@@ -775,7 +830,9 @@ struct ChainKernel::Impl {
     Mat Jr_p(kr, np);
     for (int i = 0; i < kr; ++i)
       for (int k = 0; k < np; ++k) Jr_p(i, k) = A_(red_[i], pas_v_[k]);
-    Cr_ = lu_pt_.solve(Jr_p.transpose()).transpose();
+    const Mat JrpT = Jr_p.transpose();
+    const Mat CrT = lu_p_.transpose().solve(JrpT);
+    Cr_ = CrT.transpose();
     small_.compute(Mat::Identity(kr, kr) + Cr_ * Cr_.transpose());
     cr_ready_ = true;
   }
@@ -788,16 +845,19 @@ struct ChainKernel::Impl {
     if (used_split_) {
       // actuation._min_norm_multipliers with the passive inverse.
       const int ns = (int)rows_.size(), kr = (int)red_.size();
-      Vec tau_p(np);
+      Vec &tau_p = ws_tp_, &mu = ws_mu_, &z = ws_z_;
+      tau_p.resize(np);
       for (int k = 0; k < np; ++k) tau_p[k] = tau[pas_v_[k]];
-      const Vec mu = lu_pt_.solve(tau_p);
+      mu = lu_p_.transpose().solve(tau_p);
       for (int k = 0; k < na; ++k) u[k] = tau[act_v_[k]] - Js_a_.col(k).dot(mu);
-      Vec z = mu;
+      z = mu;
       if (kr > 0) {
         prepare_redundant();
-        z = mu - Cr_.transpose() * small_.solve(Cr_ * mu);
-        const Vec zr = Cr_ * z;
-        for (int i = 0; i < kr; ++i) lam[red_[i]] = zr[i];
+        ws_k_.noalias() = Cr_ * mu;
+        ws_k2_ = small_.solve(ws_k_);
+        z.noalias() -= Cr_.transpose() * ws_k2_;
+        ws_k_.noalias() = Cr_ * z;
+        for (int i = 0; i < kr; ++i) lam[red_[i]] = ws_k_[i];
       }
       for (int i = 0; i < ns; ++i) lam[rows_[i]] = z[i];
       ok = true;
@@ -823,7 +883,8 @@ struct ChainKernel::Impl {
       }
     }
     if (ok) {  // the whole system's residual: ||S u + J^T lam - tau||
-      Vec res = tau;
+      Vec &res = ws_res_;
+      res = tau;
       for (int k = 0; k < na; ++k) res[act_v_[k]] -= u[k];
       res.noalias() -= A_.topRows(nc_).transpose() * lam;
       residual = res.norm();
@@ -853,7 +914,7 @@ struct ChainKernel::Impl {
       const int ns = (int)rows_.size(), kr = (int)red_.size();
       Mat Tp(np, m);
       for (int k = 0; k < np; ++k) Tp.row(k) = T.row(pas_v_[k]);
-      const Mat Mu = lu_pt_.solve(Tp);
+      const Mat Mu = lu_p_.transpose().solve(Tp);
       Mat Z = Mu;
       if (kr > 0) {
         prepare_redundant();
@@ -981,7 +1042,15 @@ struct ChainKernel::Impl {
   bool rows_chosen_ = false, split_ = false, used_split_ = false, keep_tree_ = true;
   std::vector<int> rows_, red_;
   Mat Js_p_, Js_a_, JE_a_, JE_p_, K_;
-  Eigen::PartialPivLU<Mat> lu_p_, lu_pt_, lu_e_;
+  Eigen::PartialPivLU<Mat> lu_p_, lu_e_;
+  // Workspace of the hot path (sized once: no allocation per sample).
+  Vec rhs_, ws_s_, ws_y_, ws_p_, ws_r_, ws_x_, ws_dq_, ws_q_, ws_tp_, ws_mu_, ws_z_, ws_k_, ws_k2_,
+      ws_res_;
+  Mat ws_E_;
+  // The last two converged samples of step (the predictor's history).
+  Vec q_old_, q_older_;
+  Vec6 pose_old_ = Vec6::Zero(), pose_older_ = Vec6::Zero();
+  int history_ = 0;
   std::string label_;
   std::vector<std::vector<double>> sign_;
   pin::SE3 target_;

@@ -140,16 +140,18 @@ def checked_series(
                 f"got {a.shape}"
             )
         out[name] = a
-    for name, a in (("time", t[:, None]), *out.items()):
-        bad = ~np.isfinite(a.reshape(t.size, -1)).all(axis=1)
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise InputError(f"{name} is not finite at sample {i} (t = {t[i]!r})")
-    dt = np.diff(t)
-    if np.any(dt <= 0):
-        i = int(np.argmax(dt <= 0)) + 1
-        raise InputError(
-            f"time must be strictly increasing; sample {i} has "
-            f"t = {t[i]!r} after {t[i - 1]!r}"
-        )
+    if not np.isfinite(np.concatenate([t, *(a.ravel() for a in out.values())])).all():
+        for name, a in (("time", t[:, None]), *out.items()):
+            bad = ~np.isfinite(a.reshape(t.size, -1)).all(axis=1)
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                raise InputError(f"{name} is not finite at sample {i} (t = {t[i]!r})")
+    if t.size > 1:
+        dt = np.diff(t)
+        if not (dt > 0).all():
+            i = int(np.argmax(dt <= 0)) + 1
+            raise InputError(
+                f"time must be strictly increasing; sample {i} has "
+                f"t = {t[i]!r} after {t[i - 1]!r}"
+            )
     return t, out

@@ -131,7 +131,11 @@ class InverseDynamicsResult:
         translation [m] then rotation [rad], world axes.
     split_coefficients
         With the compliant split: ``(N, k)`` move along the null space of
-        ``J^T`` from the minimum-norm multipliers.
+        ``J^T`` from the minimum-norm multipliers, as coefficients on an
+        orthonormal basis of it. The basis is each route's own (it is fixed
+        only up to a rotation), so the coefficients' norm is comparable
+        across routes and the move itself is ``multipliers`` minus the
+        minimum-norm ones.
     geometric_iterations
         With ``geometric_correction``: iterations of the fixed point.
     force_correction

@@ -1,6 +1,6 @@
 """The compiled kernel (C++ on Pinocchio) and the route that runs.
 
-``pip install`` compiles ``src/cpp/kernel.cpp`` against the pin wheel's own
+``pip install`` compiles ``src/cpp/`` (chain, simulation, bindings) against the pin wheel's own
 ``libpinocchio`` (scikit-build-core + nanobind). The kernel computes, per
 sample, what the numpy route computes: the closed-loop state (Newton on the
 closures and the plate placement, warm-started), the rigid inverse dynamics
@@ -231,8 +231,11 @@ def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stati
     Jc = out["closure_jacobians"]
     rows = None
     if nc:
-        A = np.concatenate([Jc[:1], np.zeros((1, 6, Jc.shape[2]))], axis=1)
-        rows = _independent_rows(mech, A, nc)[:-6]
+        rows = mech.__dict__.get("_independent_rows")  # structural: chosen once
+        if rows is None or rows[-1] != nc + 5:
+            A = np.concatenate([Jc[:1], np.zeros((1, 6, Jc.shape[2]))], axis=1)
+            rows = _independent_rows(mech, A, nc)
+        rows = rows[:-6]
     act_v = mech.actuated_v
     v, a = out["v"], out["a"]
     state = KinematicState(

@@ -50,7 +50,8 @@ if(DEFINED ENV{SKI_PIN_BUILD_JOBS})
   set(SKI_PIN_BUILD_JOBS "$ENV{SKI_PIN_BUILD_JOBS}")
 endif()
 set_property(GLOBAL APPEND PROPERTY JOB_POOLS ski_pin_compile=${SKI_PIN_BUILD_JOBS})
-nanobind_add_module(_kernel NOMINSIZE src/cpp/module.cpp src/cpp/chain.cpp src/cpp/sim.cpp)
+nanobind_add_module(_kernel NOMINSIZE src/cpp/module.cpp src/cpp/chain.cpp
+  src/cpp/compliant.cpp src/cpp/sim.cpp)
 set_property(TARGET _kernel PROPERTY JOB_POOL_COMPILE ski_pin_compile)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC collects its garbage sooner: about 10 % less peak memory for the

@@ -17,79 +17,18 @@
 // The Python pin.Model is read through boost.python (the pin wheel's own
 // converter registry), copied once.
 
-#include "kernel.hpp"
-#include "pin_model.hpp"
+#include "chain_impl.hpp"
 
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
-#include <pinocchio/spatial.hpp>
-
-#include <Eigen/Cholesky>
-#include <Eigen/LU>
-#include <Eigen/QR>
-#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
 
 namespace {
-
-struct Closure {
-  int parent_frame, child_frame, parent_joint, child_joint, rows;
-};
-
-// An elastic member (compliance.member_segment): a straight Euler-Bernoulli bar
-// along z of its joint's frame, loaded at its known end.
-struct Member {
-  int joint, loaded_by;  // joint ids: the member's body, and the joint loading its known end
-  bool known_start;
-  double z_start, z_end, z_known, mass_start, mass_end, density;
-  double C[6];  // compliance per length of (N, Vx, Vy, Mx, My, T); shear rigid
-  int free_q;   // the q index of the joint giving its free length, or -1
-  double free_offset;
-};
-
-// 5-point Gauss-Legendre on [-1, 1].
-constexpr double kGaussX[5] = {-0.9061798459386639927976269, -0.5384693101056830910363144, 0.0,
-                               0.5384693101056830910363144, 0.9061798459386639927976269};
-constexpr double kGaussW[5] = {0.2369268850561890875142640, 0.4786286704993664680412915,
-                               0.5688888888888888888888889, 0.4786286704993664680412915,
-                               0.2369268850561890875142640};
-
-// beams.internal_forces at station s: (N, Vx, Vy, Mx, My, T) for the wrench W
-// at the known end (moment about z_known), with the distributed load per kg
-// p(z) = L0 + z L1 when load is set.
-Vec6 internal_force(const Member &m, const Vec6 &W, double s, bool load, const Vec3 &L0,
-                    const Vec3 &L1) {
-  Vec3 F = W.head<3>();
-  Vec3 M = W.tail<3>();
-  const double lz = m.z_known - s;
-  M[0] += -lz * F[1];
-  M[1] += lz * F[0];
-  if (load && m.density > 0.0) {
-    double a, b;
-    if (m.known_start) {
-      a = m.mass_start;
-      b = std::min(std::max(s, m.mass_start), m.mass_end);
-    } else {
-      a = std::min(std::max(s, m.mass_start), m.mass_end);
-      b = m.mass_end;
-    }
-    const double i0 = b - a, i1 = 0.5 * (b * b - a * a), i2 = (b * b * b - a * a * a) / 3.0;
-    F += m.density * (i0 * L0 + i1 * L1);
-    const Vec3 lever = (i1 - s * i0) * L0 + (i2 - s * i1) * L1;
-    M[0] += -m.density * lever[1];
-    M[1] += m.density * lever[0];
-  }
-  const double sign = m.known_start ? 1.0 : -1.0;
-  Vec6 out;
-  out << -sign * F[2], -F[0], -F[1], -M[0], -M[1], -M[2];
-  return out;
-}
-
 
 Mat3 euler_xyz(double a, double b, double c) {
   return (Eigen::AngleAxisd(a, Vec3::UnitX()) * Eigen::AngleAxisd(b, Vec3::UnitY()) *
@@ -100,973 +39,575 @@ Mat3 euler_xyz(double a, double b, double c) {
 
 }  // namespace
 
-struct ChainKernel::Impl {
- public:
-  Impl(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
-       int plate_frame, std::vector<int> act_v, std::vector<int> act_q,
-       std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
-       bool inertia, std::string label)
-      : model_(extract_model(model)), dyn_(extract_model(dyn_model)), data_(model_),
-        dyn_data_(dyn_), plate_frame_(plate_frame), act_v_(act_v), act_q_(act_q),
-        act_names_(act_names), lower_(lower), upper_(upper),
-        velocity_products_(velocity_products), inertia_(inertia), label_(label) {
-    const int nv = model_.nv;
-    if (dyn_.nv != nv || dyn_.nq != model_.nq)
-      input_error("the dynamics model must be a variant of the kinematics model");
-    if (plate_frame < 0 || plate_frame >= (int)model_.nframes)
-      input_error("plate frame id out of range");
-    nc_ = 0;
-    for (const auto &c : closures) {
-      if (c.size() != 3) input_error("a closure is (parent frame, child frame, rows)");
-      Closure k{c[0], c[1], (int)model_.frames[c[0]].parentJoint,
-                (int)model_.frames[c[1]].parentJoint, c[2]};
-      if (k.rows != 6 && k.rows != 3) input_error("closure rows must be 6 or 3");
-      closures_.push_back(k);
-      nc_ += k.rows;
-    }
-    std::vector<bool> is_act(nv, false);
-    for (int i : act_v_) is_act.at(i) = true;
-    for (int i = 0; i < nv; ++i)
-      if (!is_act[i]) pas_v_.push_back(i);
-    plate_joint_ = (int)model_.frames[plate_frame_].parentJoint;
-    const int nj = model_.njoints;
-    // sign[i][k]: +1 when joint i's subtree holds closure k's parent side, -1
-    // for its child side (reactions.closure_wrenches: +lambda acts on the
-    // child, so a joint carrying the child's side carries -lambda).
-    sign_.assign(nj, std::vector<double>(closures_.size(), 0.0));
-    for (int i = 1; i < nj; ++i)
-      for (size_t k = 0; k < closures_.size(); ++k)
-        sign_[i][k] = double(holds(i, closures_[k].parent_joint)) -
-                      double(holds(i, closures_[k].child_joint));
-    q_ = pin::neutral(model_);
-    v_ = Vec::Zero(nv);
-    a_ = Vec::Zero(nv);
-    tau_ = Vec::Zero(nv);
-    zero_ = Vec::Zero(nv);
-    A_ = Mat::Zero(nc_ + 6, nv);
-    Jnewton_ = Mat::Zero(nc_ + 6, nv);
-    F_ = Vec::Zero(nc_ + 6);
-    u_ = Vec::Zero(act_v_.size());
-    lam_ = Vec::Zero(nc_);
-    load_ = Vec6::Zero();
-    n_react_ = nj - 1 + (int)closures_.size();
-    react_joint_ = RowMat::Zero(n_react_, 6);
-    react_world_ = RowMat::Zero(n_react_, 6);
-    f0_ = RowMat::Zero(nj - 1, 6);
-    placements_ = RowMat::Zero(nj - 1, 16);
-    J1_ = Mat6x::Zero(6, nv);
-    J2_ = Mat6x::Zero(6, nv);
+ChainKernel::Impl::Impl(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
+     int plate_frame, std::vector<int> act_v, std::vector<int> act_q,
+     std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
+     bool inertia, std::string label)
+    : model_(extract_model(model)), dyn_(extract_model(dyn_model)), data_(model_),
+      dyn_data_(dyn_), plate_frame_(plate_frame), act_v_(act_v), act_q_(act_q),
+      act_names_(act_names), lower_(lower), upper_(upper),
+      velocity_products_(velocity_products), inertia_(inertia), label_(label) {
+  const int nv = model_.nv;
+  if (dyn_.nv != nv || dyn_.nq != model_.nq)
+    input_error("the dynamics model must be a variant of the kinematics model");
+  if (plate_frame < 0 || plate_frame >= (int)model_.nframes)
+    input_error("plate frame id out of range");
+  nc_ = 0;
+  for (const auto &c : closures) {
+    if (c.size() != 3) input_error("a closure is (parent frame, child frame, rows)");
+    Closure k{c[0], c[1], (int)model_.frames[c[0]].parentJoint,
+              (int)model_.frames[c[1]].parentJoint, c[2]};
+    if (k.rows != 6 && k.rows != 3) input_error("closure rows must be 6 or 3");
+    closures_.push_back(k);
+    nc_ += k.rows;
   }
+  std::vector<bool> is_act(nv, false);
+  for (int i : act_v_) is_act.at(i) = true;
+  for (int i = 0; i < nv; ++i)
+    if (!is_act[i]) pas_v_.push_back(i);
+  plate_joint_ = (int)model_.frames[plate_frame_].parentJoint;
+  const int nj = model_.njoints;
+  // sign[i][k]: +1 when joint i's subtree holds closure k's parent side, -1
+  // for its child side (reactions.closure_wrenches: +lambda acts on the
+  // child, so a joint carrying the child's side carries -lambda).
+  sign_.assign(nj, std::vector<double>(closures_.size(), 0.0));
+  for (int i = 1; i < nj; ++i)
+    for (size_t k = 0; k < closures_.size(); ++k)
+      sign_[i][k] = double(holds(i, closures_[k].parent_joint)) -
+                    double(holds(i, closures_[k].child_joint));
+  q_ = pin::neutral(model_);
+  v_ = Vec::Zero(nv);
+  a_ = Vec::Zero(nv);
+  tau_ = Vec::Zero(nv);
+  zero_ = Vec::Zero(nv);
+  A_ = Mat::Zero(nc_ + 6, nv);
+  Jnewton_ = Mat::Zero(nc_ + 6, nv);
+  F_ = Vec::Zero(nc_ + 6);
+  u_ = Vec::Zero(act_v_.size());
+  lam_ = Vec::Zero(nc_);
+  load_ = Vec6::Zero();
+  n_react_ = nj - 1 + (int)closures_.size();
+  react_joint_ = RowMat::Zero(n_react_, 6);
+  react_world_ = RowMat::Zero(n_react_, 6);
+  f0_ = RowMat::Zero(nj - 1, 6);
+  placements_ = RowMat::Zero(nj - 1, 16);
+  J1_ = Mat6x::Zero(6, nv);
+  J2_ = Mat6x::Zero(6, nv);
+}
 
-  // --- the state --------------------------------------------------------
-  void seed(const Eigen::Ref<const Vec> &q) {
-    if (q.size() != model_.nq) input_error("seed: q has the wrong size");
-    q_ = q;
-    seeded_ = true;
-    have_chord_ = false;
-    history_ = 0;
+void ChainKernel::Impl::seed(const Eigen::Ref<const Vec> &q) {
+  if (q.size() != model_.nq) input_error("seed: q has the wrong size");
+  q_ = q;
+  seeded_ = true;
+  have_chord_ = false;
+  history_ = 0;
+}
+
+void ChainKernel::Impl::set_load(const Eigen::Ref<const Vec> &w) {
+  if (w.size() != 6 || !w.allFinite())
+    input_error("load must be 6 finite numbers: force [N], moment [N m] at E, world");
+  load_ = w;
+}
+
+void ChainKernel::Impl::step(const double *pose, const double *twist, const double *accel) {
+  for (int k = 0; k < 6; ++k)
+    if (!std::isfinite(pose[k]) || !std::isfinite(twist[k]) || !std::isfinite(accel[k]))
+      input_error("pose, twist and accel must be finite");
+  target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
+  keep_tree_ = false;
+  const Vec6 p = Eigen::Map<const Vec6>(pose);
+  newton(predictable(p));
+  // The history of converged samples, for the next sample's predictor.
+  q_older_ = q_old_;
+  q_old_ = q_;
+  pose_older_ = pose_old_;
+  pose_old_ = p;
+  history_ = std::min(history_ + 1, 2);
+  check_strokes();
+  spatial_targets(pose, twist, accel);
+  rates();
+  dynamics();
+}
+
+void ChainKernel::Impl::at(const double *q, const double *pose, const double *twist, const double *accel) {
+  for (int i = 0; i < model_.nq; ++i) q_[i] = q[i];
+  target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
+  keep_tree_ = true;
+  history_ = 0;
+  closure_pass(true);
+  spatial_targets(pose, twist, accel);
+  rates();
+  dynamics();
+}
+
+bool ChainKernel::Impl::holds(int i, int j) const {
+  while (j > 0) {
+    if (j == i) return true;
+    j = (int)model_.parents[j];
   }
+  return false;
+}
 
-  bool seeded() const { return seeded_; }
-
-  void set_load(const Eigen::Ref<const Vec> &w) {
-    if (w.size() != 6 || !w.allFinite())
-      input_error("load must be 6 finite numbers: force [N], moment [N m] at E, world");
-    load_ = w;
-  }
-
-  // One sample: q from the pose (Newton), v, a, and the dynamics.
-  void step(const double *pose, const double *twist, const double *accel) {
-    for (int k = 0; k < 6; ++k)
-      if (!std::isfinite(pose[k]) || !std::isfinite(twist[k]) || !std::isfinite(accel[k]))
-        input_error("pose, twist and accel must be finite");
-    target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
-    keep_tree_ = false;
-    const Vec6 p = Eigen::Map<const Vec6>(pose);
-    newton(predictable(p));
-    // The history of converged samples, for the next sample's predictor.
-    q_older_ = q_old_;
-    q_old_ = q_;
-    pose_older_ = pose_old_;
-    pose_old_ = p;
-    history_ = std::min(history_ + 1, 2);
-    check_strokes();
-    spatial_targets(pose, twist, accel);
-    rates();
-    dynamics();
-  }
-
-  // The state and dynamics at a given closed q (the batch route).
-  void at(const double *q, const double *pose, const double *twist, const double *accel) {
-    for (int i = 0; i < model_.nq; ++i) q_[i] = q[i];
-    target_ = pin::SE3(euler_xyz(pose[3], pose[4], pose[5]), Vec3(pose[0], pose[1], pose[2]));
-    keep_tree_ = true;
-    history_ = 0;
-    closure_pass(true);
-    spatial_targets(pose, twist, accel);
-    rates();
-    dynamics();
-  }
-
-  // --- the compliant split (compliance.compliant_inverse_dynamics) ----------
-  // One row per member: joint id, known-joint id, known end (1 start, 0 end),
-  // z_start, z_end [m], EA [N], EI, GJ [N m^2], mass_start, mass_end [m],
-  // line density [kg/m], z_known [m], free-length q index (-1: fixed), offset [m].
-  void set_members(const std::vector<std::vector<double>> &rows, int n_stations) {
-    members_.clear();
-    for (const auto &r : rows) {
-      if (r.size() != 14) input_error("a member row has 14 numbers");
-      Member m;
-      m.joint = (int)r[0];
-      m.loaded_by = (int)r[1];
-      if (m.joint < 1 || m.joint >= (int)model_.njoints || m.loaded_by < 1 ||
-          m.loaded_by >= (int)model_.njoints)
-        input_error("member joint id out of range");
-      m.known_start = r[2] != 0.0;
-      m.z_start = r[3];
-      m.z_end = r[4];
-      const double EA = r[5], EI = r[6], GJ = r[7];
-      if (!(EA > 0.0 && EI > 0.0 && GJ > 0.0)) input_error("member stiffnesses must be positive");
-      m.C[0] = 1.0 / EA;
-      m.C[1] = m.C[2] = 0.0;
-      m.C[3] = m.C[4] = 1.0 / EI;
-      m.C[5] = 1.0 / GJ;
-      m.mass_start = r[8];
-      m.mass_end = r[9];
-      m.density = r[10];
-      m.z_known = r[11];
-      m.free_q = (int)r[12];
-      m.free_offset = r[13];
-      if (m.free_q >= (int)model_.nq) input_error("member free-length index out of range");
-      members_.push_back(m);
-    }
-    if (n_stations < 2) input_error("n_stations must be at least 2");
-    n_stations_ = n_stations;
-    const size_t nm = members_.size(), S = n_stations_;
-    lam_c_ = Vec::Zero(nc_);
-    react_joint_c_ = RowMat::Zero(n_react_, 6);
-    react_world_c_ = RowMat::Zero(n_react_, 6);
-    member_st_ = RowMat::Zero(nm, S);
-    member_f_ = RowMat::Zero(nm, S * 6);
-    member_end_ = RowMat::Zero(nm, 6);
-    k_null_ = -1;
-  }
-
-  // The compatible split at the current sample (after step or at): sample 0
-  // of a run fixes the null-space dimension, a later sample that differs is
-  // a singular configuration.
-  void compliant(size_t sample) {
-    const int nv = model_.nv, nc = nc_, na = (int)act_v_.size();
-    // An orthonormal basis of the null space of J^T.
-    Mat N;
-    int expected = -1;
-    if (used_split_) {
-      const int kr = (int)red_.size(), ns = (int)rows_.size();
-      N.resize(nc, kr);
-      if (kr > 0) {
-        prepare_redundant();
-        Mat B = Mat::Zero(nc, kr);  // lam_r = e_j, lam_s = -Cr^T e_j
-        for (int j = 0; j < kr; ++j) {
-          B(red_[j], j) = 1.0;
-          for (int i = 0; i < ns; ++i) B(rows_[i], j) = -Cr_(j, i);
-        }
-        Eigen::HouseholderQR<Mat> qr(B);
-        N = qr.householderQ() * Mat::Identity(nc, kr);
-      }
+void ChainKernel::Impl::closure_pass(bool jacobian_only, bool fk_done) {
+  if (fk_done)  // data_ holds forward kinematics at q_ (the last residual pass)
+    pin::computeJointJacobians(model_, data_);
+  else
+    pin::computeJointJacobians(model_, data_, q_);
+  int r = 0;
+  pos_err_ = 0.0;
+  rel_.resize(closures_.size());
+  blocks_.resize(closures_.size());
+  for (size_t k = 0; k < closures_.size(); ++k) {
+    const Closure &c = closures_[k];
+    const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
+    const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
+    rel_[k] = o1.actInv(o2);
+    J1_.setZero();
+    J2_.setZero();
+    pin::getFrameJacobian(model_, data_, c.parent_frame, pin::LOCAL, J1_);
+    pin::getFrameJacobian(model_, data_, c.child_frame, pin::LOCAL, J2_);
+    blocks_[k].noalias() = rel_[k].toActionMatrix() * J2_;
+    blocks_[k] -= J1_;
+    A_.middleRows(r, c.rows) = blocks_[k].topRows(c.rows);
+    if (c.rows == 6) {
+      const Vec6 e = pin::log6(rel_[k]).toVector();
+      pos_err_ = std::max(pos_err_, e.cwiseAbs().maxCoeff());
+      if (!jacobian_only) F_.segment<6>(r) = e;
     } else {
-      // range(J) is spanned by the first rank columns of Q in J P = Q R.
-      Eigen::ColPivHouseholderQR<Mat> qr(A_.topRows(nc));
-      qr.setThreshold(1e-9);
-      const int rank = (int)qr.rank();
-      const Mat Q = qr.householderQ();
-      N = Q.rightCols(nc - rank);
-      expected = nc - rank;
+      const Vec3 e = rel_[k].translation();
+      pos_err_ = std::max(pos_err_, e.cwiseAbs().maxCoeff());
+      if (!jacobian_only) F_.segment<3>(r) = e;
     }
-    const int k = (int)N.cols();
-    if (sample == 0 || k_null_ < 0) {
-      k_null_ = k;
-    } else if (k != k_null_) {
-      throw SingularError(nc - k, nc - k_null_);
-    }
-    (void)expected;
-    // The null moves' and the unit plate wrenches' closure wrenches (world).
-    null_w_.resize(k);
-    for (int j = 0; j < k; ++j) closure_world(N.col(j), null_w_[j]);
-    const Mat3 Rt = target_.rotation().transpose();
-    const pin::SE3 &Xf = model_.frames[plate_frame_].placement;
-    const pin::SE3 &oP = data_.oMi[plate_joint_];
-    Jw_.setZero(6, nv);
-    pin::getJointJacobian(model_, data_, plate_joint_, pin::WORLD, Jw_);
-    Mat T(nv, 6);
-    for (int m = 0; m < 6; ++m) {
-      Vec6 e = Vec6::Zero();
-      e[m] = 1.0;
-      const pin::Force fl = Xf.act(pin::Force(Rt * e.head<3>(), Rt * e.tail<3>()));
-      unit_body_[m] = oP.act(fl);  // on the plate's body, world origin
-      T.col(m).noalias() = -(Jw_.transpose() * unit_body_[m].toVector());
-    }
-    multipliers_block(T, unit_lam_);
-    for (int m = 0; m < 6; ++m) closure_world(unit_lam_.col(m), unit_w_[m]);
-    // Per member: the known-end wrench of each case, the fields at the
-    // Gauss stations, the energy's Hessian and gradient.
-    Mat H = Mat::Zero(k, k);
-    Vec g = Vec::Zero(k);
-    const Vec3 ez(0.0, 0.0, 1.0);
-    fields_.resize(members_.size());
-    for (size_t im = 0; im < members_.size(); ++im) {
-      const Member &mb = members_[im];
-      Field &fd = fields_[im];
-      const int kj = mb.known_start ? mb.joint : mb.loaded_by;
-      Mat3 Rrel = Mat3::Identity();
-      if (!mb.known_start)
-        Rrel = data_.oMi[mb.joint].rotation().transpose() * data_.oMi[mb.loaded_by].rotation();
-      auto known = [&](const Vec6 &w) -> Vec6 {
-        if (mb.known_start) return w;
-        Vec6 W;
-        W << -(Rrel * w.head<3>()), -(Rrel * w.tail<3>());
-        return W;
-      };
-      fd.W0 = known(react_joint_.row(kj - 1).transpose());
-      fd.Wn.resize(k);
-      for (int j = 0; j < k; ++j) fd.Wn[j] = known(closure_share(kj, null_w_[j]));
-      const bool below = holds(kj, plate_joint_);
-      for (int m = 0; m < 6; ++m) {
-        Vec6 w = closure_share(kj, unit_w_[m]);
-        if (below) w -= data_.oMi[kj].actInv(unit_body_[m]).toVector();
-        fd.Wu[m] = known(w);
-      }
-      // The member's own distributed load (gravity minus d'Alembert), body axes.
-      const pin::Motion &vb = dyn_data_.v[mb.joint];
-      const pin::Motion &ab = dyn_data_.a_gf[mb.joint];
-      const Vec3 om = vb.angular();
-      fd.L0 = -(ab.linear() + om.cross(vb.linear()));
-      fd.L1 = -(ab.angular().cross(ez) + om.cross(om.cross(ez)));
-      // Extent and Gauss stations (cut where the bar's mass starts and ends).
-      double z0 = mb.z_start, z1 = mb.z_end;
-      if (mb.free_q >= 0) {
-        const double free = std::max(q_[mb.free_q] - mb.free_offset, 1e-6);
-        if (mb.known_start)
-          z1 = z0 + free;
-        else
-          z0 = z1 - free;
-      }
-      fd.z0 = z0;
-      fd.z1 = z1;
-      double edges[4];
-      int ne = 0;
-      edges[ne++] = z0;
-      if (mb.density > 0.0) {
-        edges[ne++] = std::min(std::max(mb.mass_start, z0), z1);
-        edges[ne++] = std::min(std::max(mb.mass_end, z0), z1);
-      }
-      edges[ne++] = z1;
-      fd.z.clear();
-      fd.w.clear();
-      for (int p = 0; p + 1 < ne; ++p) {
-        const double half = 0.5 * (edges[p + 1] - edges[p]), mid = 0.5 * (edges[p + 1] + edges[p]);
-        for (int i = 0; i < 5; ++i) {
-          fd.z.push_back(mid + half * kGaussX[i]);
-          fd.w.push_back(half * kGaussW[i]);
-        }
-      }
-      const size_t S = fd.z.size();
-      fd.F0.resize(S);
-      fd.D.resize(k);
-      for (auto &d : fd.D) d.resize(S);
-      for (int m = 0; m < 6; ++m) fd.U[m].resize(S);
-      for (size_t s = 0; s < S; ++s) {
-        const double zs = fd.z[s];
-        fd.F0[s] = internal_force(mb, fd.W0, zs, true, fd.L0, fd.L1);
-        for (int j = 0; j < k; ++j) fd.D[j][s] = internal_force(mb, fd.Wn[j], zs, false, fd.L0, fd.L1);
-        for (int m = 0; m < 6; ++m) fd.U[m][s] = internal_force(mb, fd.Wu[m], zs, false, fd.L0, fd.L1);
-        Vec6 wc;
-        for (int c = 0; c < 6; ++c) wc[c] = fd.w[s] * mb.C[c];
-        for (int i = 0; i < k; ++i) {
-          const Vec6 di = fd.D[i][s].cwiseProduct(wc);
-          g[i] += di.dot(fd.F0[s]);
-          for (int j = 0; j < k; ++j) H(i, j) += di.dot(fd.D[j][s]);
-        }
-      }
-    }
-    // c = -H^+ g (directions that store no energy keep c = 0).
-    coef_ = Vec::Zero(k);
-    if (k > 0) {
-      // The pseudo-inverse of the symmetric H (numpy's pinv, rcond 1e-12).
-      Eigen::SelfAdjointEigenSolver<Mat> eig(H);
-      const Vec &ev = eig.eigenvalues();
-      const double cut = 1e-12 * ev.cwiseAbs().maxCoeff();
-      Vec y = eig.eigenvectors().transpose() * g;
-      for (int i = 0; i < k; ++i) y[i] = std::abs(ev[i]) > cut ? y[i] / ev[i] : 0.0;
-      coef_ = -(eig.eigenvectors() * y);
-    }
-    lam_c_ = lam_ + N * coef_;
-    deflection_.setZero();
-    const size_t S = n_stations_;
-    for (size_t im = 0; im < members_.size(); ++im) {
-      const Member &mb = members_[im];
-      const Field &fd = fields_[im];
-      Vec6 end = Vec6::Zero();
-      const double far = mb.known_start ? fd.z1 : fd.z0;
-      for (size_t s = 0; s < fd.z.size(); ++s) {
-        Vec6 tr = fd.F0[s];
-        for (int j = 0; j < k; ++j) tr += coef_[j] * fd.D[j][s];
-        Vec6 wc;
-        for (int c = 0; c < 6; ++c) wc[c] = fd.w[s] * mb.C[c];
-        for (int m = 0; m < 6; ++m) deflection_[m] += fd.U[m][s].cwiseProduct(wc).dot(tr);
-        const double eps = tr[0] * mb.C[0], kx = tr[3] * mb.C[3], ky = tr[4] * mb.C[4],
-                     tw = tr[5] * mb.C[5], w = fd.w[s], lever = far - fd.z[s];
-        end[0] += w * eps;
-        end[1] += w * ky * lever;
-        end[2] -= w * kx * lever;
-        end[3] += w * kx;
-        end[4] += w * ky;
-        end[5] += w * tw;
-      }
-      member_end_.row(im) = end.transpose();
-      Vec6 Wt = fd.W0;
-      for (int j = 0; j < k; ++j) Wt += coef_[j] * fd.Wn[j];
-      for (size_t s = 0; s < S; ++s) {
-        const double zs = s + 1 == S ? fd.z1 : fd.z0 + (fd.z1 - fd.z0) * double(s) / double(S - 1);
-        member_st_(im, s) = zs;
-        member_f_.block<1, 6>(im, 6 * s) = internal_force(mb, Wt, zs, true, fd.L0, fd.L1).transpose();
-      }
-    }
-    reactions_for(lam_c_, react_joint_c_, react_world_c_);
+    r += c.rows;
   }
+  JE_.setZero(6, model_.nv);
+  pin::getFrameJacobian(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED, JE_);
+  A_.bottomRows(6) = JE_;
+}
 
-  bool has_members() const { return !members_.empty(); }
-  int n_members() const { return (int)members_.size(); }
-  int n_stations() const { return n_stations_; }
-  const Vec &lam_c() const { return lam_c_; }
-  const Vec &coef() const { return coef_; }
-  const Vec6 &deflection() const { return deflection_; }
-  const RowMat &react_joint_c() const { return react_joint_c_; }
-  const RowMat &react_world_c() const { return react_world_c_; }
-  const RowMat &member_st() const { return member_st_; }
-  const RowMat &member_f() const { return member_f_; }
-  const RowMat &member_end() const { return member_end_; }
-
-  // --- accessors ----------------------------------------------------------
-  const Vec &q() const { return q_; }
-  const Vec &v() const { return v_; }
-  const Vec &a() const { return a_; }
-  const Vec &u() const { return u_; }
-  const Vec &lam() const { return lam_; }
-  RowMat &react_joint() { return react_joint_; }
-  RowMat &react_world() { return react_world_; }
-  const RowMat &f0() const { return f0_; }
-  const RowMat &placements() const { return placements_; }
-  Mat Jc() const { return A_.topRows(nc_); }
-  double residual() const { return residual_; }
-  double pos_err() const { return pos_err_; }
-  double vel_err() const { return (A_.topRows(nc_) * v_).cwiseAbs().maxCoeff(); }
-  double acc_err() const { return nc_ ? (A_.topRows(nc_) * a_ + drift_).cwiseAbs().maxCoeff() : 0.0; }
-  int newton_iterations() const { return iterations_; }
-  bool fallback() const { return fallback_; }
-  int n_reactions() const { return n_react_; }
-  int nc() const { return nc_; }
-  int n_act() const { return (int)act_v_.size(); }
-  const std::string &label() const { return label_; }
-  const std::vector<std::string> &act_names() const { return act_names_; }
-
- private:
-  bool holds(int i, int j) const {  // is joint j in joint i's subtree?
-    while (j > 0) {
-      if (j == i) return true;
-      j = (int)model_.parents[j];
+void ChainKernel::Impl::closure_newton_rows() {
+  int r = 0;
+  for (size_t k = 0; k < closures_.size(); ++k) {
+    const Closure &c = closures_[k];
+    if (c.rows == 6) {
+      Eigen::Matrix<double, 6, 6> Jl;
+      pin::Jlog6(rel_[k], Jl);
+      Jnewton_.middleRows(r, 6) = Jl * rel_[k].toActionMatrixInverse() * blocks_[k];
+    } else {
+      const Mat6x xi = rel_[k].toActionMatrixInverse() * blocks_[k];
+      Jnewton_.middleRows(r, 3) = rel_[k].rotation() * xi.topRows(3);
     }
-    return false;
+    r += c.rows;
   }
+}
 
-  // Closure rows of A (and their residual F) at q_; fills data_ with FK and
-  // the joint Jacobians. With newton, the Newton Jacobian too.
-  void closure_pass(bool jacobian_only, bool fk_done = false) {
-    if (fk_done)  // data_ holds forward kinematics at q_ (the last residual pass)
-      pin::computeJointJacobians(model_, data_);
+void ChainKernel::Impl::residual_pass() {
+  pin::forwardKinematics(model_, data_, q_);
+  int r = 0;
+  for (const Closure &c : closures_) {
+    const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
+    const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
+    const pin::SE3 rel = o1.actInv(o2);
+    if (c.rows == 6)
+      F_.segment<6>(r) = pin::log6(rel).toVector();
     else
-      pin::computeJointJacobians(model_, data_, q_);
-    int r = 0;
-    pos_err_ = 0.0;
-    rel_.resize(closures_.size());
-    blocks_.resize(closures_.size());
-    for (size_t k = 0; k < closures_.size(); ++k) {
-      const Closure &c = closures_[k];
-      const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
-      const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
-      rel_[k] = o1.actInv(o2);
-      J1_.setZero();
-      J2_.setZero();
-      pin::getFrameJacobian(model_, data_, c.parent_frame, pin::LOCAL, J1_);
-      pin::getFrameJacobian(model_, data_, c.child_frame, pin::LOCAL, J2_);
-      blocks_[k].noalias() = rel_[k].toActionMatrix() * J2_;
-      blocks_[k] -= J1_;
-      A_.middleRows(r, c.rows) = blocks_[k].topRows(c.rows);
-      if (c.rows == 6) {
-        const Vec6 e = pin::log6(rel_[k]).toVector();
-        pos_err_ = std::max(pos_err_, e.cwiseAbs().maxCoeff());
-        if (!jacobian_only) F_.segment<6>(r) = e;
-      } else {
-        const Vec3 e = rel_[k].translation();
-        pos_err_ = std::max(pos_err_, e.cwiseAbs().maxCoeff());
-        if (!jacobian_only) F_.segment<3>(r) = e;
-      }
-      r += c.rows;
-    }
-    JE_.setZero(6, model_.nv);
-    pin::getFrameJacobian(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED, JE_);
-    A_.bottomRows(6) = JE_;
+      F_.segment<3>(r) = rel.translation();
+    r += c.rows;
   }
+  plate_residual(pin::updateFramePlacement(model_, data_, plate_frame_));
+}
 
-  // The exact Jacobian of the closure residuals (after closure_pass): only
-  // when Newton has to step.
-  void closure_newton_rows() {
-    int r = 0;
-    for (size_t k = 0; k < closures_.size(); ++k) {
-      const Closure &c = closures_[k];
-      if (c.rows == 6) {
-        Eigen::Matrix<double, 6, 6> Jl;
-        pin::Jlog6(rel_[k], Jl);
-        Jnewton_.middleRows(r, 6) = Jl * rel_[k].toActionMatrixInverse() * blocks_[k];
-      } else {
-        const Mat6x xi = rel_[k].toActionMatrixInverse() * blocks_[k];
-        Jnewton_.middleRows(r, 3) = rel_[k].rotation() * xi.topRows(3);
-      }
-      r += c.rows;
-    }
-  }
+void ChainKernel::Impl::plate_residual(const pin::SE3 &oE) {
+  F_.segment<3>(nc_) = oE.translation() - target_.translation();
+  const Mat3 E = oE.rotation() * target_.rotation().transpose();
+  F_.segment<3>(nc_ + 3) = pin::log3(E);
+}
 
-  // Closure and plate residuals only (forward kinematics, no Jacobians).
-  void residual_pass() {
-    pin::forwardKinematics(model_, data_, q_);
-    int r = 0;
-    for (const Closure &c : closures_) {
-      const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
-      const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
-      const pin::SE3 rel = o1.actInv(o2);
-      if (c.rows == 6)
-        F_.segment<6>(r) = pin::log6(rel).toVector();
-      else
-        F_.segment<3>(r) = rel.translation();
-      r += c.rows;
-    }
-    plate_residual(pin::updateFramePlacement(model_, data_, plate_frame_));
-  }
+bool ChainKernel::Impl::predictable(const Vec6 &p) const {
+  if (history_ < 2 || !have_chord_) return false;
+  const Vec6 d1 = p - pose_old_, d0 = pose_old_ - pose_older_;
+  return (d1 - d0).cwiseAbs().maxCoeff() <= 0.25 * d1.cwiseAbs().maxCoeff();
+}
 
-  // The plate's residual in world axes: [p - p_target; log3(R R_target^T)],
-  // whose Jacobian is close to the LOCAL_WORLD_ALIGNED frame Jacobian (the
-  // plate rows of A): the previous sample's factorisation of A serves as a
-  // chord for the next sample's first iterations.
-  void plate_residual(const pin::SE3 &oE) {
-    F_.segment<3>(nc_) = oE.translation() - target_.translation();
-    const Mat3 E = oE.rotation() * target_.rotation().transpose();
-    F_.segment<3>(nc_ + 3) = pin::log3(E);
-  }
-
-  // Whether the motion is smooth enough at this sample for the predictor:
-  // the target moved by about as much as at the last sample.
-  bool predictable(const Vec6 &p) const {
-    if (history_ < 2 || !have_chord_) return false;
-    const Vec6 d1 = p - pose_old_, d0 = pose_old_ - pose_older_;
-    return (d1 - d0).cwiseAbs().maxCoeff() <= 0.25 * d1.cwiseAbs().maxCoeff();
-  }
-
-  void newton(bool predict = false) {
-    if (!seeded_) throw NewtonError(INFINITY, 0);
-    const double tol = 1e-12;
-    iterations_ = 0;
-    bool fk_done = false;
-    if (have_chord_) {  // chord iterations: cheap passes on the last factorisation
-      // On a smooth motion the last two samples' configurations extrapolate
-      // to the next to second order: one chord step fewer.
-      if (predict) q_ = pin::integrate(model_, q_old_, pin::difference(model_, q_older_, q_old_));
-      double prev = INFINITY;
-      for (int it = 0; it < 20; ++it, ++iterations_) {
-        residual_pass();
-        const double res = F_.cwiseAbs().maxCoeff();
-        if (res < tol) {
-          fk_done = true;
-          break;
-        }
-        if (!std::isfinite(res) || res > 0.5 * prev) break;
-        prev = res;
-        chord(F_, ws_x_);
-        step_back(ws_x_);
-      }
-    }
-    for (int it = 0; it < 30; ++it, ++iterations_) {
-      closure_pass(false, fk_done);
-      fk_done = false;
-      const pin::SE3 &oE = data_.oMf[plate_frame_];
-      plate_residual(oE);
+void ChainKernel::Impl::newton(bool predict) {
+  if (!seeded_) throw NewtonError(INFINITY, 0);
+  const double tol = 1e-12;
+  iterations_ = 0;
+  bool fk_done = false;
+  if (have_chord_) {  // chord iterations: cheap passes on the last factorisation
+    // On a smooth motion the last two samples' configurations extrapolate
+    // to the next to second order: one chord step fewer.
+    if (predict) q_ = pin::integrate(model_, q_old_, pin::difference(model_, q_older_, q_old_));
+    double prev = INFINITY;
+    for (int it = 0; it < 20; ++it, ++iterations_) {
+      residual_pass();
       const double res = F_.cwiseAbs().maxCoeff();
-      if (!std::isfinite(res)) break;
-      if (res < tol) return;  // data_ holds the converged pass
-      closure_newton_rows();
-      // The exact Jacobian of the world-axes plate residual.
-      const Mat3 E = oE.rotation() * target_.rotation().transpose();
-      Mat3 Jl;
-      pin::Jlog3(E, Jl);
-      Jnewton_.middleRows(nc_, 3) = JE_.topRows(3);
-      Jnewton_.bottomRows(3) = Jl * E.transpose() * JE_.bottomRows(3);
-      qr_newton_.compute(Jnewton_);
-      q_ = pin::integrate(model_, q_, Vec(-qr_newton_.solve(F_)));
-    }
-    seeded_ = false;  // the next call re-seeds
-    have_chord_ = false;
-    history_ = 0;
-    throw NewtonError(F_.cwiseAbs().maxCoeff(), iterations_);
-  }
-
-  // The last sample's A solved for a residual: the passive split (closure
-  // rows restricted to the independent ones) or the QR of A.
-  // (Into the workspace: no allocation on the split's path.)
-  void chord(const Vec &F, Vec &dq) {
-    if (!used_split_) {
-      dq = qr_.solve(F);
-      return;
-    }
-    const int ns = (int)rows_.size(), np = (int)pas_v_.size(), na = (int)act_v_.size();
-    ws_s_.resize(ns);
-    for (int i = 0; i < ns; ++i) ws_s_[i] = F[rows_[i]];
-    ws_y_ = lu_p_.solve(ws_s_);
-    Vec6 r6 = F.tail<6>();
-    r6.noalias() -= JE_p_ * ws_y_;
-    const Vec6 xa = lu_e_.solve(r6);
-    ws_p_ = ws_y_;
-    ws_p_.noalias() += K_ * xa;
-    dq.resize(model_.nv);
-    for (int k = 0; k < na; ++k) dq[act_v_[k]] = xa[k];
-    for (int k = 0; k < np; ++k) dq[pas_v_[k]] = ws_p_[k];
-  }
-
-  // q <- q (+) (-dq), through the workspace.
-  void step_back(const Vec &dq) {
-    ws_dq_ = -dq;
-    ws_q_.resize(model_.nq);
-    pin::integrate(model_, q_, ws_dq_, ws_q_);
-    q_.swap(ws_q_);
-  }
-
-  void check_strokes() {
-    for (size_t k = 0; k < act_q_.size(); ++k) {
-      const double x = q_[act_q_[k]];
-      if (!(x >= lower_[k] && x <= upper_[k])) {
-        seeded_ = false;
-        throw StrokeError(act_names_[k], x, lower_[k], upper_[k]);
+      if (res < tol) {
+        fk_done = true;
+        break;
       }
+      if (!std::isfinite(res) || res > 0.5 * prev) break;
+      prev = res;
+      chord(F_, ws_x_);
+      step_back(ws_x_);
     }
   }
-
-  void spatial_targets(const double *pose, const double *tw, const double *ac) {
-    const double sa = std::sin(pose[3]), ca = std::cos(pose[3]);
-    const double sb = std::sin(pose[4]), cb = std::cos(pose[4]);
-    Mat3 E = Mat3::Zero(), Ed = Mat3::Zero();
-    E(0, 0) = 1.0;
-    E(1, 1) = ca;
-    E(2, 1) = sa;
-    E(0, 2) = sb;
-    E(1, 2) = -sa * cb;
-    E(2, 2) = ca * cb;
-    const double ad = tw[3], bd = tw[4];
-    Ed(1, 1) = -sa * ad;
-    Ed(2, 1) = ca * ad;
-    Ed(0, 2) = cb * bd;
-    Ed(1, 2) = -ca * cb * ad + sa * sb * bd;
-    Ed(2, 2) = -sa * cb * ad - ca * sb * bd;
-    const Vec3 rate(tw[3], tw[4], tw[5]), racc(ac[3], ac[4], ac[5]);
-    vE_ << tw[0], tw[1], tw[2], E * rate;
-    aE_ << ac[0], ac[1], ac[2], E * racc + Ed * rate;
+  for (int it = 0; it < 30; ++it, ++iterations_) {
+    closure_pass(false, fk_done);
+    fk_done = false;
+    const pin::SE3 &oE = data_.oMf[plate_frame_];
+    plate_residual(oE);
+    const double res = F_.cwiseAbs().maxCoeff();
+    if (!std::isfinite(res)) break;
+    if (res < tol) return;  // data_ holds the converged pass
+    closure_newton_rows();
+    // The exact Jacobian of the world-axes plate residual.
+    const Mat3 E = oE.rotation() * target_.rotation().transpose();
+    Mat3 Jl;
+    pin::Jlog3(E, Jl);
+    Jnewton_.middleRows(nc_, 3) = JE_.topRows(3);
+    Jnewton_.bottomRows(3) = Jl * E.transpose() * JE_.bottomRows(3);
+    qr_newton_.compute(Jnewton_);
+    q_ = pin::integrate(model_, q_, Vec(-qr_newton_.solve(F_)));
   }
+  seeded_ = false;  // the next call re-seeds
+  have_chord_ = false;
+  history_ = 0;
+  throw NewtonError(F_.cwiseAbs().maxCoeff(), iterations_);
+}
 
-  // The independent closure rows (structural: chosen once, at the first
-  // configuration) and whether the passive split applies: rank = passive
-  // count, and as many actuators as plate coordinates.
-  void choose_rows() {
-    rows_.clear();
-    split_ = false;
-    if (nc_ == 0) return;
-    Eigen::ColPivHouseholderQR<Mat> qr(A_.topRows(nc_).transpose());
-    qr.setThreshold(1e-9);
-    const int rank = (int)qr.rank();
-    for (int k = 0; k < rank; ++k) rows_.push_back((int)qr.colsPermutation().indices()[k]);
-    std::sort(rows_.begin(), rows_.end());
-    std::vector<bool> is_row(nc_, false);
-    for (int r : rows_) is_row[r] = true;
-    red_.clear();
-    for (int r = 0; r < nc_; ++r)
-      if (!is_row[r]) red_.push_back(r);
-    split_ = rank == (int)pas_v_.size() && act_v_.size() == 6;
+void ChainKernel::Impl::chord(const Vec &F, Vec &dq) {
+  if (!used_split_) {
+    dq = qr_.solve(F);
+    return;
   }
+  const int ns = (int)rows_.size(), np = (int)pas_v_.size(), na = (int)act_v_.size();
+  ws_s_.resize(ns);
+  for (int i = 0; i < ns; ++i) ws_s_[i] = F[rows_[i]];
+  ws_y_ = lu_p_.solve(ws_s_);
+  Vec6 r6 = F.tail<6>();
+  r6.noalias() -= JE_p_ * ws_y_;
+  const Vec6 xa = lu_e_.solve(r6);
+  ws_p_ = ws_y_;
+  ws_p_.noalias() += K_ * xa;
+  dq.resize(model_.nv);
+  for (int k = 0; k < na; ++k) dq[act_v_[k]] = xa[k];
+  for (int k = 0; k < np; ++k) dq[pas_v_[k]] = ws_p_[k];
+}
 
-  // v and a. With the passive split (kinematics._PassiveSplit): P = J_sp^-1,
-  // K = -P J_sa, (J_Ea + J_Ep K) v_a = v_E, v_p = K v_a; one 9x9 and one 6x6
-  // factorisation, and P serves the multipliers. Else a QR of A.
-  void rates() {
-    const int nv = model_.nv, np = (int)pas_v_.size(), na = (int)act_v_.size();
-    if (!rows_chosen_) {
-      choose_rows();
-      rows_chosen_ = true;
+void ChainKernel::Impl::step_back(const Vec &dq) {
+  ws_dq_ = -dq;
+  ws_q_.resize(model_.nq);
+  pin::integrate(model_, q_, ws_dq_, ws_q_);
+  q_.swap(ws_q_);
+}
+
+void ChainKernel::Impl::check_strokes() {
+  for (size_t k = 0; k < act_q_.size(); ++k) {
+    const double x = q_[act_q_[k]];
+    if (!(x >= lower_[k] && x <= upper_[k])) {
+      seeded_ = false;
+      throw StrokeError(act_names_[k], x, lower_[k], upper_[k]);
     }
-    used_split_ = false;
-    cr_ready_ = false;
-    Vec &rhs = rhs_;
-    rhs.setZero(nc_ + 6);
-    rhs.tail<6>() = vE_;
-    if (split_) {
-      const int ns = (int)rows_.size();
-      Js_p_.resize(ns, np);
-      Js_a_.resize(ns, na);
-      JE_a_.resize(6, na);
-      JE_p_.resize(6, np);
-      for (int i = 0; i < ns; ++i) {
-        for (int k = 0; k < np; ++k) Js_p_(i, k) = A_(rows_[i], pas_v_[k]);
-        for (int k = 0; k < na; ++k) Js_a_(i, k) = A_(rows_[i], act_v_[k]);
-      }
-      for (int k = 0; k < np; ++k) JE_p_.col(k) = A_.col(pas_v_[k]).tail(6);
-      for (int k = 0; k < na; ++k) JE_a_.col(k) = A_.col(act_v_[k]).tail(6);
-      lu_p_.compute(Js_p_);
-      K_ = lu_p_.solve(Js_a_);
-      K_ *= -1.0;
-      ws_E_ = JE_a_;
-      ws_E_.noalias() += JE_p_ * K_;
-      lu_e_.compute(ws_E_);
-      const Vec6 va = lu_e_.solve(vE_);
-      ws_p_.noalias() = K_ * va;
-      for (int k = 0; k < na; ++k) v_[act_v_[k]] = va[k];
-      for (int k = 0; k < np; ++k) v_[pas_v_[k]] = ws_p_[k];
-      ws_r_.noalias() = A_ * v_;
-      ws_r_ -= rhs;
-      used_split_ = ws_r_.cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + vE_.cwiseAbs().maxCoeff());
-    }
-    if (!used_split_) {
-      qr_.compute(A_);
-      v_ = qr_.solve(rhs);
-    }
-    pin::forwardKinematics(model_, data_, q_, v_, zero_);
-    drift_.resize(nc_);
-    int r = 0;
-    for (const Closure &c : closures_) {
-      const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
-      const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
-      const pin::Motion v1 = pin::getFrameVelocity(model_, data_, c.parent_frame, pin::LOCAL);
-      const pin::Motion v2 = pin::getFrameVelocity(model_, data_, c.child_frame, pin::LOCAL);
-      const pin::Motion a1 = pin::getFrameAcceleration(model_, data_, c.parent_frame, pin::LOCAL);
-      const pin::Motion a2 = pin::getFrameAcceleration(model_, data_, c.child_frame, pin::LOCAL);
-      const pin::SE3 rel = o1.actInv(o2);
-      const pin::Motion term = a2 - rel.actInv(v1).cross(v2);
-      Vec6 d = (rel.act(term) - a1).toVector();
-      if (c.rows == 3) {
-        const Vec6 vr = (rel.act(v2) - v1).toVector();
-        drift_.segment<3>(r) = d.head<3>() + vr.tail<3>().cross(vr.head<3>());
-      } else {
-        drift_.segment<6>(r) = d;
-      }
-      r += c.rows;
-    }
-    const pin::Motion bias =
-        pin::getFrameClassicalAcceleration(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED);
-    rhs.head(nc_) = -drift_;
-    rhs.tail<6>() = aE_ - bias.toVector();
-    bool ok = false;
-    if (used_split_) {
-      const int ns = (int)rows_.size();
-      ws_s_.resize(ns);
-      for (int i = 0; i < ns; ++i) ws_s_[i] = drift_[rows_[i]];
-      ws_y_ = lu_p_.solve(ws_s_);
-      Vec6 r6 = rhs.tail<6>();
-      r6.noalias() += JE_p_ * ws_y_;
-      const Vec6 aa = lu_e_.solve(r6);
-      ws_p_.noalias() = K_ * aa;
-      ws_p_ -= ws_y_;
-      for (int k = 0; k < na; ++k) a_[act_v_[k]] = aa[k];
-      for (int k = 0; k < np; ++k) a_[pas_v_[k]] = ws_p_[k];
-      ws_r_.noalias() = A_ * a_;
-      ws_r_ -= rhs;
-      ok = ws_r_.cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + rhs.cwiseAbs().maxCoeff());
-    }
-    if (!ok) {
-      if (used_split_) {
-        qr_.compute(A_);
-        used_split_ = false;
-      }
-      a_ = qr_.solve(rhs);
-    }
-    have_chord_ = true;
   }
+}
 
-  void dynamics() {
-    const int nj = model_.njoints;
-    const Vec &vd = (velocity_products_ && inertia_) ? v_ : zero_;
-    const Vec &ad = inertia_ ? a_ : zero_;
-    if ((int)fext_.size() != nj) fext_.assign(nj, pin::Force::Zero());
-    if (!load_.isZero(0.0)) {
-      const Mat3 Rt = target_.rotation().transpose();
-      const pin::Force fE(Rt * load_.head<3>(), Rt * load_.tail<3>());
-      fext_[plate_joint_] = model_.frames[plate_frame_].placement.act(fE);
+void ChainKernel::Impl::spatial_targets(const double *pose, const double *tw, const double *ac) {
+  const double sa = std::sin(pose[3]), ca = std::cos(pose[3]);
+  const double sb = std::sin(pose[4]), cb = std::cos(pose[4]);
+  Mat3 E = Mat3::Zero(), Ed = Mat3::Zero();
+  E(0, 0) = 1.0;
+  E(1, 1) = ca;
+  E(2, 1) = sa;
+  E(0, 2) = sb;
+  E(1, 2) = -sa * cb;
+  E(2, 2) = ca * cb;
+  const double ad = tw[3], bd = tw[4];
+  Ed(1, 1) = -sa * ad;
+  Ed(2, 1) = ca * ad;
+  Ed(0, 2) = cb * bd;
+  Ed(1, 2) = -ca * cb * ad + sa * sb * bd;
+  Ed(2, 2) = -sa * cb * ad - ca * sb * bd;
+  const Vec3 rate(tw[3], tw[4], tw[5]), racc(ac[3], ac[4], ac[5]);
+  vE_ << tw[0], tw[1], tw[2], E * rate;
+  aE_ << ac[0], ac[1], ac[2], E * racc + Ed * rate;
+}
+
+void ChainKernel::Impl::choose_rows() {
+  rows_.clear();
+  split_ = false;
+  if (nc_ == 0) return;
+  Eigen::ColPivHouseholderQR<Mat> qr(A_.topRows(nc_).transpose());
+  qr.setThreshold(1e-9);
+  const int rank = (int)qr.rank();
+  for (int k = 0; k < rank; ++k) rows_.push_back((int)qr.colsPermutation().indices()[k]);
+  std::sort(rows_.begin(), rows_.end());
+  std::vector<bool> is_row(nc_, false);
+  for (int r : rows_) is_row[r] = true;
+  red_.clear();
+  for (int r = 0; r < nc_; ++r)
+    if (!is_row[r]) red_.push_back(r);
+  split_ = rank == (int)pas_v_.size() && act_v_.size() == 6;
+}
+
+void ChainKernel::Impl::rates() {
+  const int nv = model_.nv, np = (int)pas_v_.size(), na = (int)act_v_.size();
+  if (!rows_chosen_) {
+    choose_rows();
+    rows_chosen_ = true;
+  }
+  used_split_ = false;
+  cr_ready_ = false;
+  Vec &rhs = rhs_;
+  rhs.setZero(nc_ + 6);
+  rhs.tail<6>() = vE_;
+  if (split_) {
+    const int ns = (int)rows_.size();
+    Js_p_.resize(ns, np);
+    Js_a_.resize(ns, na);
+    JE_a_.resize(6, na);
+    JE_p_.resize(6, np);
+    for (int i = 0; i < ns; ++i) {
+      for (int k = 0; k < np; ++k) Js_p_(i, k) = A_(rows_[i], pas_v_[k]);
+      for (int k = 0; k < na; ++k) Js_a_(i, k) = A_(rows_[i], act_v_[k]);
+    }
+    for (int k = 0; k < np; ++k) JE_p_.col(k) = A_.col(pas_v_[k]).tail(6);
+    for (int k = 0; k < na; ++k) JE_a_.col(k) = A_.col(act_v_[k]).tail(6);
+    lu_p_.compute(Js_p_);
+    K_ = lu_p_.solve(Js_a_);
+    K_ *= -1.0;
+    ws_E_ = JE_a_;
+    ws_E_.noalias() += JE_p_ * K_;
+    lu_e_.compute(ws_E_);
+    const Vec6 va = lu_e_.solve(vE_);
+    ws_p_.noalias() = K_ * va;
+    for (int k = 0; k < na; ++k) v_[act_v_[k]] = va[k];
+    for (int k = 0; k < np; ++k) v_[pas_v_[k]] = ws_p_[k];
+    ws_r_.noalias() = A_ * v_;
+    ws_r_ -= rhs;
+    used_split_ = ws_r_.cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + vE_.cwiseAbs().maxCoeff());
+  }
+  if (!used_split_) {
+    qr_.compute(A_);
+    v_ = qr_.solve(rhs);
+  }
+  pin::forwardKinematics(model_, data_, q_, v_, zero_);
+  drift_.resize(nc_);
+  int r = 0;
+  for (const Closure &c : closures_) {
+    const pin::SE3 &o1 = pin::updateFramePlacement(model_, data_, c.parent_frame);
+    const pin::SE3 &o2 = pin::updateFramePlacement(model_, data_, c.child_frame);
+    const pin::Motion v1 = pin::getFrameVelocity(model_, data_, c.parent_frame, pin::LOCAL);
+    const pin::Motion v2 = pin::getFrameVelocity(model_, data_, c.child_frame, pin::LOCAL);
+    const pin::Motion a1 = pin::getFrameAcceleration(model_, data_, c.parent_frame, pin::LOCAL);
+    const pin::Motion a2 = pin::getFrameAcceleration(model_, data_, c.child_frame, pin::LOCAL);
+    const pin::SE3 rel = o1.actInv(o2);
+    const pin::Motion term = a2 - rel.actInv(v1).cross(v2);
+    Vec6 d = (rel.act(term) - a1).toVector();
+    if (c.rows == 3) {
+      const Vec6 vr = (rel.act(v2) - v1).toVector();
+      drift_.segment<3>(r) = d.head<3>() + vr.tail<3>().cross(vr.head<3>());
     } else {
-      fext_[plate_joint_].setZero();
+      drift_.segment<6>(r) = d;
     }
-    tau_ = pin::rnea(dyn_, dyn_data_, q_, vd, ad, fext_);
-    if (keep_tree_) {  // the batch route's tree wrenches and placements
-      for (int i = 1; i < nj; ++i) {
-        f0_.row(i - 1) = dyn_data_.f[i].toVector().transpose();
-        Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(placements_.row(i - 1).data()) =
-            data_.oMi[i].toHomogeneousMatrix();
-      }
-    }
-    actuation();
-    reactions();
+    r += c.rows;
   }
-
-  void actuation() {
-    fallback_ = !solve_multipliers(tau_, u_, lam_, residual_);
+  const pin::Motion bias =
+      pin::getFrameClassicalAcceleration(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED);
+  rhs.head(nc_) = -drift_;
+  rhs.tail<6>() = aE_ - bias.toVector();
+  bool ok = false;
+  if (used_split_) {
+    const int ns = (int)rows_.size();
+    ws_s_.resize(ns);
+    for (int i = 0; i < ns; ++i) ws_s_[i] = drift_[rows_[i]];
+    ws_y_ = lu_p_.solve(ws_s_);
+    Vec6 r6 = rhs.tail<6>();
+    r6.noalias() += JE_p_ * ws_y_;
+    const Vec6 aa = lu_e_.solve(r6);
+    ws_p_.noalias() = K_ * aa;
+    ws_p_ -= ws_y_;
+    for (int k = 0; k < na; ++k) a_[act_v_[k]] = aa[k];
+    for (int k = 0; k < np; ++k) a_[pas_v_[k]] = ws_p_[k];
+    ws_r_.noalias() = A_ * a_;
+    ws_r_ -= rhs;
+    ok = ws_r_.cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + rhs.cwiseAbs().maxCoeff());
   }
-
-  // The passive split's reduction of the redundant rows (once per sample):
-  // Cr = J_rp J_sp^-1 (kr, ns) and the LDLT of I + Cr Cr^T.
-  void prepare_redundant() {
-    if (cr_ready_) return;
-    const int np = (int)pas_v_.size(), kr = (int)red_.size();
-    Mat Jr_p(kr, np);
-    for (int i = 0; i < kr; ++i)
-      for (int k = 0; k < np; ++k) Jr_p(i, k) = A_(red_[i], pas_v_[k]);
-    const Mat JrpT = Jr_p.transpose();
-    const Mat CrT = lu_p_.transpose().solve(JrpT);
-    Cr_ = CrT.transpose();
-    small_.compute(Mat::Identity(kr, kr) + Cr_ * Cr_.transpose());
-    cr_ready_ = true;
-  }
-
-  // [S, J^T][u; lam] = tau with the minimum-norm lam (actuation.solve_actuation);
-  // false when the complete orthogonal decomposition had to serve.
-  bool solve_multipliers(const Vec &tau, Vec &u, Vec &lam, double &residual) {
-    const int np = (int)pas_v_.size(), na = (int)act_v_.size(), nv = model_.nv;
-    bool ok = false;
+  if (!ok) {
     if (used_split_) {
-      // actuation._min_norm_multipliers with the passive inverse.
-      const int ns = (int)rows_.size(), kr = (int)red_.size();
-      Vec &tau_p = ws_tp_, &mu = ws_mu_, &z = ws_z_;
-      tau_p.resize(np);
-      for (int k = 0; k < np; ++k) tau_p[k] = tau[pas_v_[k]];
-      mu = lu_p_.transpose().solve(tau_p);
-      for (int k = 0; k < na; ++k) u[k] = tau[act_v_[k]] - Js_a_.col(k).dot(mu);
-      z = mu;
-      if (kr > 0) {
-        prepare_redundant();
-        ws_k_.noalias() = Cr_ * mu;
-        ws_k2_ = small_.solve(ws_k_);
-        z.noalias() -= Cr_.transpose() * ws_k2_;
-        ws_k_.noalias() = Cr_ * z;
-        for (int i = 0; i < kr; ++i) lam[red_[i]] = ws_k_[i];
-      }
-      for (int i = 0; i < ns; ++i) lam[rows_[i]] = z[i];
-      ok = true;
-    } else if (nc_ >= np && np > 0) {
-      Mat Jp(nc_, np);
-      for (int k = 0; k < np; ++k) Jp.col(k) = A_.col(pas_v_[k]).head(nc_);
-      Vec tau_p(np);
-      for (int k = 0; k < np; ++k) tau_p[k] = tau[pas_v_[k]];
-      qr_p_.compute(Jp);
-      const auto &R = qr_p_.matrixR();
-      const double r0 = std::abs(R(0, 0));
-      ok = true;
-      for (int k = 0; k < np; ++k)
-        if (!(std::abs(R(k, k)) > 1e-10 * r0)) ok = false;
-      if (ok) {
-        // Jp P = Q R: Jp^T lam = tau_p -> R^T (Q^T lam) = P^T tau_p.
-        const Vec pt = qr_p_.colsPermutation().transpose() * tau_p;
-        const Vec y = R.topLeftCorner(np, np).transpose().triangularView<Eigen::Lower>().solve(pt);
-        Vec zz = Vec::Zero(nc_);
-        zz.head(np) = y;
-        lam = qr_p_.householderQ() * zz;
-        for (int k = 0; k < na; ++k) u[k] = tau[act_v_[k]] - A_.col(act_v_[k]).head(nc_).dot(lam);
-      }
+      qr_.compute(A_);
+      used_split_ = false;
     }
-    if (ok) {  // the whole system's residual: ||S u + J^T lam - tau||
-      Vec &res = ws_res_;
-      res = tau;
-      for (int k = 0; k < na; ++k) res[act_v_[k]] -= u[k];
-      res.noalias() -= A_.topRows(nc_).transpose() * lam;
-      residual = res.norm();
-      ok = residual <= 1e-9 * (1.0 + tau.cwiseAbs().maxCoeff());
-    }
-    if (!ok) {  // near-singular sample: the minimum-norm solution of the whole system
-      Mat M = Mat::Zero(nv, na + nc_);
-      for (int k = 0; k < na; ++k) M(act_v_[k], k) = 1.0;
-      M.rightCols(nc_) = A_.topRows(nc_).transpose();
-      Eigen::CompleteOrthogonalDecomposition<Mat> cod(M);
-      cod.setThreshold(1e-10);
-      const Vec x = cod.solve(tau);
-      u = x.head(na);
-      lam = x.tail(nc_);
-      residual = (M * x - tau).norm();
-    }
-    return ok;
+    a_ = qr_.solve(rhs);
   }
+  have_chord_ = true;
+}
 
-  // solve_multipliers for the columns of T at once (one pass through the
-  // passive split); a column the split leaves a residual on is redone alone.
-  void multipliers_block(const Mat &T, Mat &Lam) {
-    const int np = (int)pas_v_.size(), na = (int)act_v_.size(), m = (int)T.cols();
-    Lam.resize(nc_, m);
-    std::vector<bool> done(m, false);
-    if (used_split_) {
-      const int ns = (int)rows_.size(), kr = (int)red_.size();
-      Mat Tp(np, m);
-      for (int k = 0; k < np; ++k) Tp.row(k) = T.row(pas_v_[k]);
-      const Mat Mu = lu_p_.transpose().solve(Tp);
-      Mat Z = Mu;
-      if (kr > 0) {
-        prepare_redundant();
-        Z -= Cr_.transpose() * small_.solve(Cr_ * Mu);
-        const Mat Zr = Cr_ * Z;
-        for (int i = 0; i < kr; ++i) Lam.row(red_[i]) = Zr.row(i);
-      }
-      for (int i = 0; i < ns; ++i) Lam.row(rows_[i]) = Z.row(i);
-      // The whole system's residual, S u + J^T Lam - T, with u = T_a - J_sa^T Mu.
-      Mat R = T;
-      R.noalias() -= A_.topRows(nc_).transpose() * Lam;
-      for (int k = 0; k < na; ++k) R.row(act_v_[k]) -= T.row(act_v_[k]) - Js_a_.col(k).transpose() * Mu;
-      for (int j = 0; j < m; ++j)
-        done[j] = R.col(j).norm() <= 1e-9 * (1.0 + T.col(j).cwiseAbs().maxCoeff());
-    }
-    Vec u(na), lam(nc_);
-    double res;
-    for (int j = 0; j < m; ++j) {
-      if (done[j]) continue;
-      solve_multipliers(T.col(j), u, lam, res);
-      Lam.col(j) = lam;
-    }
+void ChainKernel::Impl::dynamics() {
+  const int nj = model_.njoints;
+  const Vec &vd = (velocity_products_ && inertia_) ? v_ : zero_;
+  const Vec &ad = inertia_ ? a_ : zero_;
+  if ((int)fext_.size() != nj) fext_.assign(nj, pin::Force::Zero());
+  if (!load_.isZero(0.0)) {
+    const Mat3 Rt = target_.rotation().transpose();
+    const pin::Force fE(Rt * load_.head<3>(), Rt * load_.tail<3>());
+    fext_[plate_joint_] = model_.frames[plate_frame_].placement.act(fE);
+  } else {
+    fext_[plate_joint_].setZero();
   }
-
-  // Each closure's frame (its parent side, world) at the sample.
-  void closure_frames() {
-    Rc_.resize(closures_.size());
-    pc_.resize(closures_.size());
-    for (size_t k = 0; k < closures_.size(); ++k) {
-      const Closure &c = closures_[k];
-      const pin::SE3 oc1 = data_.oMi[c.parent_joint] * model_.frames[c.parent_frame].placement;
-      Rc_[k] = oc1.rotation();
-      pc_[k] = oc1.translation();
-    }
-  }
-
-  // The closures' wrenches of multipliers lam at the world origin, world axes.
-  void closure_world(const Vec &lam, std::vector<Vec6> &w) const {
-    w.resize(closures_.size());
-    int r = 0;
-    for (size_t k = 0; k < closures_.size(); ++k) {
-      const int rows = closures_[k].rows;
-      Vec6 l = Vec6::Zero();
-      l.head(rows) = lam.segment(r, rows);
-      const Vec3 fw = Rc_[k] * l.head<3>();
-      w[k] << fw, Rc_[k] * l.tail<3>() + pc_[k].cross(fw);
-      r += rows;
-    }
-  }
-
-  // The closures' share of joint i's wrench (joint frame) for world wrenches w.
-  Vec6 closure_share(int i, const std::vector<Vec6> &w) const {
-    Vec6 dw = Vec6::Zero();
-    for (size_t k = 0; k < closures_.size(); ++k) dw += sign_[i][k] * w[k];
-    const Mat3 &R = data_.oMi[i].rotation();
-    const Vec3 &p = data_.oMi[i].translation();
-    Vec6 loc;
-    loc << R.transpose() * dw.head<3>(), R.transpose() * (dw.tail<3>() - p.cross(dw.head<3>()));
-    return loc;
-  }
-
-  // Every joint's and closure's reaction for multipliers lam: joint frames
-  // and world axes (reactions.reactions_from).
-  void reactions_for(const Vec &lam, RowMat &joint, RowMat &world) {
-    const int nj = model_.njoints;
-    closure_world(lam, wbuf_);
-    int r = 0;
-    for (size_t k = 0; k < closures_.size(); ++k) {
-      const int rows = closures_[k].rows;
-      Vec6 l = Vec6::Zero();
-      l.head(rows) = lam.segment(r, rows);
-      const int row = nj - 1 + (int)k;
-      joint.row(row) = l.transpose();
-      world.row(row) << (Rc_[k] * l.head<3>()).transpose(), (Rc_[k] * l.tail<3>()).transpose();
-      r += rows;
-    }
+  tau_ = pin::rnea(dyn_, dyn_data_, q_, vd, ad, fext_);
+  if (keep_tree_) {  // the batch route's tree wrenches and placements
     for (int i = 1; i < nj; ++i) {
-      const Vec6 loc = closure_share(i, wbuf_) + dyn_data_.f[i].toVector();
-      const Mat3 &R = data_.oMi[i].rotation();
-      joint.row(i - 1) = loc.transpose();
-      world.row(i - 1) << (R * loc.head<3>()).transpose(), (R * loc.tail<3>()).transpose();
+      f0_.row(i - 1) = dyn_data_.f[i].toVector().transpose();
+      Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(placements_.row(i - 1).data()) =
+          data_.oMi[i].toHomogeneousMatrix();
     }
   }
+  actuation();
+  reactions();
+}
 
-  void reactions() {
-    closure_frames();
-    reactions_for(lam_, react_joint_, react_world_);
+void ChainKernel::Impl::actuation() {
+  fallback_ = !solve_multipliers(tau_, u_, lam_, residual_);
+}
+
+void ChainKernel::Impl::prepare_redundant() {
+  if (cr_ready_) return;
+  const int np = (int)pas_v_.size(), kr = (int)red_.size();
+  Mat Jr_p(kr, np);
+  for (int i = 0; i < kr; ++i)
+    for (int k = 0; k < np; ++k) Jr_p(i, k) = A_(red_[i], pas_v_[k]);
+  const Mat JrpT = Jr_p.transpose();
+  const Mat CrT = lu_p_.transpose().solve(JrpT);
+  Cr_ = CrT.transpose();
+  small_.compute(Mat::Identity(kr, kr) + Cr_ * Cr_.transpose());
+  cr_ready_ = true;
+}
+
+bool ChainKernel::Impl::solve_multipliers(const Vec &tau, Vec &u, Vec &lam, double &residual) {
+  const int np = (int)pas_v_.size(), na = (int)act_v_.size(), nv = model_.nv;
+  bool ok = false;
+  if (used_split_) {
+    // actuation._min_norm_multipliers with the passive inverse.
+    const int ns = (int)rows_.size(), kr = (int)red_.size();
+    Vec &tau_p = ws_tp_, &mu = ws_mu_, &z = ws_z_;
+    tau_p.resize(np);
+    for (int k = 0; k < np; ++k) tau_p[k] = tau[pas_v_[k]];
+    mu = lu_p_.transpose().solve(tau_p);
+    for (int k = 0; k < na; ++k) u[k] = tau[act_v_[k]] - Js_a_.col(k).dot(mu);
+    z = mu;
+    if (kr > 0) {
+      prepare_redundant();
+      ws_k_.noalias() = Cr_ * mu;
+      ws_k2_ = small_.solve(ws_k_);
+      z.noalias() -= Cr_.transpose() * ws_k2_;
+      ws_k_.noalias() = Cr_ * z;
+      for (int i = 0; i < kr; ++i) lam[red_[i]] = ws_k_[i];
+    }
+    for (int i = 0; i < ns; ++i) lam[rows_[i]] = z[i];
+    ok = true;
+  } else if (nc_ >= np && np > 0) {
+    Mat Jp(nc_, np);
+    for (int k = 0; k < np; ++k) Jp.col(k) = A_.col(pas_v_[k]).head(nc_);
+    Vec tau_p(np);
+    for (int k = 0; k < np; ++k) tau_p[k] = tau[pas_v_[k]];
+    qr_p_.compute(Jp);
+    const auto &R = qr_p_.matrixR();
+    const double r0 = std::abs(R(0, 0));
+    ok = true;
+    for (int k = 0; k < np; ++k)
+      if (!(std::abs(R(k, k)) > 1e-10 * r0)) ok = false;
+    if (ok) {
+      // Jp P = Q R: Jp^T lam = tau_p -> R^T (Q^T lam) = P^T tau_p.
+      const Vec pt = qr_p_.colsPermutation().transpose() * tau_p;
+      const Vec y = R.topLeftCorner(np, np).transpose().triangularView<Eigen::Lower>().solve(pt);
+      Vec zz = Vec::Zero(nc_);
+      zz.head(np) = y;
+      lam = qr_p_.householderQ() * zz;
+      for (int k = 0; k < na; ++k) u[k] = tau[act_v_[k]] - A_.col(act_v_[k]).head(nc_).dot(lam);
+    }
   }
+  if (ok) {  // the whole system's residual: ||S u + J^T lam - tau||
+    Vec &res = ws_res_;
+    res = tau;
+    for (int k = 0; k < na; ++k) res[act_v_[k]] -= u[k];
+    res.noalias() -= A_.topRows(nc_).transpose() * lam;
+    residual = res.norm();
+    ok = residual <= 1e-9 * (1.0 + tau.cwiseAbs().maxCoeff());
+  }
+  if (!ok) {  // near-singular sample: the minimum-norm solution of the whole system
+    Mat M = Mat::Zero(nv, na + nc_);
+    for (int k = 0; k < na; ++k) M(act_v_[k], k) = 1.0;
+    M.rightCols(nc_) = A_.topRows(nc_).transpose();
+    Eigen::CompleteOrthogonalDecomposition<Mat> cod(M);
+    cod.setThreshold(1e-10);
+    const Vec x = cod.solve(tau);
+    u = x.head(na);
+    lam = x.tail(nc_);
+    residual = (M * x - tau).norm();
+  }
+  return ok;
+}
 
-  // One member's load cases and fields at the Gauss stations.
-  struct Field {
-    Vec6 W0, Wu[6];
-    std::vector<Vec6> Wn, F0, U[6];
-    std::vector<std::vector<Vec6>> D;
-    std::vector<double> z, w;
-    Vec3 L0, L1;
-    double z0 = 0.0, z1 = 0.0;
-  };
+void ChainKernel::Impl::closure_frames() {
+  Rc_.resize(closures_.size());
+  pc_.resize(closures_.size());
+  for (size_t k = 0; k < closures_.size(); ++k) {
+    const Closure &c = closures_[k];
+    const pin::SE3 oc1 = data_.oMi[c.parent_joint] * model_.frames[c.parent_frame].placement;
+    Rc_[k] = oc1.rotation();
+    pc_[k] = oc1.translation();
+  }
+}
 
-  pin::Model model_, dyn_;
-  pin::Data data_, dyn_data_;
-  std::vector<Member> members_;
-  std::vector<Field> fields_;
-  int n_stations_ = 11, k_null_ = -1;
-  bool cr_ready_ = false;
-  Mat Cr_;
-  Eigen::LDLT<Mat> small_;
-  std::vector<Mat3> Rc_;
-  std::vector<Vec3> pc_;
-  std::vector<Vec6> wbuf_;
-  std::vector<std::vector<Vec6>> null_w_;
-  std::vector<Vec6> unit_w_[6];
-  Mat unit_lam_;
-  pin::Force unit_body_[6];
-  Mat6x Jw_;
-  Vec lam_c_, coef_;
-  Vec6 deflection_ = Vec6::Zero();
-  RowMat react_joint_c_, react_world_c_, member_st_, member_f_, member_end_;
-  std::vector<Closure> closures_;
-  int nc_ = 0, plate_frame_, plate_joint_ = 0, n_react_ = 0, iterations_ = 0;
-  std::vector<int> act_v_, act_q_, pas_v_;
-  std::vector<std::string> act_names_;
-  Vec lower_, upper_;
-  bool velocity_products_, inertia_, seeded_ = false, fallback_ = false, have_chord_ = false;
-  bool rows_chosen_ = false, split_ = false, used_split_ = false, keep_tree_ = true;
-  std::vector<int> rows_, red_;
-  Mat Js_p_, Js_a_, JE_a_, JE_p_, K_;
-  Eigen::PartialPivLU<Mat> lu_p_, lu_e_;
-  // Workspace of the hot path (sized once: no allocation per sample).
-  Vec rhs_, ws_s_, ws_y_, ws_p_, ws_r_, ws_x_, ws_dq_, ws_q_, ws_tp_, ws_mu_, ws_z_, ws_k_, ws_k2_,
-      ws_res_;
-  Mat ws_E_;
-  // The last two converged samples of step (the predictor's history).
-  Vec q_old_, q_older_;
-  Vec6 pose_old_ = Vec6::Zero(), pose_older_ = Vec6::Zero();
-  int history_ = 0;
-  std::string label_;
-  std::vector<std::vector<double>> sign_;
-  pin::SE3 target_;
-  Vec q_, v_, a_, tau_, F_, u_, lam_, drift_, zero_;
-  Vec6 vE_, aE_, load_;
-  Mat A_, Jnewton_, JE_, JEl_;
-  Mat6x J1_, J2_;
-  std::vector<pin::SE3> rel_;
-  std::vector<Mat6x> blocks_;
-  RowMat react_joint_, react_world_, f0_, placements_;
-  std::vector<pin::Force> fext_;  // what rnea takes (aligned_vector is deprecated)
-  // A and the Newton Jacobian have full column rank: no pivoting needed.
-  Eigen::HouseholderQR<Mat> qr_, qr_newton_;
-  Eigen::ColPivHouseholderQR<Mat> qr_p_;
-  double residual_ = 0.0, pos_err_ = 0.0;
-};
+void ChainKernel::Impl::closure_world(const Vec &lam, std::vector<Vec6> &w) const {
+  w.resize(closures_.size());
+  int r = 0;
+  for (size_t k = 0; k < closures_.size(); ++k) {
+    const int rows = closures_[k].rows;
+    Vec6 l = Vec6::Zero();
+    l.head(rows) = lam.segment(r, rows);
+    const Vec3 fw = Rc_[k] * l.head<3>();
+    w[k] << fw, Rc_[k] * l.tail<3>() + pc_[k].cross(fw);
+    r += rows;
+  }
+}
+
+Vec6 ChainKernel::Impl::closure_share(int i, const std::vector<Vec6> &w) const {
+  Vec6 dw = Vec6::Zero();
+  for (size_t k = 0; k < closures_.size(); ++k) dw += sign_[i][k] * w[k];
+  const Mat3 &R = data_.oMi[i].rotation();
+  const Vec3 &p = data_.oMi[i].translation();
+  Vec6 loc;
+  loc << R.transpose() * dw.head<3>(), R.transpose() * (dw.tail<3>() - p.cross(dw.head<3>()));
+  return loc;
+}
+
+void ChainKernel::Impl::reactions_for(const Vec &lam, RowMat &joint, RowMat &world) {
+  const int nj = model_.njoints;
+  closure_world(lam, wbuf_);
+  int r = 0;
+  for (size_t k = 0; k < closures_.size(); ++k) {
+    const int rows = closures_[k].rows;
+    Vec6 l = Vec6::Zero();
+    l.head(rows) = lam.segment(r, rows);
+    const int row = nj - 1 + (int)k;
+    joint.row(row) = l.transpose();
+    world.row(row) << (Rc_[k] * l.head<3>()).transpose(), (Rc_[k] * l.tail<3>()).transpose();
+    r += rows;
+  }
+  for (int i = 1; i < nj; ++i) {
+    const Vec6 loc = closure_share(i, wbuf_) + dyn_data_.f[i].toVector();
+    const Mat3 &R = data_.oMi[i].rotation();
+    joint.row(i - 1) = loc.transpose();
+    world.row(i - 1) << (R * loc.head<3>()).transpose(), (R * loc.tail<3>()).transpose();
+  }
+}
+
+void ChainKernel::Impl::reactions() {
+  closure_frames();
+  reactions_for(lam_, react_joint_, react_world_);
+}
 
 ChainKernel::ChainKernel(PyObject *model, PyObject *dyn_model,
                          std::vector<std::vector<int>> closures, int plate_frame,

@@ -374,6 +374,10 @@ void ChainKernel::Impl::rates() {
     for (int k = 0; k < np; ++k) JE_p_.col(k) = A_.col(pas_v_[k]).tail(6);
     for (int k = 0; k < na; ++k) JE_a_.col(k) = A_.col(act_v_[k]).tail(6);
     lu_p_.compute(Js_p_);
+    // Its own LU for J_sp^T: lu_p_'s transposed solve left a larger residual
+    // (1.4e-8 against the tests' 1e-8) at a near-singular pose of the
+    // stroke-box sweep.
+    lu_pt_.compute(Js_p_.transpose());
     K_ = lu_p_.solve(Js_a_);
     K_ *= -1.0;
     ws_E_ = JE_a_;
@@ -478,7 +482,7 @@ void ChainKernel::Impl::prepare_redundant() {
   for (int i = 0; i < kr; ++i)
     for (int k = 0; k < np; ++k) Jr_p(i, k) = A_(red_[i], pas_v_[k]);
   const Mat JrpT = Jr_p.transpose();
-  const Mat CrT = lu_p_.transpose().solve(JrpT);
+  const Mat CrT = lu_pt_.solve(JrpT);
   Cr_ = CrT.transpose();
   small_.compute(Mat::Identity(kr, kr) + Cr_ * Cr_.transpose());
   cr_ready_ = true;
@@ -493,7 +497,7 @@ bool ChainKernel::Impl::solve_multipliers(const Vec &tau, Vec &u, Vec &lam, doub
     Vec &tau_p = ws_tp_, &mu = ws_mu_, &z = ws_z_;
     tau_p.resize(np);
     for (int k = 0; k < np; ++k) tau_p[k] = tau[pas_v_[k]];
-    mu = lu_p_.transpose().solve(tau_p);
+    mu = lu_pt_.solve(tau_p);
     for (int k = 0; k < na; ++k) u[k] = tau[act_v_[k]] - Js_a_.col(k).dot(mu);
     z = mu;
     if (kr > 0) {

@@ -212,7 +212,7 @@ struct ChainKernel::Impl {
   bool rows_chosen_ = false, split_ = false, used_split_ = false, keep_tree_ = true;
   std::vector<int> rows_, red_;
   Mat Js_p_, Js_a_, JE_a_, JE_p_, K_;
-  Eigen::PartialPivLU<Mat> lu_p_, lu_e_;
+  Eigen::PartialPivLU<Mat> lu_p_, lu_pt_, lu_e_;
   // Workspace of the hot path (sized once: no allocation per sample).
   Vec rhs_, ws_s_, ws_y_, ws_p_, ws_r_, ws_x_, ws_dq_, ws_q_, ws_tp_, ws_mu_, ws_z_, ws_k_, ws_k2_,
       ws_res_;

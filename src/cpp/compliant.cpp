@@ -283,7 +283,7 @@ void ChainKernel::Impl::multipliers_block(const Mat &T, Mat &Lam) {
     const int ns = (int)rows_.size(), kr = (int)red_.size();
     Mat Tp(np, m);
     for (int k = 0; k < np; ++k) Tp.row(k) = T.row(pas_v_[k]);
-    const Mat Mu = lu_p_.transpose().solve(Tp);
+    const Mat Mu = lu_pt_.solve(Tp);
     Mat Z = Mu;
     if (kr > 0) {
       prepare_redundant();

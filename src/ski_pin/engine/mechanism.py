@@ -269,11 +269,9 @@ class Mechanism(ClosedChain):
             return rigid
         if not geometric_correction:
             return comp
-
-        def solve(moved: Trajectory) -> InverseDynamicsResult:
-            return _solve(self, moved, times, load, terms, True)[2]
-
-        return geometric_iteration(solve, traj, comp)
+        return geometric_iteration(
+            lambda moved: _solve(self, moved, times, load, terms, True)[2], traj, comp
+        )
 
     def realtime(self, terms: Terms = FULL):
         """Real-time inverse dynamics, ``rt.inverse_dynamics(pose, twist, accel)``."""

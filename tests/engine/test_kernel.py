@@ -141,10 +141,13 @@ def _assert_compliant_agree(got, ref, tol=1e-9):
     assert _rel(got.plate_deflection, ref.plate_deflection) < tol
     # The null-space basis is each route's own (defined up to a rotation), so
     # the coefficients agree in norm; the multipliers above carry the move.
-    assert _rel(
-        np.linalg.norm(got.split_coefficients, axis=1),
-        np.linalg.norm(ref.split_coefficients, axis=1),
-    ) < tol
+    assert (
+        _rel(
+            np.linalg.norm(got.split_coefficients, axis=1),
+            np.linalg.norm(ref.split_coefficients, axis=1),
+        )
+        < tol
+    )
     scale = max(np.abs(r.world).max() for r in ref.reactions.values())
     for name, r in ref.reactions.items():
         assert np.abs(got.reactions[name].world - r.world).max() < tol * scale, name

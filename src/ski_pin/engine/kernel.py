@@ -1,10 +1,12 @@
 """The compiled kernel (C++ on Pinocchio) and the route that runs.
 
-``pip install`` compiles ``src/cpp/`` (chain, simulation, bindings) against the pin wheel's own
-``libpinocchio`` (scikit-build-core + nanobind). The kernel computes, per
-sample, what the numpy route computes: the closed-loop state (Newton on the
-closures and the plate placement, warm-started), the rigid inverse dynamics
-with the minimum-norm multipliers, and every joint's and closure's reaction.
+``pip install`` compiles ``src/cpp/`` against the pin wheel's own
+``libpinocchio`` (scikit-build-core + nanobind): the chain (``chain.cpp``),
+the compliant split (``compliant.cpp``), the simulation (``sim.cpp``) and the
+bindings (``module.cpp``). The kernel computes, per sample, what the numpy
+route computes: the closed-loop state (Newton on the closures and the plate
+placement, warm-started), the rigid inverse dynamics with the minimum-norm
+multipliers, every joint's and closure's reaction, and the compliant split.
 Tests hold the two routes equal to 1e-9.
 
 The route is the kernel when the extension is built and loads against the
@@ -159,7 +161,9 @@ def _member_rows(mech) -> list[list[float]]:
         seg = member_segment(m)
         kid = mech.joint_id(m.loaded_by)
         start = m.known_end == "start"
-        z_known = 0.0 if start else float(mech.model.jointPlacements[kid].translation[2])
+        z_known = (
+            0.0 if start else float(mech.model.jointPlacements[kid].translation[2])
+        )
         free = -1 if m.free_length_joint is None else mech.q_index(m.free_length_joint)
         rows.append(
             [

@@ -346,8 +346,11 @@ class Mechanism(ClosedChain):
 
 
 def _solve(mech: Mechanism, traj: Trajectory, times, load, terms, compliant: bool):
-    """The kinematic state, the rigid result and (with ``compliant``) the
-    compatible split, else ``None``: on the kernel, else on numpy."""
+    """The kinematic state, the rigid result and the compliant one.
+
+    The compliant one (the compatible split) only with ``compliant``, else
+    ``None``; on the kernel where it runs, else on numpy.
+    """
     from ski_pin.engine import kernel
 
     q = np.atleast_2d(mech.closed_configuration(traj.pose, times))

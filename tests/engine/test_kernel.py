@@ -226,6 +226,32 @@ def test_the_real_time_call_follows_a_motion_sample_by_sample():
 
 
 @needs_kernel
+def test_the_real_time_predictor_survives_jumps_and_reversals():
+    # Every tick of a 1 kHz motion, with a jump ahead, a reversal and a jump
+    # back: the predictor (extrapolating the last two configurations) runs on
+    # the smooth stretches only, and every sample equals the batch route.
+    from ski_pin import carving
+
+    leg = Leg("left")
+    rt = leg.realtime()
+    k = kernel.chain_kernel(leg)
+    traj = carving(1000.0)
+    ref = leg.inverse_dynamics(traj)
+    order = [*range(0, 150), *range(600, 680), *range(680, 620, -1), *range(100, 160)]
+    iterations = []
+    for i in order:
+        u = rt.inverse_dynamics(traj.pose[i], traj.twist[i], traj.accel[i])
+        f = ref.actuator_forces[i]
+        assert np.abs(u - f).max() < 1e-9 * np.abs(f).max(), i
+        assert _rel(rt.multipliers, ref.multipliers[i]) < 1e-9, i
+        iterations.append(k.newton_iterations)
+    # On the smooth stretches two chord steps suffice (three without the
+    # predictor, as at each stretch's first samples).
+    assert np.median(iterations) <= 2
+    assert max(iterations[1:4]) == 3
+
+
+@needs_kernel
 def test_one_leg_real_time_takes_and_returns_six_vectors_and_names_bad_input():
     leg = Leg("left")
     rt = leg.realtime()

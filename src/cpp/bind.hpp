@@ -22,8 +22,9 @@ using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
 // ski_pin.exceptions.SimulationDivergedError (module.cpp).
 extern nb::handle g_diverged_error;
 
-// A zeroed float64 numpy array of ``shape`` that owns its buffer (module.cpp).
-nb::ndarray<double, nb::numpy> new_array(std::initializer_list<size_t> shape);
+// A float64 numpy array of ``shape`` that owns its buffer (module.cpp):
+// zeroed, or left for the caller to fill whole (``filled``).
+nb::ndarray<double, nb::numpy> new_array(std::initializer_list<size_t> shape, bool filled = false);
 
 // The forward simulation's class, bound into the module (sim.cpp).
 void bind_simulator(nb::module_ &m);

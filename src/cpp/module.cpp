@@ -20,11 +20,12 @@ nb::handle g_diverged_error;
 
 [[noreturn]] void type_error(const std::string &msg) { throw nb::type_error(msg.c_str()); }
 
-// A zeroed float64 numpy array of ``shape`` that owns its buffer.
-nb::ndarray<double, nb::numpy> new_array(std::initializer_list<size_t> shape) {
+// A float64 numpy array of ``shape`` that owns its buffer, zeroed unless
+// ``filled`` (the caller writes every element: no memset of large batches).
+nb::ndarray<double, nb::numpy> new_array(std::initializer_list<size_t> shape, bool filled) {
   size_t total = 1;
   for (size_t x : shape) total *= x;
-  double *buf = new double[total]();
+  double *buf = filled ? new double[total] : new double[total]();
   nb::capsule owner(buf, [](void *p) noexcept { delete[] (double *)p; });
   std::vector<size_t> sh(shape);
   return nb::ndarray<double, nb::numpy>(buf, sh.size(), sh.data(), owner);
@@ -180,14 +181,15 @@ nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load, 
   if (compliant && !k.has_members()) input_error("batch: the kernel has no elastic members");
   const size_t nv = k.v().size(), na = k.n_act(), nc = k.nc(), nr = k.n_reactions(),
                nj = k.f0().rows();
-  auto V = new_array({n, nv}), Aa = new_array({n, nv}), U = new_array({n, na}), L = new_array({n, nc}),
-       RJ = new_array({n, nr, 6}), RW = new_array({n, nr, 6}), F0 = new_array({n, nj, 6}), PL = new_array({n, nj, 4, 4}),
-       JC = new_array({n, nc, nv}), RES = new_array({n}), PE = new_array({n}), VE = new_array({n}), AE = new_array({n});
+  auto V = new_array({n, nv}, true), Aa = new_array({n, nv}, true), U = new_array({n, na}, true), L = new_array({n, nc}, true),
+       RJ = new_array({n, nr, 6}, true), RW = new_array({n, nr, 6}, true), F0 = new_array({n, nj, 6}, true), PL = new_array({n, nj, 4, 4}, true),
+       JC = new_array({n, nc, nv}, true), RES = new_array({n}, true), PE = new_array({n}, true), VE = new_array({n}, true), AE = new_array({n}, true);
   const size_t nm = compliant ? k.n_members() : 0, S = compliant ? k.n_stations() : 0;
   const size_t nc_c = compliant ? nc : 0, nr_c = compliant ? nr : 0, n_c = compliant ? n : 0;
-  auto LC = new_array({n_c, nc_c}), RJC = new_array({n_c, nr_c, 6}), RWC = new_array({n_c, nr_c, 6}),
-       DEF = new_array({n_c, 6}), MST = new_array({n_c, nm, S}), MF = new_array({n_c, nm, S, 6}),
-       MEND = new_array({n_c, nm, 6});
+  auto LC = new_array({n_c, nc_c}, true), RJC = new_array({n_c, nr_c, 6}, true), RWC = new_array({n_c, nr_c, 6}, true),
+       DEF = new_array({n_c, 6}, true), MST = new_array({n_c, nm, S}, true), MF = new_array({n_c, nm, S, 6}, true),
+       MEND = new_array({n_c, nm, 6}, true);
+  // Every element of every output is written below (filled: no memset).
   nb::ndarray<double, nb::numpy> COEF;
   size_t kn = 0;
   for (size_t i = 0; i < n; ++i) {
@@ -201,8 +203,7 @@ nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load, 
     std::copy(k.react_world().data(), k.react_world().data() + nr * 6, RW.data() + i * nr * 6);
     std::copy(k.f0().data(), k.f0().data() + nj * 6, F0.data() + i * nj * 6);
     std::copy(k.placements().data(), k.placements().data() + nj * 16, PL.data() + i * nj * 16);
-    const RowMat Jc = k.Jc();
-    std::copy(Jc.data(), Jc.data() + nc * nv, JC.data() + i * nc * nv);
+    Eigen::Map<RowMat>(JC.data() + i * nc * nv, nc, nv) = k.Jc();
     RES.data()[i] = k.residual();
     PE.data()[i] = k.pos_err();
     VE.data()[i] = k.vel_err();
@@ -219,7 +220,7 @@ nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load, 
     }
     if (i == 0) {
       kn = k.coef().size();
-      COEF = new_array({n, kn});
+      COEF = new_array({n, kn}, true);
     }
     std::copy(k.lam_c().data(), k.lam_c().data() + nc, LC.data() + i * nc);
     std::copy(k.react_joint_c().data(), k.react_joint_c().data() + nr * 6, RJC.data() + i * nr * 6);

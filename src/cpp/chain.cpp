@@ -277,22 +277,25 @@ void ChainKernel::Impl::newton(bool predict) {
 }
 
 void ChainKernel::Impl::chord(const Vec &F, Vec &dq) {
-  if (!used_split_) {
+  if (used_split_)
+    split_solve(F, dq);
+  else
     dq = qr_.solve(F);
-    return;
-  }
+}
+
+void ChainKernel::Impl::split_solve(const Vec &b, Vec &x) {
   const int ns = (int)rows_.size(), np = (int)pas_v_.size(), na = (int)act_v_.size();
   ws_s_.resize(ns);
-  for (int i = 0; i < ns; ++i) ws_s_[i] = F[rows_[i]];
-  ws_y_ = lu_p_.solve(ws_s_);
-  Vec6 r6 = F.tail<6>();
+  for (int i = 0; i < ns; ++i) ws_s_[i] = b[rows_[i]];
+  ws_y_ = lu_p_.solve(ws_s_);  // y = P b_s
+  Vec6 r6 = b.tail<6>();
   r6.noalias() -= JE_p_ * ws_y_;
-  const Vec6 xa = lu_e_.solve(r6);
+  const Vec6 xa = lu_e_.solve(r6);  // (J_Ea + J_Ep K) x_a = b_E - J_Ep y
   ws_p_ = ws_y_;
-  ws_p_.noalias() += K_ * xa;
-  dq.resize(model_.nv);
-  for (int k = 0; k < na; ++k) dq[act_v_[k]] = xa[k];
-  for (int k = 0; k < np; ++k) dq[pas_v_[k]] = ws_p_[k];
+  ws_p_.noalias() += K_ * xa;  // x_p = K x_a + y
+  x.resize(model_.nv);
+  for (int k = 0; k < na; ++k) x[act_v_[k]] = xa[k];
+  for (int k = 0; k < np; ++k) x[pas_v_[k]] = ws_p_[k];
 }
 
 void ChainKernel::Impl::step_back(const Vec &dq) {
@@ -383,10 +386,7 @@ void ChainKernel::Impl::rates() {
     ws_E_ = JE_a_;
     ws_E_.noalias() += JE_p_ * K_;
     lu_e_.compute(ws_E_);
-    const Vec6 va = lu_e_.solve(vE_);
-    ws_p_.noalias() = K_ * va;
-    for (int k = 0; k < na; ++k) v_[act_v_[k]] = va[k];
-    for (int k = 0; k < np; ++k) v_[pas_v_[k]] = ws_p_[k];
+    split_solve(rhs, v_);
     ws_r_.noalias() = A_ * v_;
     ws_r_ -= rhs;
     used_split_ = ws_r_.cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + vE_.cwiseAbs().maxCoeff());
@@ -422,17 +422,7 @@ void ChainKernel::Impl::rates() {
   rhs.tail<6>() = aE_ - bias.toVector();
   bool ok = false;
   if (used_split_) {
-    const int ns = (int)rows_.size();
-    ws_s_.resize(ns);
-    for (int i = 0; i < ns; ++i) ws_s_[i] = drift_[rows_[i]];
-    ws_y_ = lu_p_.solve(ws_s_);
-    Vec6 r6 = rhs.tail<6>();
-    r6.noalias() += JE_p_ * ws_y_;
-    const Vec6 aa = lu_e_.solve(r6);
-    ws_p_.noalias() = K_ * aa;
-    ws_p_ -= ws_y_;
-    for (int k = 0; k < na; ++k) a_[act_v_[k]] = aa[k];
-    for (int k = 0; k < np; ++k) a_[pas_v_[k]] = ws_p_[k];
+    split_solve(rhs, a_);
     ws_r_.noalias() = A_ * a_;
     ws_r_ -= rhs;
     ok = ws_r_.cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + rhs.cwiseAbs().maxCoeff());

@@ -126,6 +126,10 @@ struct ChainKernel::Impl {
   // (Into the workspace: no allocation on the split's path.)
   void chord(const Vec &F, Vec &dq);
 
+  // A x = b by the passive split (b: closure rows, then the plate's six;
+  // after rates factorised it).
+  void split_solve(const Vec &b, Vec &x);
+
   // q <- q (+) (-dq), through the workspace.
   void step_back(const Vec &dq);
 

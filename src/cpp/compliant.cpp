@@ -100,7 +100,6 @@ void ChainKernel::Impl::compliant(size_t sample) {
   const int nv = model_.nv, nc = nc_, na = (int)act_v_.size();
   // An orthonormal basis of the null space of J^T.
   Mat N;
-  int expected = -1;
   if (used_split_) {
     const int kr = (int)red_.size(), ns = (int)rows_.size();
     N.resize(nc, kr);
@@ -121,7 +120,6 @@ void ChainKernel::Impl::compliant(size_t sample) {
     const int rank = (int)qr.rank();
     const Mat Q = qr.householderQ();
     N = Q.rightCols(nc - rank);
-    expected = nc - rank;
   }
   const int k = (int)N.cols();
   if (sample == 0 || k_null_ < 0) {
@@ -129,7 +127,6 @@ void ChainKernel::Impl::compliant(size_t sample) {
   } else if (k != k_null_) {
     throw SingularError(nc - k, nc - k_null_);
   }
-  (void)expected;
   // The null moves' and the unit plate wrenches' closure wrenches (world).
   null_w_.resize(k);
   for (int j = 0; j < k; ++j) closure_world(N.col(j), null_w_[j]);

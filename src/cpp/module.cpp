@@ -95,26 +95,8 @@ class RealTime {
     for (size_t i = 0; i < n; ++i) chains_[i]->set_load(Eigen::Map<const Vec>(w.data() + 6 * i, 6));
   }
 
-  nb::object forces() {
-    if (!forces_.is_valid()) {
-      const size_t n = chains_.size(), na = chains_[0]->n_act();
-      if (squeeze_)
-        forces_ = nb::cast(Arr1(u_.data(), {na}, nb::find(this)));
-      else
-        forces_ = nb::cast(Arr2(u_.data(), {n, na}, nb::find(this)));
-    }
-    return forces_;
-  }
-  nb::object multipliers() {
-    if (!lam_obj_.is_valid()) {
-      const size_t n = chains_.size(), nc = chains_[0]->nc();
-      if (squeeze_)
-        lam_obj_ = nb::cast(Arr1(lam_.data(), {nc}, nb::find(this)));
-      else
-        lam_obj_ = nb::cast(Arr2(lam_.data(), {n, nc}, nb::find(this)));
-    }
-    return lam_obj_;
-  }
+  nb::object forces() { return row_view(forces_, u_, chains_[0]->n_act()); }
+  nb::object multipliers() { return row_view(lam_obj_, lam_, chains_[0]->nc()); }
   nb::object reactions() {
     if (!react_obj_.is_valid()) {
       const size_t n = chains_.size(), nr = chains_[0]->n_reactions();
@@ -162,6 +144,17 @@ class RealTime {
     std::copy(c.u().data(), c.u().data() + na, u_.data() + i * na);
     std::copy(c.lam().data(), c.lam().data() + nc, lam_.data() + i * nc);
     std::copy(c.react_world().data(), c.react_world().data() + nr * 6, react_.data() + i * nr * 6);
+  }
+
+  // A view of buf, (width,) for one chain or (n, width), made once.
+  nb::object row_view(nb::object &cache, std::vector<double> &buf, size_t width) {
+    if (!cache.is_valid()) {
+      if (squeeze_)
+        cache = nb::cast(Arr1(buf.data(), {width}, nb::find(this)));
+      else
+        cache = nb::cast(Arr2(buf.data(), {chains_.size(), width}, nb::find(this)));
+    }
+    return cache;
   }
 
   std::vector<ChainKernel *> chains_;
@@ -273,6 +266,7 @@ NB_MODULE(_kernel, m) {
       .def("set_load", &ChainKernel::set_load)
       .def("set_members", &ChainKernel::set_members)
       .def_prop_ro("has_members", &ChainKernel::has_members)
+      .def_prop_ro("n_stations", &ChainKernel::n_stations)
       .def_prop_ro("seeded", &ChainKernel::seeded)
       .def_prop_ro("q", &ChainKernel::q)
       .def_prop_ro("newton_iterations", &ChainKernel::newton_iterations)

@@ -186,12 +186,10 @@ def _member_rows(mech) -> list[list[float]]:
     return rows
 
 
-def _with_members(k, mech, terms, n_stations: int):
+def _with_members(k, mech, n_stations: int):
     """The kernel with the mechanism's members set for ``n_stations``."""
-    stations = mech.__dict__.setdefault("_kernel_stations", {})
-    if stations.get(terms) != n_stations:
+    if not k.has_members or k.n_stations != n_stations:
         k.set_members(_member_rows(mech), int(n_stations))
-        stations[terms] = n_stations
     return k
 
 
@@ -219,7 +217,7 @@ def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stati
     module, _ = _load()
     k = chain_kernel(mech, terms)
     if compliant:
-        k = _with_members(k, mech, terms, n_stations)
+        k = _with_members(k, mech, n_stations)
     n = q.shape[0]
     c = np.ascontiguousarray
     out = module.batch(
@@ -235,11 +233,7 @@ def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stati
     Jc = out["closure_jacobians"]
     rows = None
     if nc:
-        rows = mech.__dict__.get("_independent_rows")  # structural: chosen once
-        if rows is None or rows[-1] != nc + 5:
-            A = np.concatenate([Jc[:1], np.zeros((1, 6, Jc.shape[2]))], axis=1)
-            rows = _independent_rows(mech, A, nc)
-        rows = rows[:-6]
+        rows = _independent_rows(mech, Jc[0], nc + 6)[:-6]
     act_v = mech.actuated_v
     v, a = out["v"], out["a"]
     state = KinematicState(

@@ -190,7 +190,7 @@ def solve_state(
         A[i, nc:] = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
         r = mech._residual(rel)
         pos_err[i] = float(np.max(np.abs(r))) if r.size else 0.0
-    rows = _independent_rows(mech, A, nc)
+    rows = _independent_rows(mech, A[0, :nc], nc + 6)
     rhs_v = np.zeros((n, nc + 6))
     rhs_v[:, nc:] = plate_vel
     v = _solve_rows(A, rhs_v, rows)
@@ -262,7 +262,7 @@ def _solve_state_batch(
     A = np.concatenate([Jc, JE], axis=1)
     rel = relative_placements(mech, tree)
     pos_err = np.max(np.abs(rel), axis=1)
-    rows = _independent_rows(mech, A, nc)
+    rows = _independent_rows(mech, A[0, :nc], nc + 6)
     rhs = np.zeros((n, nc + 6))
     rhs[:, nc:] = plate_vel
     split = _PassiveSplit.of(mech, Jc, JE, rows[:-6])
@@ -374,23 +374,26 @@ def relative_placements(mech: ClosedChain, tree: TreeSamples) -> NDArray[np.floa
 
 
 def _independent_rows(
-    mech: ClosedChain, A: NDArray[np.float64], nc: int
+    mech: ClosedChain, Jc0: NDArray[np.float64], n_rows: int
 ) -> NDArray[np.intp]:
     """Closure rows independent at the first sample, plus the plate rows.
 
-    The redundancy of the closures is structural, so the selection is made
-    once per mechanism and reused; :func:`_solve_rows` checks every sample
-    and falls back to the pseudo-inverse where it does not hold.
+    ``Jc0 (nc, nv)`` is the first sample's closure Jacobian; ``n_rows`` the
+    closure rows plus the plate rows. The redundancy of the closures is
+    structural, so the selection is made once per mechanism and reused;
+    :func:`_solve_rows` checks every sample and falls back to the
+    pseudo-inverse where it does not hold.
     """
     cached = mech.__dict__.get("_independent_rows")
-    if cached is not None and cached[-1] == A.shape[1] - 1:
+    if cached is not None and cached[-1] == n_rows - 1:
         return cached
     from scipy.linalg import qr
 
-    _, R, piv = qr(A[0, :nc].T, pivoting=True, mode="economic")
+    nc = Jc0.shape[0]
+    _, R, piv = qr(Jc0.T, pivoting=True, mode="economic")
     d = np.abs(np.diag(R))
     rank = int(np.sum(d > 1e-9 * d[0]))
-    rows = np.concatenate([np.sort(piv[:rank]), np.arange(nc, A.shape[1])])
+    rows = np.concatenate([np.sort(piv[:rank]), np.arange(nc, n_rows)])
     mech.__dict__["_independent_rows"] = rows
     return rows
 

@@ -5,6 +5,8 @@
 #include "bind.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <string>
 #include <chrono>
 #include <sstream>
 
@@ -65,34 +67,46 @@ class RealTime {
   }
 
   // pose, twist, accel: (n, 6) or, for one chain, (6,) -> forces (same shape).
+  // Any other shape raises, even one with the right number of elements (a
+  // (12,) or (3, 4) reshaped silently would be another motion).
   nb::object inverse_dynamics(nb::handle pose_h, nb::handle twist_h, nb::handle accel_h,
                               nb::handle load) {
     nb::object keep[3];
-    In pose = as_in(pose_h, "pose", keep[0]), twist = as_in(twist_h, "twist", keep[1]),
-       accel = as_in(accel_h, "accel", keep[2]);
-    const size_t n = chains_.size();
-    if (pose.size() != 6 * n || twist.size() != 6 * n || accel.size() != 6 * n) {
-      std::ostringstream msg;
-      msg << "pose, twist and accel must each hold " << n << " x 6 numbers [m, rad; /s; /s^2]";
-      input_error(msg.str().c_str());
-    }
+    In pose = rows(pose_h, "pose", "[m, rad]", keep[0]),
+       twist = rows(twist_h, "twist", "[m/s, rad/s]", keep[1]),
+       accel = rows(accel_h, "accel", "[m/s^2, rad/s^2]", keep[2]);
     if (!load.is_none()) set_loads(load);
+    const size_t n = chains_.size();
     for (size_t i = 0; i < n; ++i)
       run(i, pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
     return forces();
   }
 
-  // (n, 6) or (6,) world force [N] and moment [N m] at E per chain.
+  // The world force [N] and moment [N m] at E per chain, in one of two
+  // layouts: rows (n, 6) = [force, moment] (for one chain also (6,)), or the
+  // pair (force, moment), each (n, 3) (for one chain also (3,)), which numpy
+  // reads as (2, n, 3) (or (2, 3)). Any other shape raises.
   void set_loads(nb::handle load) {
     nb::object keep;
     In w = as_in(load, "load", keep);
     const size_t n = chains_.size();
-    if (w.size() != 6 * n) {
+    const bool pair = (w.ndim() == 3 && w.shape(0) == 2 && w.shape(1) == n && w.shape(2) == 3) ||
+                      (n == 1 && w.ndim() == 2 && w.shape(0) == 2 && w.shape(1) == 3);
+    if (!pair && !is_rows(w)) {
       std::ostringstream msg;
-      msg << "load must hold " << n << " x 6 numbers: force [N], moment [N m] at E, world";
-      input_error(msg.str().c_str());
+      msg << "load must be " << layout() << " rows [Fx, Fy, Fz, Mx, My, Mz] or a pair (force, "
+          << "moment) of " << (n == 1 ? "(3,) or (1, 3)" : "(" + std::to_string(n) + ", 3)")
+          << " arrays, world axes at E [N, N m]; got shape " << shape_text(w)
+          << " (set_load(force, moment) takes the pair too)";
+      input_error(msg.str());
     }
-    for (size_t i = 0; i < n; ++i) chains_[i]->set_load(Eigen::Map<const Vec>(w.data() + 6 * i, 6));
+    check_finite(w, "load");
+    for (size_t i = 0; i < n; ++i) {
+      Vec wi(6);
+      for (int k = 0; k < 6; ++k)
+        wi[k] = pair ? w.data()[(k < 3 ? 0 : 3 * n) + 3 * i + k % 3] : w.data()[6 * i + k];
+      chains_[i]->set_load(wi);
+    }
   }
 
   nb::object forces() { return row_view(forces_, u_, chains_[0]->n_act()); }
@@ -113,6 +127,44 @@ class RealTime {
   size_t size() const { return chains_.size(); }
 
  private:
+  // (n, 6), or (6,) and (1, 6) for one chain.
+  bool is_rows(const In &a) const {
+    const size_t n = chains_.size();
+    return (a.ndim() == 2 && a.shape(0) == n && a.shape(1) == 6) ||
+           (n == 1 && a.ndim() == 1 && a.shape(0) == 6);
+  }
+  std::string layout() const {
+    const size_t n = chains_.size();
+    return n == 1 ? "(6,) or (1, 6)" : "(" + std::to_string(n) + ", 6)";
+  }
+  static std::string shape_text(const In &a) {
+    std::ostringstream s;
+    s << "(";
+    for (size_t d = 0; d < a.ndim(); ++d) s << (d ? ", " : "") << a.shape(d);
+    s << (a.ndim() == 1 ? ",)" : ")");
+    return s.str();
+  }
+  static void check_finite(const In &a, const char *what) {
+    for (size_t k = 0; k < a.size(); ++k)
+      if (!std::isfinite(a.data()[k])) {
+        std::ostringstream msg;
+        msg << what << " element " << k << " is " << a.data()[k] << ": every number must be finite";
+        input_error(msg.str());
+      }
+  }
+  // One of pose, twist, accel as checked rows (see inverse_dynamics).
+  In rows(nb::handle h, const char *what, const char *units, nb::object &keep) {
+    In a = as_in(h, what, keep);
+    if (!is_rows(a)) {
+      std::ostringstream msg;
+      msg << what << " must be " << layout() << " rows, one per chain, of x, y, z, alpha, beta, "
+          << "gamma " << units << "; got shape " << shape_text(a);
+      input_error(msg.str());
+    }
+    check_finite(a, what);
+    return a;
+  }
+
   void run(size_t i, const double *pose, const double *twist, const double *accel) {
     ChainKernel &c = *chains_[i];
     for (int attempt = 0; attempt < 2; ++attempt) {

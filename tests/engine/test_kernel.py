@@ -267,13 +267,13 @@ def test_one_leg_real_time_takes_and_returns_six_vectors_and_names_bad_input():
     assert np.abs(loaded - ref).max() < 1e-9 * np.abs(ref).max()
     with pytest.raises(StrokeLimitError, match="pitch"):
         rt.inverse_dynamics([0.0, 0.32, 0.92, 0.0, 0.7, 0.0], np.zeros(6), np.zeros(6))
-    with pytest.raises(InputError, match="6 numbers"):
+    with pytest.raises(InputError, match=r"\(6,\) or \(1, 6\)"):
         rt.inverse_dynamics(np.zeros(5), np.zeros(6), np.zeros(6))
     with pytest.raises(InputError, match="finite"):
         rt.inverse_dynamics(
             [0.0, 0.32, np.nan, 0.0, 0.0, 0.0], np.zeros(6), np.zeros(6)
         )
-    with pytest.raises(InputError, match="force and moment"):
+    with pytest.raises(InputError, match=r"force \[N\] must be \(3,\)"):
         rt.set_load([1.0, 2.0])
     # After the errors the call works again.
     assert np.abs(rt.inverse_dynamics(pose, np.zeros(6), np.zeros(6)) - ref).max() > 1

@@ -140,7 +140,13 @@ def test_robustness_sweep_over_the_stroke_box():
         assert worst < 1e-10
         res = leg.inverse_dynamics(poses)
         assert np.all(np.isfinite(res.actuator_forces))
-        assert res.equation_residual.max() < 1e-8
+        # Relative to the sample's force scale (actuator forces and multipliers,
+        # 150 N to 16 kN here): a backward-stable LU leaves a residual of
+        # about eps * cond * scale, so an absolute bound fails by the last bits
+        # on another machine (1.40e-8 N once, against 1e-8). Measured worst:
+        # 1.4e-11 of the scale (6.7e-9 N at a 480 N sample); bound 1e-10.
+        scale = np.abs(res.actuator_forces).max(1) + np.abs(res.multipliers).max(1)
+        assert np.max(res.equation_residual / scale) < 1e-10
         for pose in poses[::100]:
             c = conditioning(leg, pose)
             assert c.status in ("regular", "near_singular")

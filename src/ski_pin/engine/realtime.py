@@ -8,8 +8,14 @@
     rt.multipliers                                # (2, 12)
 
 Inputs are pose vectors and their first and second time derivatives
-[m, rad; m/s, rad/s; m/s^2, rad/s^2], outputs the actuator forces [N, N m]
-in actuator order. Nothing is allocated per call: the returned array, the
+[m, rad; m/s, rad/s; m/s^2, rad/s^2], one row per chain: shape ``(n, 6)``,
+or ``(6,)`` (also ``(1, 6)``) for one chain. ``load`` (world axes, at the
+end-effector point) is either rows ``(n, 6)`` of [force, moment] [N, N m] or
+the pair ``(force, moment)`` of ``(n, 3)`` arrays; ``set_load(force,
+moment)`` takes the pair. Any other shape raises
+:class:`ski_pin.exceptions.InputError`, even one with the right number of
+elements, and so does a non-finite number. Outputs are the actuator forces
+[N, N m] in actuator order. Nothing is allocated per call: the returned array, the
 reactions and the multipliers are views of buffers that the next call
 overwrites (copy them to keep them). Each chain keeps its last
 configuration, from which the next call's Newton solve starts; the first call
@@ -34,6 +40,92 @@ from ski_pin.engine.trajectory import Load
 from ski_pin.exceptions import InputError
 
 
+_UNITS = {
+    "pose": "[m, rad]",
+    "twist": "[m/s, rad/s]",
+    "accel": "[m/s^2, rad/s^2]",
+}
+
+
+def _layout(n: int, width: int) -> str:
+    return f"({width},) or (1, {width})" if n == 1 else f"({n}, {width})"
+
+
+def _numbers(x: ArrayLike, what: str) -> NDArray[np.float64]:
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be an array of numbers") from None
+    bad = np.flatnonzero(~np.isfinite(a))
+    if bad.size:
+        raise InputError(
+            f"{what} element {bad[0]} is {a.ravel()[bad[0]]}: "
+            "every number must be finite"
+        )
+    return a
+
+
+def _shaped(a: NDArray[np.float64], n: int, width: int) -> bool:
+    return (a.ndim == 2 and a.shape == (n, width)) or (
+        n == 1 and a.ndim == 1 and a.shape == (width,)
+    )
+
+
+def chain_rows(x: ArrayLike, what: str, n: int) -> NDArray[np.float64]:
+    """``x`` as ``(n, 6)`` rows, one per chain; any other layout raises.
+
+    Accepts ``(n, 6)``, and ``(6,)`` for one chain. A shape with the right
+    number of elements but another layout (``(12,)``, ``(3, 4)``) is refused,
+    as the compiled route refuses it.
+    """
+    a = _numbers(x, what)
+    if not _shaped(a, n, 6):
+        raise InputError(
+            f"{what} must be {_layout(n, 6)} rows, one per chain, of x, y, z, "
+            f"alpha, beta, gamma {_UNITS.get(what, '')}; got shape {a.shape}"
+        )
+    return a.reshape(n, 6)
+
+
+def load_rows(
+    force: ArrayLike, moment: ArrayLike | None, n: int
+) -> NDArray[np.float64]:
+    """``(n, 6)`` [force, moment] rows from ``force`` and ``moment`` ``(n, 3)``.
+
+    For one chain ``(3,)`` is accepted too; ``moment=None`` is zero.
+    """
+    f = _numbers(force, "load force")
+    m = np.zeros_like(f) if moment is None else _numbers(moment, "load moment")
+    for a, what in ((f, "force [N]"), (m, "moment [N m]")):
+        if not _shaped(a, n, 3):
+            raise InputError(
+                f"load {what} must be {_layout(n, 3)}, one row per chain, world "
+                f"axes at E; got shape {a.shape}"
+            )
+    return np.ascontiguousarray(
+        np.concatenate([f.reshape(n, 3), m.reshape(n, 3)], axis=1)
+    )
+
+
+def load_argument(load: ArrayLike, n: int) -> NDArray[np.float64]:
+    """The ``load=`` argument as ``(n, 6)`` rows.
+
+    Either rows ``(n, 6)`` [force, moment] or the pair ``(force, moment)``
+    of ``(n, 3)`` arrays, which numpy reads as ``(2, n, 3)`` (``(2, 3)`` for
+    one chain): the layouts the compiled route takes.
+    """
+    a = _numbers(load, "load")
+    if (a.ndim == 3 and a.shape == (2, n, 3)) or (n == 1 and a.shape == (2, 3)):
+        return load_rows(a[0], a[1], n)
+    if not _shaped(a, n, 6):
+        raise InputError(
+            f"load must be {_layout(n, 6)} rows [Fx, Fy, Fz, Mx, My, Mz] or a pair "
+            f"(force, moment) of {_layout(n, 3)} arrays, world axes at E "
+            f"[N, N m]; got shape {a.shape}"
+        )
+    return a.reshape(n, 6)
+
+
 def _reaction_names(mech) -> list[str]:
     return list(mech.joint_names) + [c.name for c in mech.closures]
 
@@ -55,32 +147,19 @@ class NumpyRealTime:
         self._load = np.zeros((n, 6))
         self.route = "numpy"
 
-    def _rows(self, x: ArrayLike, what: str) -> NDArray[np.float64]:
-        a = np.asarray(x, dtype=float)
-        if a.size != 6 * len(self._mechs):
-            raise InputError(
-                f"{what} must hold {len(self._mechs)} x 6 numbers, got shape {a.shape}"
-            )
-        return a.reshape(len(self._mechs), 6)
-
     def set_load(self, force: ArrayLike, moment: ArrayLike | None = None) -> None:
         """Plate loads held for the next calls: force [N], moment [N m] at E, world."""
-        f = np.asarray(force, dtype=float)
-        m = np.zeros_like(f) if moment is None else np.asarray(moment, dtype=float)
-        n = len(self._mechs)
-        self._load = self._rows(
-            np.concatenate([np.reshape(f, (n, 3)), np.reshape(m, (n, 3))], axis=1),
-            "load",
-        )
+        self._load = load_rows(force, moment, len(self._mechs))
 
     def inverse_dynamics(self, pose, twist, accel, load=None):
         """Actuator forces for one sample per chain (see the module doc)."""
+        n = len(self._mechs)
         P, T, A = (
-            self._rows(x, w)
+            chain_rows(x, w, n)
             for x, w in ((pose, "pose"), (twist, "twist"), (accel, "accel"))
         )
         if load is not None:
-            self._load = self._rows(load, "load")
+            self._load = load_argument(load, n)
         for i, mech in enumerate(self._mechs):
             ld = (
                 Load(self._load[i, :3], self._load[i, 3:])
@@ -128,19 +207,7 @@ def _compiled_class() -> type:
 
             def set_load(self, force, moment=None):
                 """Plate loads held for the next calls [N, N m] (world, at E)."""
-                f = np.asarray(force, dtype=float)
-                n = len(self)
-                m = (
-                    np.zeros_like(f)
-                    if moment is None
-                    else np.asarray(moment, dtype=float)
-                )
-                if f.size != 3 * n or m.size != 3 * n:
-                    raise InputError(
-                        f"force and moment must hold {n} x 3 numbers [N, N m]"
-                    )
-                w = np.concatenate([f.reshape(n, 3), m.reshape(n, 3)], axis=1)
-                self._set_loads(np.ascontiguousarray(w))
+                self._set_loads(load_rows(force, moment, len(self)))
 
         _COMPILED = CompiledRealTime
     return _COMPILED

@@ -30,6 +30,34 @@ def positive(text: str) -> float:
     return value
 
 
+def positive_list(text: str) -> tuple[float, ...]:
+    """An argparse type: comma-separated finite numbers > 0 (``1,0.1,0.01``)."""
+    parts = [p for p in text.split(",") if p.strip()]
+    if not parts:
+        raise argparse.ArgumentTypeError(f"{text!r}: give numbers like 1,0.1,0.01")
+    return tuple(positive(p) for p in parts)
+
+
+def name_list(choices: tuple[str, ...]):
+    """An argparse type: comma-separated names from ``choices`` (closest suggested)."""
+    import difflib
+
+    def parse(text: str) -> tuple[str, ...]:
+        names = tuple(p.strip() for p in text.split(",") if p.strip())
+        for n in names:
+            if n not in choices:
+                near = difflib.get_close_matches(n, choices, n=1)
+                hint = f" (did you mean {near[0]!r}?)" if near else ""
+                raise argparse.ArgumentTypeError(
+                    f"unknown {n!r}{hint}; choose from {', '.join(choices)}"
+                )
+        if not names:
+            raise argparse.ArgumentTypeError("give at least one name")
+        return names
+
+    return parse
+
+
 def _add_trajectory_args(s: argparse.ArgumentParser) -> None:
     s.add_argument(
         "--trajectory",
@@ -239,6 +267,39 @@ def build_parser() -> argparse.ArgumentParser:
         default="ski",
         help="the ski simulator (default) or the Stewart platform",
     )
+
+    from ski_pin.validation.controllability import MODELS
+
+    s = sub.add_parser(
+        "controllability",
+        help="closed-loop tracking with each model's feedforward (the paper's title)",
+    )
+    s.add_argument(
+        "--motion",
+        default="paper",
+        help="paper (eq. 27), carving (with the skier load) or FILE.csv of the "
+        "left ski plate (docs/formats.md)",
+    )
+    s.add_argument(
+        "--time-scales",
+        type=positive_list,
+        default=None,
+        help="comma-separated time scales s (default 1,0.1,0.03,0.01; --quick: 1,0.01)",
+    )
+    s.add_argument(
+        "--models",
+        type=name_list(MODELS),
+        default=None,
+        help=f"comma-separated models (default all: {','.join(MODELS)})",
+    )
+    s.add_argument("--out", default="out/controllability", help="output folder")
+    s.add_argument(
+        "--quick",
+        action="store_true",
+        help="time scales 1 and 0.01, and 5 s of the paper's window at s = 1 "
+        "(scaled), instead of its 50 s",
+    )
+    s.add_argument("--no-progress", action="store_true", help="no progress lines")
 
     s = sub.add_parser(
         "ablation", help="term-ablation study against the seed's figures"

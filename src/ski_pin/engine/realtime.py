@@ -39,7 +39,6 @@ from ski_pin.engine.dynamics import FULL, Terms
 from ski_pin.engine.trajectory import Load
 from ski_pin.exceptions import InputError
 
-
 _UNITS = {
     "pose": "[m, rad]",
     "twist": "[m/s, rad/s]",

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import pandas as pd
+
 from ski_pin.machines.ski.parameters import ACTUATOR_NAMES
+from ski_pin.validation.claims import NEGLIGIBLE_PEAK
+from ski_pin.validation.controllability_report import table_markdown
 
 
 def headline(summary: dict) -> dict:
@@ -23,7 +27,6 @@ def headline(summary: dict) -> dict:
 
 #: A column whose reference peak is below this gets no relative error: its
 #: percentage would measure round-off [N for forces, N m for torques].
-NEGLIGIBLE_PEAK = {"N": 1.0, "N*m": 0.01}
 
 
 def _row(*cells: object) -> str:
@@ -229,7 +232,7 @@ def report_markdown(s: dict) -> str:
                 f"Geometric iteration ({g['samples']} samples, "
                 f"{g['iterations']} iterations): actuator-force correction "
                 + ", ".join(f"{k} {_fmt(v)}" for k, v in fc.items())
-                + f". Seed: {g['seed_claim']}.",
+                + ".",
                 "",
             ]
     lines += ["", "## Workspace (x-z maps, first leg)", ""]
@@ -300,6 +303,7 @@ def report_markdown(s: dict) -> str:
         _row(c["claim"], c["paper"], c["ours"], f"**{c['verdict']}**", c["reason"])
         for c in s.get("seed_claims", [])
     ]
+    lines += _controllability_lines(s.get("controllability"))
     lines += ["", "## This run"]
     if "throughput" in s:
         rate = s["throughput"]["rigid_inverse_dynamics_leg_samples_per_s"]
@@ -323,6 +327,9 @@ _SECTIONS = {
     "## Term ablation": (
         "c", 1, "### Term ablation (each reduced model against the full one)"
     ),
+    "## Controllability degradation": (
+        "c", 2, "### Controllability degradation (closed loop, MuJoCo plant)"
+    ),
     "## Design findings": ("d", 0, "### Stiffness, stresses and natural frequencies"),
     "## Compliance": ("d", 1, "### The compatible split of the redundant reactions"),
     "## Workspace": ("d", 2, "### Workspace (x-z maps, first leg)"),
@@ -330,6 +337,31 @@ _SECTIONS = {
     "## Figures": ("e", 0, None),
     "## This run": ("f", 0, None),
 }  # fmt: skip
+
+
+def _controllability_lines(c: dict | None) -> list[str]:
+    """Part (c): the closed-loop table behind the title's claim."""
+    if not c:
+        return []
+    return [
+        "",
+        "## Controllability degradation",
+        "",
+        f"Both legs track the paper's motion ({c['variant']} table) in closed loop "
+        f"on {c['plant']}: each model's feedforward at the reference plus one PD "
+        f"(kp {c['gains']['kp']}, kd {c['gains']['kd']}, the same for every "
+        f"model); `mass_error` is the full model with every mass and inertia "
+        f"{100 * c['mass_error']:g} % high. Feedback share: RMS of the PD force "
+        "over RMS of the total, the largest over the actuators that carry load. "
+        "The plant is built from the same parameters, so the models are compared "
+        "with each other, not with a machine (docs/validation.md).",
+        "",
+        table_markdown(pd.DataFrame(c["rows"])),
+        "",
+        *[f"- {f}" for f in c["findings"]],
+        "",
+        "Figure: `controllability.png`; series: `controllability.csv`.",
+    ]
 
 
 def _exudyn_lines(x) -> list[str]:

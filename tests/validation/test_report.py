@@ -262,3 +262,49 @@ def test_a_diverged_run_is_marked_and_concludes_nothing():
 
     assert _diverged(0.376, 180.0) and _diverged(float("nan"), 0.0)
     assert not _diverged(1e-3, 0.4)
+
+
+def test_every_claims_figure_is_recomputed_from_the_summary(quick_report):
+    import pandas as pd
+
+    from ski_pin.validation.claims import controllability_row, seed_claims
+    from ski_pin.validation.controllability_report import crossover, table_markdown
+
+    out, _ = quick_report
+    s = json.loads((out / "summary.json").read_text())
+    # The claims table is a function of the summary alone: recomputed, equal.
+    assert seed_claims(s) == s["seed_claims"]
+    # The unlike comparison holds no number of ours beside the paper's.
+    rigid = next(c for c in s["seed_claims"] if "against Adams" in c["claim"])
+    assert "%" not in rigid["ours"]
+    # The conventional row shows pitch and steer at both time scales; the
+    # steer column at s = 1 is round-off (peak ~1e-7 N m): n/a, no percentage.
+    conv = next(c for c in s["seed_claims"] if "9.25" in c["paper"])
+    assert "steer n/a (peak" in conv["ours"].split(";")[0]
+    steer = max(
+        leg["ablation"]["no_end_effector_rotation"]["steer"]
+        for leg in s["motions"]["paper_s0.01"]["legs"].values()
+    )
+    assert f"steer {100 * steer:.3g} %" in conv["ours"].split(";")[1]
+    # The controllability table: the CSV, the summary and the report agree.
+    c = s["controllability"]
+    table = pd.read_csv(out / "controllability.csv")
+    rows = pd.DataFrame(c["rows"])
+    assert list(table["model"]) == list(rows["model"])
+    np.testing.assert_allclose(table["pose_error_max_m"], rows["pose_error_max_m"])
+    report = (out / "report.md").read_text()
+    assert table_markdown(rows) in report
+    assert (
+        c["crossover"]["feedback_share"] == crossover(rows, "feedback_share").time_scale
+    )
+    title = next(r for r in s["seed_claims"] if "controllability" in r["claim"])
+    assert title == controllability_row(s)
+    full = rows.set_index(["model", "time_scale"]).loc[("full", 1.0)]
+    assert f"(full model {1e3 * full['pose_error_rms_m']:.3g} mm)" in title["ours"]
+    # The 10 kHz row quotes the p99 and max timed in this run.
+    tp = s["throughput"]
+    fast = next(r for r in s["seed_claims"] if r["paper"] == "10 kHz")
+    assert f"p99 {1e6 * tp['realtime_call_p99_s']:.0f} us" in fast["ours"]
+    mob = next(r for r in s["seed_claims"] if "2T1R" in r["paper"])
+    assert mob["verdict"] == "reproduced" and s["mobility"]["machine_dof"] == 12
+    assert "controllability.png" in s["figures"]

@@ -49,6 +49,8 @@ from ski_pin.validation.mujoco import (  # noqa: E402
 )
 
 TARGETS = {
+    # The controllability issue: the default table on one core in 2 minutes.
+    "controllability_default_table_s": 120.0,
     "rt_machine_call_s": 25e-6,
     "rt_machine_over_floor": 2.2,
     "control_loop_call_p99_s": 50e-6,
@@ -265,6 +267,7 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     tracemalloc.stop()
     r["rigid_batch_bytes_per_sample"] = peak / n_batch
     r.update(study_rows(quick))
+    r.update(controllability_rows(quick))
     if memory:
         code = (
             "import resource, sys; from ski_pin.cli import main; "
@@ -339,6 +342,20 @@ def kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r) -> dict:
     return out
 
 
+def controllability_rows(quick: bool) -> dict:
+    """The closed-loop table: the default one (quick: one short run), and per tick."""
+    from ski_pin.validation.controllability import degradation
+
+    t0 = time.perf_counter()
+    if quick:
+        table = degradation(time_scales=(0.01,), models=("full",), window=(120, 121))
+    else:
+        table = degradation()
+    seconds = time.perf_counter() - t0
+    key = "controllability_quick_run_s" if quick else "controllability_default_table_s"
+    return {key: seconds, "controllability_per_tick_s": seconds / table["ticks"].sum()}
+
+
 def _noop(x):
     return x
 
@@ -394,8 +411,12 @@ def table(r: dict) -> str:
             lines.append(f"{key:<46}{value * 1e6:>11.3g} um")
             continue
         if key.endswith("_s"):
-            val = f"{value * 1e6:.1f} us"
-            tgt = "" if target is None else f"{target * 1e6:.0f} us"
+            val = f"{value:.3g} s" if value >= 1 else f"{value * 1e6:.1f} us"
+            tgt = (
+                ""
+                if target is None
+                else (f"{target:g} s" if target >= 1 else f"{target * 1e6:.0f} us")
+            )
             met = "" if target is None else ("yes" if value <= target else "no")
         else:
             val = f"{value:.4g}"

@@ -76,3 +76,50 @@ def test_the_plate_compliance_matches_the_exudyn_figures_the_team_quoted(stiffne
     C = stiffness.compliance
     assert 1e6 * C[2, 2] * 1e3 == pytest.approx(8.909, rel=1e-3)
     assert 1e6 * C[3, 3] * 1e2 == pytest.approx(46.69, rel=1e-3)
+
+
+def test_a_stress_against_the_hand_computed_one(stiffness):
+    # One station by hand: sigma = |N|/A + |M_b| c/I, tau = |T| c/J with c
+    # the outer radius (half the diameter), von Mises sqrt(sigma^2 + 3 tau^2).
+    leg = Leg("left", gravity=0.0)
+    w = np.array([30.0, -160.0, -392.4, 5.0, 10.0, -2.0])
+    res = leg.inverse_dynamics(
+        POSE, load=Load(w[:3], w[3:]), reaction_split="compliant"
+    )
+    u = design.stress_utilisation(leg, res)
+    for m in leg.members:
+        F = res.members[m.name].internal_forces[0]  # (stations, 6)
+        d = m.outer_diameter
+        r_in = 0.5 * np.sqrt(max(d**2 - 4 * m.area / np.pi, 0.0))  # tube bore
+        area = np.pi / 4 * (d**2 - 4 * r_in**2)
+        I = np.pi / 64 * (d**4 - (2 * r_in) ** 4)
+        np.testing.assert_allclose(area, m.area, rtol=1e-9)
+        np.testing.assert_allclose(I, m.second_moment, rtol=1e-9)
+        c = d / 2
+        sigma = np.abs(F[:, 0]) / area + np.hypot(F[:, 3], F[:, 4]) * c / I
+        tau = np.abs(F[:, 5]) * c / (2 * I)  # J = 2 I for a circular section
+        vm = np.sqrt(sigma**2 + 3 * tau**2).max()
+        assert u[m.name][0] == pytest.approx(vm / leg.params.material.yield_strength)
+
+
+def test_every_moving_body_lowers_the_frequencies():
+    # The flexible leg (every body, the bars' mass) against the end-effector
+    # bodies alone on the compliance module's support: more mass on nearly
+    # the same stiffness can only lower each frequency (Courant-Fischer); the
+    # discretisation converges (4 against 8 elements, measured 0.9 %).
+    from ski_pin.machines.ski.flexible import flexible_modes
+
+    leg = problems.leg("left")
+    stiff = design.plate_stiffness(Leg("left", gravity=0.0), POSE)
+    alone = design.natural_frequencies(
+        stiff, design.end_effector_inertia(leg, leg.closed_configuration(POSE))
+    )
+    four, eight = flexible_modes(leg, POSE, 4), flexible_modes(leg, POSE, 8)
+    assert np.all(four.frequencies_hz[:2] < alone[:2])
+    np.testing.assert_allclose(
+        four.frequencies_hz[:3], eight.frequencies_hz[:3], rtol=0.02
+    )
+    # The first mode pitches the plate on the piston rod; the second sways it.
+    assert np.argmax(eight.plate_participation[0]) == 4  # ry
+    assert np.argmax(eight.plate_participation[1]) == 1  # y
+    np.testing.assert_allclose(eight.plate_participation.sum(axis=1), 1.0)

@@ -308,3 +308,50 @@ def test_every_claims_figure_is_recomputed_from_the_summary(quick_report):
     mob = next(r for r in s["seed_claims"] if "2T1R" in r["paper"])
     assert mob["verdict"] == "reproduced" and s["mobility"]["machine_dof"] == 12
     assert "controllability.png" in s["figures"]
+
+
+def test_a_diverged_split_prints_no_softness_figure():
+    from ski_pin.validation.report_md import cosimulation_lines
+
+    run = {"max_position_error_m": 0.2, "max_angle_error_deg": 40.0,
+           "max_weld_gap_m": 1e-3, "diverged": True}  # fmt: skip
+    fs = {
+        "pinocchio_rk4": {"max_position_error_m": 1e-4, "max_angle_error_deg": 1e-3,
+                          "max_closure_drift_m": 1e-9},
+        "mujoco_tight": run,
+        "mujoco_soft": run,
+        "mujoco_error_split": {
+            "softness_part_m": 6.16e-4, "model_and_controller_part_m": 1e-4,
+            "soft_to_tight_error_ratio": 1.0, "soft_to_tight_leak_ratio": 10.0,
+            "conclusion": "not concluded: a MuJoCo run diverged",
+        },
+    }  # fmt: skip
+    lines = cosimulation_lines({"m": {"legs": {"left": {"forward_simulation": fs}}}})
+    split = [ln for ln in lines if "error split" in ln]
+    assert split and "6.16e-04" not in split[0] and "not concluded" in split[0]
+    assert "**diverged**" in lines[1]
+
+
+def test_the_design_tables_name_their_motions_and_assumptions(quick_report):
+    out, _ = quick_report
+    s = json.loads((out / "summary.json").read_text())
+    report = (out / "report.md").read_text()
+    d = s["design_findings"]
+    by = d["stress_utilisation_by_motion"]
+    assert set(by) == {"paper_s0.01", "carving_skier"}
+    for member, u in d["stress_utilisation"].items():
+        assert u == max(b[member] for b in by.values())
+        row = next(ln for ln in report.splitlines() if ln.startswith(f"| {member} |"))
+        for motion in by:
+            assert f"{100 * by[motion][member]:.2g} %" in row
+    assert "| member | paper_s0.01 | carving_skier |" in report
+    assert "yield strength 355 MPa (assumed" in report
+    # The frequencies printed are the flexible model's (every moving body),
+    # with the end-effector-only figures beside them, named as such.
+    f, dirs = d["natural_frequencies_hz"], d["mode_plate_direction"]
+    assert f"{f[0]:.3g} Hz ({dirs[0]})" in report
+    ee = d["natural_frequencies_end_effector_only_hz"]
+    assert f"the end-effector bodies alone: {ee[0]:.3g}" in report
+    assert f[0] < ee[0]
+    # Only an exact zero reads 0 %, in the claims as in the tables.
+    assert "forces 0 %" not in report

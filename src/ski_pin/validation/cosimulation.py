@@ -116,8 +116,21 @@ def cosimulate(leg, traj, load, ours, motion, mj_tight, mj_soft, out, side, runs
         <= split["soft_to_tight_error_ratio"] / split["soft_to_tight_leak_ratio"]
         <= 2.0
     ):
+        soft = result["mujoco_soft"]
+        used = max(
+            soft["max_position_error_m"] / DIVERGED_POSITION_M,
+            soft["max_angle_error_deg"] / DIVERGED_ANGLE_DEG,
+        )
+        split["soft_run_share_of_divergence_limit"] = used
         split["conclusion"] = (
             "consistent with weld softness: the error grows with the leak"
+            + (
+                f"; this rests on the soft run, whose error reaches {100 * used:.0f} "
+                "% of the divergence limit (a large, no longer small-leak error: "
+                "the scaling is indicative, not a measurement of the softness)"
+                if used > 0.5
+                else ""
+            )
         )
     else:
         split["conclusion"] = (

@@ -153,41 +153,7 @@ def report_markdown(s: dict) -> str:
             "closure",
         ),
     ]
-    for name, m in s["motions"].items():
-        for side, leg in m["legs"].items():
-            fs = leg.get("forward_simulation")
-            if not fs:
-                continue
-            p = fs["pinocchio_rk4"]
-            if "failed" in p:
-                lines.append(
-                    f"| {name} | {side} | Pinocchio RK4 | failed: {p['failed']} | | |"
-                )
-            else:
-                lines.append(
-                    f"| {name} | {side} | Pinocchio RK4 | "
-                    f"{p['max_position_error_m']:.2e} m "
-                    f"| {p['max_angle_error_deg']:.2e} deg "
-                    f"| drift {p['max_closure_drift_m']:.1e} m |"
-                )
-            for label in ("mujoco_tight", "mujoco_soft"):
-                r = fs[label]
-                mark = " **diverged**" if r.get("diverged") else ""
-                lines.append(
-                    f"| {name} | {side} | {label}{mark} | "
-                    f"{r['max_position_error_m']:.2e} m | "
-                    f"{r['max_angle_error_deg']:.2e} deg | "
-                    f"weld gap {r['max_weld_gap_m']:.1e} m |"
-                )
-            d = fs["mujoco_error_split"]
-            lines.append(
-                f"| {name} | {side} | MuJoCo error split | softness "
-                f"{d['softness_part_m']:.2e} m, model + PD "
-                f"{d['model_and_controller_part_m']:.2e} m | soft/tight error "
-                f"ratio {d['soft_to_tight_error_ratio']:.3g} (leak ratio "
-                f"{d['soft_to_tight_leak_ratio']:.3g}) | "
-                f"{d.get('conclusion', '')} |"
-            )
+    lines += cosimulation_lines(s["motions"])
     lines += [
         "",
         "## Compliance: the compatible split of the redundant reactions",
@@ -339,6 +305,54 @@ _SECTIONS = {
 }  # fmt: skip
 
 
+def cosimulation_lines(motions: dict) -> list[str]:
+    """The co-simulation table's rows (a diverged split gets no figures)."""
+    lines: list[str] = []
+    for name, m in motions.items():
+        for side, leg in m["legs"].items():
+            fs = leg.get("forward_simulation")
+            if not fs:
+                continue
+            p = fs["pinocchio_rk4"]
+            if "failed" in p:
+                lines.append(
+                    f"| {name} | {side} | Pinocchio RK4 | failed: {p['failed']} | | |"
+                )
+            else:
+                lines.append(
+                    f"| {name} | {side} | Pinocchio RK4 | "
+                    f"{p['max_position_error_m']:.2e} m "
+                    f"| {p['max_angle_error_deg']:.2e} deg "
+                    f"| drift {p['max_closure_drift_m']:.1e} m |"
+                )
+            for label in ("mujoco_tight", "mujoco_soft"):
+                r = fs[label]
+                mark = " **diverged**" if r.get("diverged") else ""
+                lines.append(
+                    f"| {name} | {side} | {label}{mark} | "
+                    f"{r['max_position_error_m']:.2e} m | "
+                    f"{r['max_angle_error_deg']:.2e} deg | "
+                    f"weld gap {r['max_weld_gap_m']:.1e} m |"
+                )
+            d = fs["mujoco_error_split"]
+            if d.get("conclusion", "").startswith("not concluded"):
+                # No figure from a diverged run: the cells say so, no number.
+                lines.append(
+                    f"| {name} | {side} | MuJoCo error split | - | - | "
+                    f"{d['conclusion']} |"
+                )
+                continue
+            lines.append(
+                f"| {name} | {side} | MuJoCo error split | softness "
+                f"{d['softness_part_m']:.2e} m, model + PD "
+                f"{d['model_and_controller_part_m']:.2e} m | soft/tight error "
+                f"ratio {d['soft_to_tight_error_ratio']:.3g} (leak ratio "
+                f"{d['soft_to_tight_leak_ratio']:.3g}) | "
+                f"{d.get('conclusion', '')} |"
+            )
+    return lines
+
+
 def _controllability_lines(c: dict | None) -> list[str]:
     """Part (c): the closed-loop table behind the title's claim."""
     if not c:
@@ -451,16 +465,40 @@ def _design_lines(d: dict) -> list[str]:
         lines.append(
             _row(n, f"{1e6 * C[k][k]:.3g} {units[k]}", top, f"{100 * share:.0f} %")
         )
-    lines += ["", *_header("member", "peak stress / yield (von Mises)")]
-    lines += [_row(m, f"{100 * u:.2g} %") for m, u in d["stress_utilisation"].items()]
-    f = d["natural_frequencies_hz"]
+    by = d.get("stress_utilisation_by_motion") or {
+        "all motions": d["stress_utilisation"]
+    }
+    motions = list(by)
     lines += [
         "",
-        "Natural frequencies of the end-effector bodies on their elastic "
-        f"support: {', '.join(f'{x:.3g}' for x in f)} Hz; 99 % of the motions' "
-        f"acceleration power lies below {d['motion_bandwidth_hz']:.2g} Hz: the "
-        f"first mode is {f[0] / max(d['motion_bandwidth_hz'], 1e-9):.0f}x above "
-        f"it ({d['inertia_note']}).",
+        f"Peak von Mises stress over each motion with a compliance run, as a "
+        f"fraction of the yield strength {d.get('yield_strength_Pa', 355e6) / 1e6:.0f} "
+        "MPa (assumed structural steel S355: the paper gives no material):",
+        "",
+        *_header("member", *motions),
+    ]
+    lines += [
+        _row(m, *(f"{100 * by[k].get(m, 0.0):.2g} %" for k in motions))
+        for m in d["stress_utilisation"]
+    ]
+    f = d["natural_frequencies_hz"]
+    dirs = d.get("mode_plate_direction") or [""] * len(f)
+    ee = d.get("natural_frequencies_end_effector_only_hz")
+    lines += [
+        "",
+        "Natural frequencies of the leg on its elastic bars ("
+        + d["inertia_note"]
+        + "): "
+        + ", ".join(f"{x:.3g} Hz ({k})" for x, k in zip(f, dirs))
+        + " (in brackets the plate direction each mode moves most)"
+        + (
+            f"; the end-effector bodies alone: {', '.join(f'{x:.3g}' for x in ee)} Hz"
+            if ee
+            else ""
+        )
+        + f". 99 % of the motions' acceleration power lies below "
+        f"{d['motion_bandwidth_hz']:.2g} Hz: the first mode is "
+        f"{f[0] / max(d['motion_bandwidth_hz'], 1e-9):.0f}x above it.",
     ]
     for key, p in d["peak_deflection"].items():
         lines.append(

@@ -331,3 +331,79 @@ def static_equilibrium(
     dpos = pose_flex.translation - pose_rigid.translation
     drot = pin.log3(pose_flex.rotation @ pose_rigid.rotation.T)
     return FlexibleEquilibrium(q, lam, np.concatenate([dpos, drot]), it, mech)
+
+
+@dataclass(frozen=True)
+class FlexibleModes:
+    """Small vibrations of the flexible leg about a pose, actuators locked.
+
+    Attributes
+    ----------
+    frequencies_hz
+        Ascending natural frequencies [Hz] of every mode of the discretised
+        model (the rigid bodies, the bars' pieces and the elastic joints).
+    plate_participation
+        ``(k, 6)`` each mode's share of the plate's kinetic energy in it,
+        per plate direction (x, y, z, rx, ry, rz at E, world axes): which
+        modes move the plate.
+    elements
+        Elements per bar.
+    """
+
+    frequencies_hz: NDArray[np.float64]
+    plate_participation: NDArray[np.float64]
+    elements: int
+
+
+def flexible_modes(leg, pose: NDArray[np.float64], n: int = 4) -> FlexibleModes:
+    """Natural frequencies of the ``n``-element flexible leg at ``pose``.
+
+    Gravity and load off (no geometric stiffness), actuators locked, every
+    body's mass and the bars' own: the generalised eigenproblem
+    ``N^T K N phi = w^2 N^T M N phi`` on the null space ``N`` of the closure
+    Jacobian over the free coordinates (``M`` from CRBA, ``K`` the lumped
+    springs of :func:`flexible_spec`).
+    """
+    import scipy.linalg
+
+    q_rigid = leg.closed_configuration(np.asarray(pose, dtype=float))
+    spec, stiff = flexible_spec(leg, q_rigid, n)
+    mech = Mechanism(
+        urdf_text(spec),
+        json.loads(sidecar_text(spec, spec.name)),
+        gravity=0.0,
+        source=f"flexible leg n={n}",
+    )
+    model = mech.model
+    q = np.zeros(model.nq)
+    for name in leg.joint_names:
+        q[mech.q_index(name)] = q_rigid[leg.q_index(name)]
+    K = np.zeros(model.nv)
+    for name, k in stiff.items():
+        K[mech.v_index(name)] = k
+    free = np.array(sorted(set(range(model.nv)) - set(mech.actuated_v)))
+    J = mech.closure_jacobian(q)[:, free]
+    _, s, vt = np.linalg.svd(J)
+    rank = int(np.sum(s > 1e-10 * s[0]))
+    N = vt[rank:].T  # admissible motions of the free coordinates
+    M = pin.crba(model, model.createData(), q)
+    M = 0.5 * (M + M.T)[np.ix_(free, free)]
+    Kr = N.T @ np.diag(K[free]) @ N
+    Mr = N.T @ M @ N
+    w2, phi = scipy.linalg.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T))
+    # The plate's twist in each mode: frame Jacobian at E (world axes).
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    Jp = (
+        pin.getFrameJacobian(
+            model, data, mech.frame_id(leg.plate_frame), pin.LOCAL_WORLD_ALIGNED
+        )[:, free]
+        @ N
+    )
+    twist = Jp @ phi  # (6, k), each column mass-normalised
+    energy = twist**2
+    total = np.maximum(energy.sum(axis=0, keepdims=True), 1e-300)
+    return FlexibleModes(
+        np.sqrt(np.maximum(w2, 0.0)) / (2.0 * np.pi), (energy / total).T, n
+    )

@@ -85,7 +85,7 @@ def report_markdown(s: dict) -> str:
         f"Error measure: {s['error_measure']}. A column whose reference peak is "
         "below 1 N (or 0.01 N*m) gets no percentage: it would measure round-off.",
         "",
-        "The report has four parts: (a) engine agreement, (b) model validation, "
+        "The report has four parts: (a) engine agreement, (b) independent checks, "
         "(c) the paper's claims with a verdict each, (d) design figures.",
         "",
         "## (a) Engine agreement: Pinocchio against MuJoCo on the same model",
@@ -249,7 +249,8 @@ def report_markdown(s: dict) -> str:
         ]
     lines += [
         "",
-        "## (b) Model validation",
+        "## (b) Independent checks: the equations against physics and a second "
+        "implementation (no measured machine)",
         "",
         "Checks of the model against routes that do not share its code: the "
         "power balance of every motion (actuator power + load power = d(energy)"
@@ -257,8 +258,11 @@ def report_markdown(s: dict) -> str:
         "formulas, the Stewart platform's plate compliance J^-1 diag(L/EA) "
         "J^-T), the complementary-energy minimum and Clapeyron's theorem of the "
         "compliant split, and a discretised flexible model of the leg (see "
-        "docs/validation.md; the test suite runs them). This run adds an "
-        "independent finite-element engine:",
+        "docs/validation.md; the test suite runs them). This run adds a second "
+        "implementation of the elastic legs in a finite-element engine, built "
+        "from the same description: like part (a) it verifies equations (the "
+        "compliance module's, with its quadrature), not the model, whose "
+        "assumptions both implementations share:",
         *_exudyn_lines((s.get("model_validation") or {}).get("exudyn")),
         "",
         "## (c) The paper's claims",
@@ -288,7 +292,7 @@ _SECTIONS = {
     "## (a) Engine agreement": ("a", 0, None),
     "## Pinocchio against MuJoCo, per motion": ("a", 1, "### Per motion and actuator"),
     "## Forward co-simulation": ("a", 2, "### Forward co-simulation (our forces + PD)"),
-    "## (b) Model validation": ("b", 0, None),
+    "## (b) Independent checks": ("b", 0, None),
     "## (c) The paper's claims": ("c", 0, None),
     "## Term ablation": (
         "c", 1, "### Term ablation (each reduced model against the full one)"

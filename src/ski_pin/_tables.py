@@ -18,6 +18,40 @@ from numpy.typing import NDArray
 
 from ski_pin.exceptions import InputError, TrajectoryFormatError
 
+#: SI units a column header may name in brackets (``t[s]``, ``L1[N]``).
+SI_UNITS = {"s", "m", "rad", "N", "N m", "N*m", "N·m", "Nm", "m/s", "rad/s"}
+#: Units that are likely slips, with the factor to SI and the SI unit.
+_SLIPS = {"mm": (1e-3, "m"), "cm": (1e-2, "m"), "deg": (math.pi / 180, "rad"),
+          "ms": (1e-3, "s"), "kN": (1e3, "N"), "N mm": (1e-3, "N m")}  # fmt: skip
+
+
+def split_unit(header: str) -> tuple[str, str | None]:
+    """``"L1[N]"`` -> ``("L1", "N")``; ``"x"`` -> ``("x", None)``."""
+    h = header.strip()
+    if h.endswith("]") and "[" in h:
+        name, unit = h[:-1].split("[", 1)
+        return name.strip(), unit.strip()
+    return h, None
+
+
+def check_unit(path: str | Path, header: str) -> None:
+    """Refuse a header unit that is not SI, with the conversion it needs."""
+    name, unit = split_unit(header)
+    if unit is None or unit in SI_UNITS:
+        return
+    if unit in _SLIPS:
+        factor, si = _SLIPS[unit]
+        raise TrajectoryFormatError(
+            str(path),
+            1,
+            name,
+            f"is in {unit}; ski-pin reads SI units: give {name}[{si}] "
+            f"(multiply by {factor:g})",
+        )
+    raise TrajectoryFormatError(
+        str(path), 1, name, f"unit {unit!r} is not one of {sorted(SI_UNITS)}"
+    )
+
 
 def read_series(
     path: str | Path, columns: Sequence[str], min_samples: int = 4
@@ -39,13 +73,17 @@ def read_series(
     if not rows:
         raise TrajectoryFormatError(str(path), 1, None, "file is empty")
     header = [h.strip() for h in rows[0]]
-    if header != list(columns):
+    names = [split_unit(h)[0] for h in header]
+    if names != [split_unit(c)[0] for c in columns]:
         raise TrajectoryFormatError(
             str(path),
             1,
             None,
-            f"header must be {','.join(columns)}, got {','.join(header)}",
+            f"header must be {','.join(columns)} (SI units in brackets allowed, "
+            f"t[s],x[m],...), got {','.join(header)}",
         )
+    for h in header:
+        check_unit(path, h)
     values: list[list[float]] = []
     for lineno, row in enumerate(rows[1:], start=2):
         if not row or all(not c.strip() for c in row):
@@ -152,6 +190,6 @@ def checked_series(
             i = int(np.argmax(dt <= 0)) + 1
             raise InputError(
                 f"time must be strictly increasing; sample {i} has "
-                f"t = {t[i]!r} after {t[i - 1]!r}"
+                f"t = {float(t[i])!r} s after {float(t[i - 1])!r} s"
             )
     return t, out

@@ -55,6 +55,11 @@ def to_toml(p: MechanismParameters, source: str = "") -> str:
         else:
             keys = _DIMENSION_KEYS[b.shape]
             lines += [f"{k} = {_num(v)}" for k, v in zip(keys, b.dimensions)]
+        if b.inertia_com is not None:
+            lines.append(
+                f"inertia = {_list(b.inertia_com)}  # Ixx, Iyy, Izz, Ixy, Ixz, Iyz "
+                "[kg m^2] about the CoM, body axes"
+            )
     for mem in p.members:
         lines += [
             "",
@@ -65,6 +70,11 @@ def to_toml(p: MechanismParameters, source: str = "") -> str:
         if mem.length is not None:
             lines.append(f"length = {_num(mem.length)}")
     lines += ["", "[drives]", f"pitch_gear_ratio = {_num(p.pitch_gear_ratio)}"]
+    for f in p.friction or ():
+        lines += ["", f"[friction.{f.actuator}]"]
+        lines += [
+            f"{k} = {_num(getattr(f, k))}" for k in ("viscous", "coulomb", "offset")
+        ]
     for r in p.ratings or ():
         lines += ["", f"[ratings.{r.actuator}]"]
         lines += [f"{k} = {_num(getattr(r, k))}" for k in ("force", "speed", "power")]

@@ -1,1 +1,1 @@
-"""Identification of a closed chain from its measurements (``docs/identification.md``)."""
+"""Identification of a closed chain from its measurements (docs/identification.md)."""

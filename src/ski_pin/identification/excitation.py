@@ -100,6 +100,14 @@ def home_pose(mechanism) -> NDArray[np.float64]:
     raise InputError("give center= (6,) [m, rad]: this mechanism has no home pose")
 
 
+def condition_number(mechanism, trajectory: Trajectory) -> float:
+    """Condition number of the column-normalised base regressor on a motion.
+
+    The figure the excitation minimises (infinite where a sample is refused).
+    """
+    return _cost(mechanism, trajectory, None)
+
+
 def _cost(mech, traj, speed_limit) -> float:
     try:
         state = mech.kinematic_state(traj)
@@ -191,6 +199,10 @@ def excitation(
         raise InputError(
             "no reachable excitation found about the centre pose: give a smaller "
             "amplitude= or another center="
+        )
+    if evaluations <= 0:
+        return fourier_trajectory(
+            p0, best_z * scale, H, base_frequency_hz, duration, rate_hz
         )
     sol = minimize(
         design, best_z, method="Powell", options={"maxfev": evaluations, "xtol": 1e-2}

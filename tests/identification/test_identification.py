@@ -1,9 +1,9 @@
 """Identification on data that a different model generated (MuJoCo, perturbed)."""
 
 import numpy as np
+import plants
 import pytest
 
-import plants
 from ski_pin import Leg, StewartPlatform, carving, carving_skier
 from ski_pin.engine.trajectory import Trajectory
 from ski_pin.exceptions import InputError, TrajectoryFormatError

@@ -23,6 +23,8 @@ wrench that the parent side exerts on the child side, at c1, in c1 axes.
 
 from __future__ import annotations
 
+import json
+
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
@@ -123,6 +125,9 @@ class ClosedChain:
         self.model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity]), np.zeros(3))
         self.data: pin.Data = self.model.createData()
         _check_sidecar(self, sidecar)
+        #: The sidecar it was built from (a copy: variants of the description
+        #: are new mechanisms built from an edited copy).
+        self.sidecar: dict[str, Any] = json.loads(json.dumps(sidecar))
         self.closures: tuple[Closure, ...] = tuple(
             _closure(self, c) for c in sidecar["closures"]
         )

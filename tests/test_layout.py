@@ -25,11 +25,23 @@ LAYERS = (
     ("engine", ("ski_pin.engine",)),
     ("machines", ("ski_pin.machines",)),
     ("views", ("ski_pin.viz",)),
-    ("studies", ("ski_pin.validation", "ski_pin.cueing", "ski_pin.studies",
-                 "ski_pin.identification")),  # fmt: skip
+    (
+        "studies",
+        (
+            "ski_pin.validation",
+            "ski_pin.cueing",
+            "ski_pin.studies",
+            "ski_pin.identification",
+        ),
+    ),  # fmt: skip
     (
         "top",
-        ("ski_pin.cli", "ski_pin.cli_parser", "ski_pin.cli_study")
+        (
+            "ski_pin.cli",
+            "ski_pin.cli_parser",
+            "ski_pin.cli_study",
+            "ski_pin.cli_identify",
+        )
         + tuple(f"ski_pin.{s}" for s in sorted(SHIMS)),
     ),
 )

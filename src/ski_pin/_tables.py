@@ -54,7 +54,10 @@ def check_unit(path: str | Path, header: str) -> None:
 
 
 def read_series(
-    path: str | Path, columns: Sequence[str], min_samples: int = 4
+    path: str | Path,
+    columns: Sequence[str],
+    min_samples: int = 4,
+    time_first: bool = True,
 ) -> NDArray[np.float64]:
     """Read a CSV of numbers with exactly ``columns`` as header, time first.
 
@@ -108,7 +111,7 @@ def read_series(
                     str(path), lineno, col, f"{cell.strip()!r} is not finite"
                 )
             rec.append(x)
-        if values and rec[0] <= values[-1][0]:
+        if time_first and values and rec[0] <= values[-1][0]:
             raise TrajectoryFormatError(
                 str(path),
                 lineno,

@@ -316,6 +316,9 @@ def build_parser() -> argparse.ArgumentParser:
     from ski_pin.cli_study import add_parsers
 
     add_parsers(sub)
+    from ski_pin.cli_identify import add_parsers as add_identification
+
+    add_identification(sub)
 
     s = sub.add_parser("params", help="print or write the parameters in use (TOML)")
     s.add_argument(

@@ -216,3 +216,44 @@ def test_measurement_files_round_trip_and_bad_ones_are_located(tmp_path):
             leg,
             Measurements.from_arrays(traj.time, traj.pose, u, leg.actuator_names[::-1]),
         )
+
+
+def test_the_friction_table_reaches_the_sizing_and_the_simulation(tmp_path):
+    from ski_pin.machines.ski.friction import Friction, friction_forces
+    from ski_pin.machines.ski.sizing import actuator_report
+
+    plain = Leg("left")
+    rubbing = Leg(
+        "left", plain.params.replace(friction=(Friction("L2", 300.0, 20.0, 0.0),))
+    )
+    traj = carving(500.0)
+    res = plain.inverse_dynamics(traj)
+    v = res.state.actuator_velocities
+    with_f = actuator_report(res, leg=rubbing).actuators[1]
+    expect = np.abs(
+        res.actuator_forces[:, 1] + 300.0 * v[:, 1] + 20.0 * np.tanh(v[:, 1] / 1e-3)
+    ).max()
+    assert with_f.peak_force == pytest.approx(expect)
+    assert actuator_report(res, leg=plain).actuators[1].peak_force == pytest.approx(
+        np.abs(res.actuator_forces[:, 1]).max()
+    )
+    # Simulation: open loop on the rigid forces, the rubbing leg lags behind.
+    short = Trajectory(traj.time[:60], traj.pose[:60], traj.twist[:60], traj.accel[:60])
+    u = plain.inverse_dynamics(short).actuator_forces
+    drift_plain = plain.simulate(short, u).q[-1]
+    drift_rub = rubbing.simulate(short, u).q[-1]
+    assert np.abs(drift_rub - drift_plain).max() > 1e-6
+    # ...and exactly as if the schedule had been reduced by the friction.
+    sim = rubbing.simulate(short, u + 0.0, actuator_friction=None)
+    np.testing.assert_allclose(sim.q[-1], drift_plain, atol=1e-12)
+    np.testing.assert_allclose(
+        friction_forces(rubbing.params.friction, np.ones((1, 6)))[0, 1],
+        320.0,
+        rtol=1e-6,
+    )
+    # The table reads back from a file.
+    from ski_pin.machines.ski.parameter_file import to_toml
+
+    path = tmp_path / "f.toml"
+    path.write_text(to_toml(rubbing.params))
+    assert MechanismParameters.from_toml(path).friction == rubbing.params.friction

@@ -24,7 +24,6 @@ wrench that the parent side exerts on the child side, at c1, in c1 axes.
 from __future__ import annotations
 
 import json
-
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 

@@ -49,6 +49,8 @@ from ski_pin.validation.mujoco import (  # noqa: E402
 )
 
 TARGETS = {
+    # The identification issue: 10,000 samples of one leg in under 10 s.
+    "identification_10k_samples_s": 10.0,
     # The controllability issue: the default table on one core in 2 minutes.
     "controllability_default_table_s": 120.0,
     "rt_machine_call_s": 25e-6,
@@ -268,6 +270,7 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     r["rigid_batch_bytes_per_sample"] = peak / n_batch
     r.update(study_rows(quick))
     r.update(controllability_rows(quick))
+    r.update(identification_rows(quick))
     if memory:
         code = (
             "import resource, sys; from ski_pin.cli import main; "
@@ -340,6 +343,25 @@ def kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r) -> dict:
         loop["plate_tracking_error_max_mm"] * 1e-3
     )
     return out
+
+
+def identification_rows(quick: bool) -> dict:
+    """Identification of one leg (regressor in batch, WLS, physical fit)."""
+    from ski_pin.identification import Measurements, excitation, identify
+    from ski_pin.validation.plants import plant_forces
+
+    leg = SkiSimulator().left
+    duration = 5.0 if quick else 10.0  # 10,001 samples at 1 kHz
+    traj = excitation(leg, duration=duration, evaluations=0, seed=0)
+    noisy, _ = plant_forces(traj)
+    m = Measurements.from_arrays(
+        traj.time, traj.pose, noisy, leg.actuator_names, smoothing=None
+    )
+    t0 = time.perf_counter()
+    identify(leg, m)
+    seconds = time.perf_counter() - t0
+    key = "identification_5k_samples_s" if quick else "identification_10k_samples_s"
+    return {key: seconds, "identification_per_sample_s": seconds / len(m)}
 
 
 def controllability_rows(quick: bool) -> dict:

@@ -8,7 +8,7 @@ from ski_pin import Leg, StewartPlatform, carving, carving_skier
 from ski_pin.engine.trajectory import Trajectory
 from ski_pin.exceptions import InputError, TrajectoryFormatError
 from ski_pin.identification.excitation import condition_number, excitation
-from ski_pin.identification.identify import identify
+from ski_pin.identification.fit import identify
 from ski_pin.identification.measurements import Measurements
 from ski_pin.identification.physical import (
     consistent,

@@ -6,7 +6,7 @@ from ski_pin.identification.compliance import (
     identify_compliance,
 )
 from ski_pin.identification.excitation import condition_number, excitation
-from ski_pin.identification.identify import Identification, identify
+from ski_pin.identification.fit import Identification, identify
 from ski_pin.identification.measurements import Measurements
 
 __all__ = [

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ski_pin.identification.calibration import Calibration
-from ski_pin.identification.identify import Identification
+from ski_pin.identification.fit import Identification
 from ski_pin.identification.measurements import Measurements
 
 

@@ -1,7 +1,7 @@
 """Actuator friction: viscous, Coulomb and offset terms per drive.
 
 ``[friction.<actuator>]`` tables (``docs/formats.md``), as
-:func:`ski_pin.identification.identify` writes them: the force the drive
+:func:`ski_pin.identification.fit` writes them: the force the drive
 loses, ``viscous v + coulomb tanh(v / velocity_scale) + offset`` [N or N m]
 at actuator speed ``v``, added to the rigid model's force to get what the
 drive must deliver.

@@ -13,6 +13,9 @@ from ski_pin.engine.beams import (
     internal_forces,
 )
 
+# Every test on both routes: the numpy reference is checked against physics.
+pytestmark = pytest.mark.usefixtures("route")
+
 E = 210e9  # steel [Pa]
 STEEL = 7850.0  # [kg/m^3]
 

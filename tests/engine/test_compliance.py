@@ -13,6 +13,9 @@ from ski_pin.engine.compliance import compliant_inverse_dynamics
 from ski_pin.machines.ski.flexible import static_equilibrium
 from ski_pin.machines.ski.motions import carving, carving_skier
 
+# Every test on both routes: the numpy reference is checked against physics.
+pytestmark = pytest.mark.usefixtures("route")
+
 E = 210e9
 STEEL = 7850.0
 

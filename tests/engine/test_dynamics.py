@@ -8,6 +8,9 @@ from ski_pin.engine.trajectory import euler_rate_matrix, plate_velocity
 from ski_pin.machines.ski.motions import carving, carving_skier, paper
 from ski_pin.validation.metrics import ABLATIONS, ablation_study
 
+# Every test on both routes: the numpy reference is checked against physics.
+pytestmark = pytest.mark.usefixtures("route")
+
 
 def d4(x, h):
     """4th-order central difference (interior samples)."""

@@ -2,10 +2,14 @@
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 import problems
 from ski_pin.engine.reactions import closure_forces
 from ski_pin.machines.ski.motions import carving, carving_skier, paper
+
+# Every test on both routes: the numpy reference is checked against physics.
+pytestmark = pytest.mark.usefixtures("route")
 
 
 def test_world_reactions_are_the_joint_reactions_rotated_by_each_joint():

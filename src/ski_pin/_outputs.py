@@ -42,12 +42,14 @@ class Outputs:
     def file(self, final: str | Path) -> Path:
         """A staging path for the file ``final``; refuses an existing one."""
         final = Path(final)
+        if final.is_dir():
+            raise IsADirectoryError(
+                f"{final} is a folder; give a file name (nothing was written)"
+            )
         if final.exists() and not self.force:
             raise FileExistsError(
                 f"{final} exists; pass --force to replace it (nothing was written)"
             )
-        if final.is_dir():
-            raise IsADirectoryError(f"{final} is a folder, not a file")
         staged = self._stage() / f"{len(self._files)}_{final.name}"
         self._files.append((staged, final))
         return staged
@@ -104,7 +106,12 @@ class Outputs:
 
 def _place(staged: Path, final: Path) -> None:
     """Copy beside the destination, then rename over it (atomic on POSIX)."""
-    final.parent.mkdir(parents=True, exist_ok=True)
     partial = final.with_name(f".{final.name}.partial")
-    shutil.copyfile(staged, partial)
-    os.replace(partial, final)
+    try:
+        final.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(staged, partial)
+        os.replace(partial, final)
+    except OSError as exc:
+        if partial.exists():
+            partial.unlink()
+        raise OSError(f"cannot write {final}: {exc.strerror or exc}") from None

@@ -129,10 +129,35 @@ def _add_leg(s: argparse.ArgumentParser, both: bool = False, default="left") -> 
     s.add_argument("--leg", choices=choices, default=default, help="which leg")
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors suggest the closest option or command."""
+
+    def error(self, message: str):  # type: ignore[override]
+        import difflib
+        import re
+
+        m = re.search(r"unrecognized arguments: (\S+)", message)
+        if m:
+            known = [o for a in self._subcommand_actions() for o in a.option_strings]
+            near = difflib.get_close_matches(m.group(1).split("=")[0], known, n=1)
+            if near:
+                message += f" (did you mean {near[0]}?)"
+        return super().error(message)
+
+    def _subcommand_actions(self):
+        """Every action of the top level and of every subcommand."""
+        acts = list(self._actions)
+        for a in self._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for sub in a.choices.values():
+                    acts += list(sub._actions)
+        return acts
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ski-pin``."""
     fmt = _DefaultsFormatter
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="ski-pin",
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,

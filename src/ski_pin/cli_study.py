@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 from typing import Any, Iterator
 
-from ski_pin.exceptions import InputError
+from ski_pin.exceptions import InputError, choices_hint
 
 
 @contextlib.contextmanager
@@ -58,7 +58,15 @@ def _results_path(args: argparse.Namespace) -> Path:
     return out
 
 
-def _write_plots(results: Path, config: dict, df) -> None:
+class _Redraw:
+    """Outputs that a study run owns: its figures are redrawn in place."""
+
+    @staticmethod
+    def file(path: Path) -> Path:
+        return Path(path)
+
+
+def _write_plots(results: Path, config: dict, df, outputs) -> None:
     import numpy as np
 
     from ski_pin.studies.sensitivity import sobol_indices
@@ -66,12 +74,23 @@ def _write_plots(results: Path, config: dict, df) -> None:
 
     stem = results.with_suffix("")
     x, y = config["pareto"]
+    for m in (x, y):
+        if m not in df.columns or m in ("error_class", "error"):
+            metrics = [c for c in config["metrics"] if c in df.columns]
+            raise InputError(
+                f"--pareto: no metric {m!r} in {results.name}"
+                + choices_hint(m, metrics)
+            )
     png = Path(f"{stem}_pareto.png")
-    pareto_plot(png, f"{results.name}: Pareto front of {x} and {y}", df, x, y)
+    pareto_plot(
+        outputs.file(png), f"{results.name}: Pareto front of {x} and {y}", df, x, y
+    )
     print(f"wrote {png}")
     cols = list(config["parameters"]) + list(config["metrics"])
     png = Path(f"{stem}_parallel.png")
-    parallel_plot(png, f"{results.name}: parallel coordinates", df, cols, y)
+    parallel_plot(
+        outputs.file(png), f"{results.name}: parallel coordinates", df, cols, y
+    )
     print(f"wrote {png}")
     if config["sampler"] == "saltelli":
         idx = sobol_indices(
@@ -80,9 +99,9 @@ def _write_plots(results: Path, config: dict, df) -> None:
             config["metrics"],
         )
         csv = Path(f"{stem}_sobol.csv")
-        idx.to_csv(csv, index=False)
+        idx.to_csv(outputs.file(csv), index=False)
         png = Path(f"{stem}_sobol.png")
-        sobol_plot(png, f"{results.name}: Sobol indices (SALib)", idx)
+        sobol_plot(outputs.file(png), f"{results.name}: Sobol indices (SALib)", idx)
         print(f"wrote {csv} {png}")
     ok = int(np.sum(df["error_class"] == ""))
     print(f"{results}: {len(df)} designs, {ok} evaluated, {len(df) - ok} with errors")
@@ -107,7 +126,7 @@ def cmd_study(args: argparse.Namespace, params) -> int:
             config["pareto"] = [m.strip() for m in args.pareto.split(",")]
             if len(config["pareto"]) != 2:
                 raise InputError("--pareto needs two metrics: M1,M2")
-        _write_plots(results, config, pd.read_parquet(results))
+        _write_plots(results, config, pd.read_parquet(results), args.outputs)
         return 0
     if not args.config:
         raise InputError("study: give --config STUDY.toml (or --plot RESULTS.parquet)")
@@ -135,7 +154,8 @@ def cmd_study(args: argparse.Namespace, params) -> int:
             designs, executor=ex, workers=args.workers,
             progress=not args.no_progress, resume=out,
         )  # fmt: skip
-    _write_plots(out, cfg.to_json(), df)
+    # A run (or a resume) redraws its own results' figures beside them.
+    _write_plots(out, cfg.to_json(), df, _Redraw())
     cost = [c for c in df.columns if c.startswith("seconds_")]
     if cost:
         print("mean cost per design [s]: " + ", ".join(

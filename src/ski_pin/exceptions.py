@@ -30,7 +30,8 @@ class ParameterError(SkiPinError, ValueError):
         self.field = field
         self.value = value
         self.rule = rule
-        super().__init__(f"parameter {field} = {value!r}: {rule}")
+        shown = "" if value is None else f" = {value!r}"
+        super().__init__(f"parameter {field}{shown}: {rule}")
 
 
 class StrokeLimitError(SkiPinError, ValueError):
@@ -59,8 +60,10 @@ class StrokeLimitError(SkiPinError, ValueError):
         lower: float,
         upper: float,
         leg: str | None = None,
+        hint: str = "",
     ) -> None:
         self.actuator = actuator
+        self.hint = hint
         self.leg = leg
         self.index = index
         self.time = time
@@ -74,7 +77,15 @@ class StrokeLimitError(SkiPinError, ValueError):
         super().__init__(
             f"{who} leaves its stroke at {when}: "
             f"{value:.6g} is outside [{lower:.6g}, {upper:.6g}]"
+            + (f" ({hint})" if hint else "")
         )
+
+    def with_hint(self, hint: str) -> StrokeLimitError:
+        """The same error with a remedy appended to its message."""
+        return StrokeLimitError(
+            self.actuator, self.index, self.time, self.value, self.lower,
+            self.upper, self.leg, hint,
+        )  # fmt: skip
 
 
 class UnreachablePoseError(SkiPinError, ValueError):
@@ -198,3 +209,13 @@ class MissingExtraError(SkiPinError, ImportError):
         super().__init__(
             f"{what} needs the optional extra {extra!r}: pip install 'ski_pin[{extra}]'"
         )
+
+
+def choices_hint(name: str, choices) -> str:
+    """``"; the choices are a, b, c (did you mean 'b'?)"`` for an unknown name."""
+    import difflib
+
+    options = [str(c) for c in choices]
+    near = difflib.get_close_matches(str(name), options, n=1)
+    hint = f" (did you mean {near[0]!r}?)" if near else ""
+    return f"; the choices are {', '.join(options)}{hint}"

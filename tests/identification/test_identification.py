@@ -103,7 +103,8 @@ def test_a_different_motion_is_predicted_within_one_percent_of_each_peak(identif
     _, rigid = plants.measure(test, noise=0.0, friction=False)
     # The nominal model is far off (the plant has 13 kg it was not told of).
     assert _rel(leg.inverse_dynamics(test).actuator_forces, rigid).max() > 0.05
-    # Measured: at most 0.23 % with friction, 0.13 % rigid (12 s, 0.5 % noise).
+    # Measured: 0.24 % with friction (docs/identification.md's table), 12 s,
+    # 0.5 % noise; the bound is the 1 %.
     assert _rel(idf.predict(test), with_friction).max() < 0.01
     assert _rel(idf.predict(test, friction=False), rigid).max() < 0.01
     # The friction is found within a few standard deviations of the plant's.

@@ -41,7 +41,7 @@ from ski_pin.engine.trajectory import (
     as_trajectory,
     plate_spatial_targets,
 )
-from ski_pin.exceptions import ClosureFileError, InputError
+from ski_pin.exceptions import ClosureFileError, InputError, StrokeLimitError
 
 
 class Mechanism(ClosedChain):
@@ -117,7 +117,18 @@ class Mechanism(ClosedChain):
             q = self.solve_pose(pose, q)
             out[i] = q
         if check_limits:
-            self.check_strokes(out[:, self.actuated_q], times)
+            try:
+                self.check_strokes(out[:, self.actuated_q], times)
+            except StrokeLimitError as exc:
+                if self.q_guess is not None:
+                    raise
+                # The numeric IK started from the neutral configuration: it may
+                # have found another assembly mode than the one meant.
+                raise exc.with_hint(
+                    "the numeric IK started from the neutral configuration; set "
+                    "q_guess to an assembled configuration near the pose to pick "
+                    "its assembly mode"
+                ) from None
         return out[0] if np.ndim(poses) == 1 else out
 
     def inverse_kinematics(

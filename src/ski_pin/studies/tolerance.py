@@ -15,6 +15,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ski_pin.exceptions import InputError, choices_hint
 from ski_pin.machines.ski.leg import Leg
 from ski_pin.machines.ski.parameters import MechanismParameters
 from ski_pin.machines.ski.variation import get_key, to_mapping
@@ -33,12 +34,15 @@ def motion_poses(motion: str = "carving_skier", samples: int = 12) -> np.ndarray
     """``samples`` poses ``(n, 6)`` spread over one cycle of a motion (left leg)."""
     from ski_pin.validation.cases import default_motions
 
-    for m in default_motions():
+    motions = default_motions()
+    for m in motions:
         if m.name == motion:
             traj = m.trajectory("left")
             k = np.linspace(0, len(traj.time) - 1, int(samples)).round().astype(int)
             return traj.pose[k].copy()
-    raise ValueError(f"unknown motion {motion!r}")
+    raise InputError(
+        f"unknown motion {motion!r}" + choices_hint(motion, [m.name for m in motions])
+    )
 
 
 def pose_errors(

@@ -65,7 +65,16 @@ def check_keys(
                 table[key],
                 f"unknown key; allowed keys are {sorted(allowed)}",
             )
-    for key in sorted((allowed if required is None else required) - set(table)):
+    missing = sorted((allowed if required is None else required) - set(table))
+    if missing and where == "file":
+        raise ParameterError(
+            "file",
+            None,
+            f"has no [{'], ['.join(missing)}] table(s); a parameter file needs "
+            f"[{'], ['.join(sorted(required if required is not None else allowed))}]"
+            " (ski-pin params --dump FILE writes a complete one to edit)",
+        )
+    for key in missing:
         raise ParameterError(f"{where}.{key}", None, "is missing")
 
 

@@ -271,8 +271,9 @@ def test_member_axial_forces_balance_the_rod_statics():
         z_rod = data.oMi[leg.joint_id(rod.replace("rod", "hinge"))].rotation[:, 2]
         f_top_world = data.oMi[j].rotation @ res.reaction(top).joint[0, :3]
         weight_along = leg.params.body(rod).mass * leg.params.gravity * z_rod[2]
-        # base pushes up by axial; the top joint takes f_top from the rod.
-        assert axial[rod][0] == pytest.approx(
+        # base pushes up by -axial (tension positive); the top joint takes
+        # f_top from the rod.
+        assert -axial[rod][0] == pytest.approx(
             f_top_world @ z_rod + weight_along, rel=1e-9
         )
-    assert axial["cylinder"][0] == pytest.approx(res.actuator_forces[0, 1], rel=1e-12)
+    assert -axial["cylinder"][0] == pytest.approx(res.actuator_forces[0, 1], rel=1e-12)

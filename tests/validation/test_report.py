@@ -116,7 +116,7 @@ def test_figures_have_unit_labels_and_content(quick_report):
     }
     assert any(a["xlabel"] == "time [s]" for a in axes)
     members = s["figures"]["carving_skier_members.png"]
-    assert [a["ylabel"] for a in members] == ["axial force [N] (+ = compression)"] * 2
+    assert [a["ylabel"] for a in members] == ["axial force [N] (+ = tension)"] * 2
     defl = s["figures"]["carving_skier_deflection.png"]
     assert [a["ylabel"] for a in defl] == ["deflection [mm]", "rotation [mrad]"]
     # The deflection says its frame and what loads it includes.
@@ -355,3 +355,34 @@ def test_the_design_tables_name_their_motions_and_assumptions(quick_report):
     assert f[0] < ee[0]
     # Only an exact zero reads 0 %, in the claims as in the tables.
     assert "forces 0 %" not in report
+
+
+def test_a_round_off_column_never_makes_the_headline():
+    # L4 and steer at s = 1 carry 2e-4 N and 1e-7 N m: their relative errors
+    # are round-off and print n/a in the tables; the headline skips them too.
+    from ski_pin.validation.report_md import headline
+
+    errors = {
+        "L1": 1e-9,
+        "L2": 2e-9,
+        "L3": 1e-9,
+        "L4": 0.3,
+        "pitch": 1e-7,
+        "steer": 1.0,
+    }
+    peaks = {
+        "L1": 400.0,
+        "L2": 200.0,
+        "L3": 400.0,
+        "L4": 2e-4,
+        "pitch": 2.0,
+        "steer": 1e-7,
+    }
+    summary = {
+        "actuator_units": {"L1": "N", "L2": "N", "L3": "N", "L4": "N", "pitch": "N*m", "steer": "N*m"},
+        "motions": {"m": {"legs": {"left": {"pinocchio_vs_mujoco": {
+            "peak_normalised_error": errors, "peak_force": peaks}}}}},
+    }  # fmt: skip
+    h = headline(summary)
+    assert h["max_peak_normalised_force_error_vs_mujoco"] == 2e-9
+    assert h["max_peak_normalised_moment_error_vs_mujoco"] == 1e-7

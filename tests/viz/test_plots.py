@@ -24,7 +24,7 @@ def test_coinciding_member_forces_are_drawn_and_named(tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
-    assert labels[0]["ylabel"] == "axial force [N] (+ = compression)"
+    assert labels[0]["ylabel"] == "axial force [N] (+ = tension)"
     _axes(tmp_path / "m.png")
 
 

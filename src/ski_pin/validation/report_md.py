@@ -2,21 +2,34 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from ski_pin.machines.ski.parameters import ACTUATOR_NAMES
-from ski_pin.validation.claims import NEGLIGIBLE_PEAK
 from ski_pin.validation.controllability_report import table_markdown
+from ski_pin.validation.metrics import NEGLIGIBLE_PEAK
 
 
 def headline(summary: dict) -> dict:
-    """The engine-agreement figures of a summary (worst over motions and legs)."""
+    """The engine-agreement figures of a summary (worst over motions and legs).
+
+    A column whose reference peak is below :data:`NEGLIGIBLE_PEAK` is left
+    out (its relative error measures round-off; the tables print it n/a).
+    """
     worst_force = worst_moment = 0.0
+    units = summary.get("actuator_units", {})
     for m in summary["motions"].values():
         for leg in m["legs"].values():
-            e = leg["pinocchio_vs_mujoco"]["peak_normalised_error"]
-            worst_force = max(worst_force, *(e[n] for n in ("L1", "L2", "L3", "L4")))
-            worst_moment = max(worst_moment, e["pitch"], e["steer"])
+            pv = leg["pinocchio_vs_mujoco"]
+            e, peaks = pv["peak_normalised_error"], pv.get("peak_force", {})
+
+            def counted(n):
+                return peaks.get(n, np.inf) >= NEGLIGIBLE_PEAK[units.get(n, "N")]
+
+            forces = [e[n] for n in ("L1", "L2", "L3", "L4") if counted(n)]
+            moments = [e[n] for n in ("pitch", "steer") if counted(n)]
+            worst_force = max([worst_force, *forces])
+            worst_moment = max([worst_moment, *moments])
     return {
         "max_peak_normalised_force_error_vs_mujoco": worst_force,
         "max_peak_normalised_moment_error_vs_mujoco": worst_moment,

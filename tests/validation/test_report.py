@@ -379,7 +379,8 @@ def test_a_round_off_column_never_makes_the_headline():
         "steer": 1e-7,
     }
     summary = {
-        "actuator_units": {"L1": "N", "L2": "N", "L3": "N", "L4": "N", "pitch": "N*m", "steer": "N*m"},
+        "actuator_units": {**{f"L{k}": "N" for k in range(1, 5)},
+                           "pitch": "N*m", "steer": "N*m"},
         "motions": {"m": {"legs": {"left": {"pinocchio_vs_mujoco": {
             "peak_normalised_error": errors, "peak_force": peaks}}}}},
     }  # fmt: skip

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import sys
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -52,9 +53,11 @@ def _results_path(args: argparse.Namespace) -> Path:
     if out.exists():
         if args.force:
             out.unlink()
-            print(f"--force: starting {out} anew (the earlier results are removed)")
+            print(f"--force: starting {out} anew (the earlier results are removed)",
+                  file=sys.stderr)  # fmt: skip
         else:
-            print(f"resuming {out}: its finished designs are kept and not rerun")
+            print(f"resuming {out}: its finished designs are kept and not rerun",
+                  file=sys.stderr)  # fmt: skip
     return out
 
 
@@ -146,9 +149,24 @@ def cmd_study(args: argparse.Namespace, params) -> int:
         designs = study.saltelli(cfg.n, cfg.seed)
     else:
         designs = study.latin_hypercube(cfg.n, cfg.seed)
+    side = Path(f"{args.out}.study.json")
+    if Path(args.out).exists() and side.exists() and not args.force:
+        earlier = json.loads(side.read_text())
+        now = json.loads(json.dumps(cfg.to_json()))
+        changed = sorted(
+            k for k in set(earlier) | set(now) if earlier.get(k) != now.get(k)
+        )
+        if changed:
+            raise InputError(
+                f"{args.out} holds the results of another study ({side.name} differs "
+                f"in {', '.join(changed)}): resuming would mix two studies; pass "
+                "--force to start anew, or --out another file (nothing was written)"
+            )
     out = _results_path(args)
-    Path(f"{out}.study.json").write_text(json.dumps(cfg.to_json(), indent=1))
-    print(f"{len(designs)} designs ({cfg.sampler}) on {args.scheduler}")
+    side.write_text(json.dumps(cfg.to_json(), indent=1))
+    print(
+        f"{len(designs)} designs ({cfg.sampler}) on {args.scheduler}", file=sys.stderr
+    )
     with _executor(args) as ex:
         df = study.run(
             designs, executor=ex, workers=args.workers,

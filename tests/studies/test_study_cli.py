@@ -38,8 +38,31 @@ def test_a_study_runs_writes_its_plots_and_resumes(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "mean cost per design" in text and "compliance" in text
     assert main(args) == 0
-    assert "resuming" in capsys.readouterr().out
-    assert main(["study", "--plot", str(out), "--pareto", "coverage,peak_force_N"]) == 0
+    assert "resuming" in capsys.readouterr().err
+    # Plotting into figures that exist is refused without --force...
+    plot = ["study", "--plot", str(out), "--pareto", "coverage,peak_force_N"]
+    before = (tmp_path / "r" / "results_pareto.png").read_bytes()
+    assert main(plot) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (tmp_path / "r" / "results_pareto.png").read_bytes() == before
+    assert main(plot + ["--force"]) == 0
+    # ...and an unknown metric is named, with the closest one.
+    assert (
+        main(
+            ["study", "--plot", str(out), "--pareto", "peak_force,coverage", "--force"]
+        )
+        == 2
+    )
+    assert "did you mean 'peak_force_N'" in capsys.readouterr().err
+    # A resume whose study file changed is refused (two studies would mix).
+    changed = tmp_path / "changed.toml"
+    changed.write_text(STUDY.format(sampler="latin_hypercube", n=6))
+    other = ["study", "--config", str(changed), "--scheduler", "serial",
+             "--out", str(out), "--no-progress"]  # fmt: skip
+    assert main(other) == 2
+    err = capsys.readouterr().err
+    assert "another study" in err and "n" in err
+    assert len(pd.read_parquet(out)) == 4
 
 
 def test_a_saltelli_study_writes_sobol_indices(tmp_path):

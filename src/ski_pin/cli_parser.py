@@ -221,6 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="show the actuator forces as bars (rigid inverse dynamics)",
     )
+    _add_load(s)
     s.add_argument(
         "--fps", type=positive, default=30.0, help="animation frames per second"
     )

@@ -1,6 +1,5 @@
 """The day-of-use slips: each reproduced, each with the message a user needs."""
 
-import numpy as np
 import pytest
 
 from ski_pin import Leg, Mechanism, StewartPlatform, carving

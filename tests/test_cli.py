@@ -210,14 +210,17 @@ def test_size_shows_units_and_the_margins_of_the_example_ratings(tmp_path, capsy
     argv = ["size", "--trajectory", "carving", "--rate", "100", "--load", "skier"]
     assert main(argv + ["--ratings", "example", "--plot", str(png)]) == 0
     text = capsys.readouterr().out
-    assert "unit" in text and "peak P [W]" in text and "N*m" in text
+    # Each value carries its unit; no two columns run together.
+    assert (
+        "peak P [W]" in text and " N m" in text and " m/s" in text and "rad/s" in text
+    )
     assert "margins: rating / peak" in text
     assert "fastest playable time scale" in text
     # The L1 force margin is the example rating over the peak force.
     from ski_pin.machines.ski.ratings import example_ratings_path, read_ratings
 
     l1 = next(ln for ln in text.splitlines() if ln.startswith("L1 "))
-    peak = float(l1.split()[2])
+    peak = float(l1.split()[1])  # "L1  519.2 N  ..."
     margin = float(l1.split()[-1].split("/")[0])
     rated = read_ratings(example_ratings_path())[0].force
     assert margin == pytest.approx(rated / peak, abs=0.006)

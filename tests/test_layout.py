@@ -41,6 +41,7 @@ LAYERS = (
             "ski_pin.cli_parser",
             "ski_pin.cli_study",
             "ski_pin.cli_identify",
+            "ski_pin.cli_views",
         )
         + tuple(f"ski_pin.{s}" for s in sorted(SHIMS)),
     ),

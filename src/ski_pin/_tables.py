@@ -196,3 +196,21 @@ def checked_series(
                 f"t = {float(t[i])!r} s after {float(t[i - 1])!r} s"
             )
     return t, out
+
+
+def text_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    """Aligned plain-text lines: every column as wide as its widest cell.
+
+    Columns are separated by two spaces, so no two numbers ever run together
+    (``7.394e-19 5.833e-20``); the first column is left-aligned, the others
+    right-aligned.
+    """
+    width = [max(len(str(r[k])) for r in [header, *rows]) for k in range(len(header))]
+
+    def line(cells):
+        return "  ".join(
+            str(c).ljust(w) if k == 0 else str(c).rjust(w)
+            for k, (c, w) in enumerate(zip(cells, width))
+        ).rstrip()
+
+    return [line(header), *(line(r) for r in rows)]

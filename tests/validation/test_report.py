@@ -164,8 +164,12 @@ def test_report_figures_are_those_of_the_force_series(quick_report):
                 assert entry["rms_error"][n] == pytest.approx(
                     rms[k], rel=1e-6, abs=1e-12
                 ), (motion, side, n)
-            worst_force = max(worst_force, pne[:4].max())
-            worst_moment = max(worst_moment, pne[4:].max())
+            # The headline skips round-off columns (reference peak below
+            # 1 N or 0.01 N m), as the tables print them n/a.
+            floor = np.array([1.0] * 4 + [0.01] * 2)
+            counted = np.abs(theirs).max(axis=0) >= floor
+            worst_force = max([worst_force, *pne[:4][counted[:4]]])
+            worst_moment = max([worst_moment, *pne[4:][counted[4:]]])
     h = s["headline"]
     assert h["max_peak_normalised_force_error_vs_mujoco"] == pytest.approx(
         worst_force, rel=1e-6

@@ -117,18 +117,7 @@ class Mechanism(ClosedChain):
             q = self.solve_pose(pose, q)
             out[i] = q
         if check_limits:
-            try:
-                self.check_strokes(out[:, self.actuated_q], times)
-            except StrokeLimitError as exc:
-                if self.q_guess is not None:
-                    raise
-                # The numeric IK started from the neutral configuration: it may
-                # have found another assembly mode than the one meant.
-                raise exc.with_hint(
-                    "the numeric IK started from the neutral configuration; set "
-                    "q_guess to an assembled configuration near the pose to pick "
-                    "its assembly mode"
-                ) from None
+            _check_assembled_strokes(self, out[:, self.actuated_q], times)
         return out[0] if np.ndim(poses) == 1 else out
 
     def inverse_kinematics(
@@ -429,3 +418,18 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
         raise ClosureFileError(
             f"{path}, line {exc.lineno}, column {exc.colno}: not JSON: {exc.msg}"
         ) from exc
+
+
+def _check_assembled_strokes(mech, act, times) -> None:
+    """Strokes of numeric-IK configurations; the remedy when it began at neutral."""
+    try:
+        mech.check_strokes(act, times)
+    except StrokeLimitError as exc:
+        if mech.q_guess is not None:
+            raise
+        # From the neutral configuration the IK may find another assembly
+        # mode than the one meant.
+        raise exc.with_hint(
+            "the numeric IK started from the neutral configuration; set q_guess "
+            "to an assembled configuration near the pose to pick its assembly mode"
+        ) from None

@@ -211,17 +211,31 @@ def cmd_tolerance(args: argparse.Namespace, params) -> int:
             progress=not args.no_progress, resume=str(out),
         )  # fmt: skip
     png = out.with_suffix(".png")
+    failed = df[df["error_class"] != ""] if "error_class" in df.columns else df.iloc[:0]
+    ok = df.drop(failed.index)
+    if ok.empty:
+        raise InputError(
+            f"tolerance: all {len(df)} samples failed "
+            f"({failed['error_class'].iloc[0]}: {failed['error'].iloc[0]}); sigma = "
+            f"{sigma * 1e3:.3g} mm is likely too large for the geometry to assemble"
+        )
     tolerance_plot(
         png,
         f"pose error of the plate with geometry errors of sigma = {sigma * 1e3:.3g} mm "
-        f"({len(df)} samples, {args.motion}, the nominal controller's commands)",
-        df,
+        f"({len(ok)} samples, {args.motion}, the nominal controller's commands)",
+        ok,
     )
     cols = [c for c in df.columns if c.startswith("pose_error_")]
     print(f"wrote {out} {png}")
+    if len(failed):
+        kinds = ", ".join(sorted(set(failed["error_class"])))
+        print(
+            f"  {len(failed)} of {len(df)} samples failed ({kinds}; see the error "
+            f"column of {out.name}): the figures below are of the {len(ok)} others"
+        )
     for c in cols:
         print(
-            f"  {c}: 95th percentile {df[c].quantile(0.95):.3g}, max {df[c].max():.3g}"
+            f"  {c}: 95th percentile {ok[c].quantile(0.95):.3g}, max {ok[c].max():.3g}"
         )
     return 0
 

@@ -133,14 +133,26 @@ def cmd_workspace(args: argparse.Namespace, params, quantity) -> int:
     grid = {a: np.linspace(*SWEEP_RANGES[a], args.points) for a in axes}
     wm = workspace_map(leg, grid, fixed)
     out = Path(args.out)
-    png, csv_path = args.outputs.file(out), args.outputs.file(out.with_suffix(".csv"))
-    fix_txt = ", ".join(f"{n}={v:g}" for n, v in zip(POSE_AXES, fixed) if n not in axes)
+    csv_path = args.outputs.file(out.with_suffix(".csv"))
+
+    def shown(n, v):
+        return f"{n} = {np.degrees(v):.3g} deg" if n in ANGLES else f"{n} = {v:.3g} m"
+
+    fix_txt = ", ".join(shown(n, v) for n, v in zip(POSE_AXES, fixed) if n not in axes)
     if len(axes) == 2:
-        workspace_plot(png, f"{args.leg} leg workspace ({fix_txt})", wm)
+        workspace_plot(
+            args.outputs.file(out), f"{args.leg} leg workspace ({fix_txt})", wm
+        )
     wm.to_csv(csv_path)
     csv = out.with_suffix(".csv")
-    print(
-        f"wrote {out if len(axes) == 2 else ''} {csv}: {wm.reachable.mean():.0%} of "
-        f"{wm.reachable.size} poses reachable"
-    )
+    if len(axes) == 2:
+        print(f"wrote {out} {csv}: {wm.reachable.mean():.0%} of {wm.reachable.size} "
+              "poses reachable")  # fmt: skip
+    else:
+        print(f"wrote {csv}: {wm.reachable.mean():.0%} of {wm.reachable.size} poses "
+              f"reachable; no figure: heatmaps need 2 axes ({len(axes)} given), the "
+              "CSV holds the 3-D map")  # fmt: skip
     return 0
+
+
+ANGLES = ("alpha", "beta", "gamma")

@@ -57,12 +57,23 @@ def local_cluster(workers: int | None = None, dashboard: bool = False) -> Iterat
             host="127.0.0.1",
             scheduler_port=0,
             dashboard_address="127.0.0.1:8787" if dashboard else None,
-            silence_logs=logging.ERROR,
+            # Dask's own logs (a worker's heartbeat failing while the cluster
+            # shuts down is logged as an error) stay quiet; ski-pin --debug
+            # sets SKI_PIN_DASK_LOGS=1 to see them.
+            silence_logs=logging.WARNING
+            if os.environ.get("SKI_PIN_DASK_LOGS")
+            else logging.CRITICAL,
         )
     client = Client(cluster)
     try:
         yield client
     finally:
+        # In order: the workers first (none left to miss a heartbeat), then the
+        # client, then the scheduler.
+        try:
+            cluster.scale(0)
+        except Exception:  # noqa: BLE001 - shutting down: nothing to report
+            pass
         client.close()
         cluster.close()
 

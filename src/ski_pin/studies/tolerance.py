@@ -89,7 +89,7 @@ def tolerance_study(
         Task(i, d, nominal, (poses, act), _tolerance_metrics)
         for i, d in enumerate(designs)
     ]
-    return run_designs(tasks, executor, workers, progress, resume)
+    return run_designs(tasks, executor, workers, progress, resume, unit="sample")
 
 
 def _tolerance_metrics(params: MechanismParameters, commands) -> dict[str, float]:

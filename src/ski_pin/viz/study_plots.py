@@ -107,8 +107,17 @@ def tolerance_plot(path: Path, title: str, df) -> list[dict[str, str]]:
     cols = [c for c in df.columns if c.startswith("pose_error_")]
     good = _valid(df, cols)
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
+    scale = max((float(good[c].abs().max()) for c in cols), default=0.0)
     for ax, c in zip(axes.ravel(), cols):
         v = good[c].to_numpy(dtype=float)
+        if len(v) and np.abs(v).max() <= 1e-9 * max(scale, 1e-300):
+            # Round-off of a coordinate the errors do not move: no histogram
+            # of 1e-13 noise, and no offset label to overlap.
+            ax.text(0.5, 0.5, "not moved by these errors\n(round-off only)",
+                    ha="center", va="center", transform=ax.transAxes)  # fmt: skip
+            ax.set_xticks([])
+            ax.set_title(c.replace("pose_error_", "").rsplit("_", 1)[0], fontsize=9)
+            continue
         ax.hist(v, bins=max(5, min(40, len(v) // 5)), color="tab:blue", alpha=0.8)
         p95 = float(np.percentile(v, 95)) if len(v) else 0.0
         ax.axvline(p95, color="tab:red", ls="--", label=f"95 %: {p95:.3g}")

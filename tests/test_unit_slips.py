@@ -67,3 +67,17 @@ def test_workspace_fix_takes_degrees_only_when_said(tmp_path):
         capture_output=True, text=True,
     )  # fmt: skip
     assert run.returncode == 2 and "alpha=20deg" in run.stderr
+
+
+def test_every_bad_key_of_a_file_is_reported_at_once(tmp_path):
+    text = to_toml(MechanismParameters.default())
+    text = text.replace("youngs_modulus = 210000000000.0", "youngs_modulus = 210.0")
+    text = text.replace("rod_length = 0.8", "rod_lenght = 0.8")
+    text = text.replace("gravity = 9.81", "gravity = 9810.0")
+    path = tmp_path / "p.toml"
+    path.write_text(text)
+    with pytest.raises(ParameterError) as exc:
+        MechanismParameters.from_toml(path)
+    msg = str(exc.value)
+    assert "3 problems" in msg
+    assert "rod_lenght" in msg and "youngs_modulus" in msg and "gravity" in msg

@@ -178,7 +178,8 @@ def cmd_study(args: argparse.Namespace, params) -> int:
     if cost:
         print("mean cost per design [s]: " + ", ".join(
             f"{c.removeprefix('seconds_')} {df[c].mean():.3g}" for c in cost
-        ))  # fmt: skip
+        ) + " (the first group of a design also builds its two legs, about 0.4 s; "
+            "with N workers on shared cores each takes longer)")  # fmt: skip
     return 0
 
 
@@ -277,7 +278,10 @@ def add_parsers(sub) -> None:
             s.add_argument(
                 "--samples", type=int, default=12, help="poses of the motion"
             )
-            s.add_argument("--motion", default="carving_skier", help="the motion")
+            s.add_argument(
+                "--motion", default="carving_skier",
+                help="the motion: paper_s1, paper_s0.01 or carving_skier",
+            )  # fmt: skip
             s.add_argument(
                 "--out", default="out/tolerance/tolerance.parquet",
                 help="results (Parquet; resumed when it exists)",

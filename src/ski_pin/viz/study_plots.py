@@ -71,8 +71,16 @@ def parallel_plot(
     for row, k in zip(norm, cn):
         ax.plot(range(len(columns)), row, color=cmap(k), alpha=0.6, lw=1)
     ax.set_xticks(range(len(columns)))
+    # Long keys (geometry.rod_length) split at their dots and turned, so
+    # that neighbouring labels do not overlap.
     ax.set_xticklabels(
-        [f"{n}\n[{a:.3g}, {b:.3g}]" for n, a, b in zip(columns, lo, hi)], fontsize=7
+        [
+            f"{n.replace('.', chr(10))}\n[{a:.3g}, {b:.3g}]"
+            for n, a, b in zip(columns, lo, hi)
+        ],
+        fontsize=7,
+        rotation=30,
+        ha="right",
     )
     ax.set_ylabel("position in the column's range (0 = min, 1 = max)")
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(c.min(), c.max()))

@@ -190,22 +190,49 @@ def test_the_time_readout_runs_in_headless_chromium(replay):
         if os.environ.get("CI"):
             pytest.fail("CI must have Debian chromium (.ci/run installs it)")
         pytest.skip("Debian chromium is not installed (apt-get install chromium)")
-    with tempfile.TemporaryDirectory() as profile:
-        dom = subprocess.run(
-            [
-                CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
-                "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
-                "--disable-background-networking", "--disable-component-update",
-                "--disable-sync", "--host-resolver-rules=MAP * ~NOTFOUND",
-                f"--user-data-dir={profile}", "--virtual-time-budget=500",
-                "--dump-dom", replay.resolve().as_uri(),
-            ],
-            check=True, capture_output=True, text=True, timeout=120,
-        ).stdout  # fmt: skip
-    match = re.search(r'id="ski-pin-time"[^>]*>t = ([0-9.]+) s<', dom)
-    assert match, dom[-500:]
-    # The animation plays: the readout has moved on from the first sample.
-    # (The 2 s clip plays once and the readout returns to 0 after it; measured
-    # readouts: 0.87 s at a 400 ms virtual-time budget, 1.2-1.3 s at 800 ms,
-    # and 0.00 from about 1.5 s on, so the budget stays well inside the clip.)
-    assert float(match.group(1)) > 0.1
+    readouts = []
+    for budget in (500, 3000):  # inside the 2 s clip's first pass, and after it
+        with tempfile.TemporaryDirectory() as profile:
+            dom = subprocess.run(
+                [
+                    CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+                    "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
+                    "--disable-background-networking", "--disable-component-update",
+                    "--disable-sync", "--host-resolver-rules=MAP * ~NOTFOUND",
+                    f"--user-data-dir={profile}", f"--virtual-time-budget={budget}",
+                    "--dump-dom", replay.resolve().as_uri(),
+                ],
+                check=True, capture_output=True, text=True, timeout=120,
+            ).stdout  # fmt: skip
+        match = re.search(r'id="ski-pin-time"[^>]*>t = ([0-9.]+) s<', dom)
+        assert match, dom[-500:]
+        readouts.append(float(match.group(1)))
+    # The animation plays, and loops: a page opened after one pass still
+    # moves (it once played once and sat at t = 0.00 from 1.5 s on).
+    assert all(r > 0.1 for r in readouts), readouts
+
+
+def test_the_camera_frames_every_joint_and_a_two_leg_page_says_both(tmp_path, replay):
+    # The camera distance grows with the machine's extent: the Stewart
+    # platform (0.8 m radius) is seen from outside it, not from within.
+    import json as _json
+
+    from ski_pin import StewartPlatform
+    from ski_pin.machines.stewart.platform import surge_pitch_step
+
+    assert (
+        "(both legs)" in replay.read_text()
+        and "(left)" not in replay.read_text().split("<title>")[1][:80]
+    )
+    page = record_html(
+        StewartPlatform(), surge_pitch_step(rate_hz=50.0), tmp_path / "s.html"
+    )
+    scene = problems.replay_scene(page)
+    (cam,) = [
+        c
+        for c in scene
+        if c.get("path", "").endswith("rotated/<object>")
+        and c.get("property") == "position"
+    ]
+    distance = float(np.linalg.norm(cam["value"]))
+    assert distance > 2 * 0.8, _json.dumps(cam["value"])

@@ -103,3 +103,38 @@ def test_the_stewart_replay_refuses_ski_options_and_the_legend_names_the_load(
     assert main(["replay", "--trajectory", "carving", "--rate", "50", "--leg", "left",
                  "--forces", "--load", "skier", "--out", str(page)]) == 0  # fmt: skip
     assert "rigid inverse dynamics, the skier load" in page.read_text()
+
+
+def test_tables_never_run_numbers_together():
+    from ski_pin._tables import text_table
+
+    lines = text_table(["channel", "a", "b"], [["pitch", "7.394e-19", "5.833e-20"]])
+    assert "7.394e-19  5.833e-20" in lines[1]
+    assert len(lines[0]) == len(lines[1])
+
+
+def test_a_three_axis_workspace_says_why_it_draws_no_figure(tmp_path, capsys):
+    out = tmp_path / "m3.png"
+    args = ["workspace", "--axes", "x,z,alpha", "--points", "3", "--out", str(out)]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "no figure: heatmaps need 2 axes" in text and not out.exists()
+    assert (tmp_path / "m3.csv").exists()
+
+
+def test_a_study_on_two_workers_ends_quietly(tmp_path, capsys):
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[study]\nsampler = "latin_hypercube"\nn = 2\nseed = 1\n'
+        'metrics = ["coverage", "peak_force_N"]\nduration_s = 0.1\nbox_points = 3\n'
+        'pareto = ["coverage", "peak_force_N"]\n\n[study.parameters]\n'
+        '"geometry.rod_length" = [0.75, 0.9]\n'
+    )
+    out = tmp_path / "r.parquet"
+    args = ["study", "--config", str(study), "--workers", "2", "--out", str(out),
+            "--no-progress"]  # fmt: skip
+    assert main(args) == 0
+    assert main(args) == 0  # the resume that once ended in heartbeat errors
+    err = capsys.readouterr().err
+    assert "heartbeat" not in err and "Traceback" not in err
+    assert len(err.splitlines()) <= 6, err

@@ -11,6 +11,16 @@ from numpy.typing import NDArray
 from ski_pin.viz.plots import pyplot, save_figure
 
 
+def _panels(n: int, height: float):
+    """A figure of three panels a row for ``n`` actuators (spares hidden)."""
+    plt = pyplot()
+    rows = (n + 2) // 3
+    fig, axes = plt.subplots(rows, 3, figsize=(14, height * rows), squeeze=False)
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    return fig, axes.ravel()[:n]
+
+
 def fit_plot(
     path: Path,
     title: str,
@@ -21,15 +31,8 @@ def fit_plot(
     units: Sequence[str],
 ) -> list[dict[str, str]]:
     """One panel per actuator: the measured force and the identified model's."""
-    plt = pyplot()
-    n = len(names)
-    fig, axes = plt.subplots(
-        (n + 2) // 3, 3, figsize=(14, 3.2 * ((n + 2) // 3)), squeeze=False
-    )
-    for k, ax in enumerate(axes.ravel()):
-        if k >= n:
-            ax.set_visible(False)
-            continue
+    fig, axes = _panels(len(names), 3.2)
+    for k, ax in enumerate(axes):
         ax.plot(time, measured[:, k], lw=0.8, label="measured")
         ax.plot(time, predicted[:, k], lw=0.8, ls="--", label="identified model")
         ax.set_title(names[k])
@@ -49,15 +52,8 @@ def residual_histogram(
     units: Sequence[str],
 ) -> list[dict[str, str]]:
     """Histograms of measured minus fitted force, per actuator."""
-    plt = pyplot()
-    n = len(names)
-    fig, axes = plt.subplots(
-        (n + 2) // 3, 3, figsize=(14, 3.0 * ((n + 2) // 3)), squeeze=False
-    )
-    for k, ax in enumerate(axes.ravel()):
-        if k >= n:
-            ax.set_visible(False)
-            continue
+    fig, axes = _panels(len(names), 3.0)
+    for k, ax in enumerate(axes):
         ax.hist(residuals[:, k], bins=50)
         ax.set_title(
             f"{names[k]}: RMS {np.sqrt(np.mean(residuals[:, k] ** 2)):.3g} {units[k]}"

@@ -270,21 +270,9 @@ def static_equilibrium(
     Jacobian of the first block comes from central finite differences.
     """
     q_rigid = leg.closed_configuration(pose)
-    spec, stiff = flexible_spec(leg, q_rigid, n)
-    mech = Mechanism(
-        urdf_text(spec),
-        json.loads(sidecar_text(spec, spec.name)),
-        gravity=leg.params.gravity,
-        source=f"flexible leg n={n}",
-    )
+    mech, q, K = _flexible(leg, q_rigid, n, leg.params.gravity)
     model = mech.model
     data = model.createData()
-    q = np.zeros(model.nq)
-    for name in leg.joint_names:
-        q[mech.q_index(name)] = q_rigid[leg.q_index(name)]
-    K = np.zeros(model.nv)
-    for name, k in stiff.items():
-        K[mech.v_index(name)] = k
     free = np.array(sorted(set(range(model.nv)) - set(mech.actuated_v)))
     fid = mech.frame_id(leg.plate_frame)
     plate_joint = mech.frame(leg.plate_frame).parentJoint
@@ -333,6 +321,28 @@ def static_equilibrium(
     return FlexibleEquilibrium(q, lam, np.concatenate([dpos, drot]), it, mech)
 
 
+def _flexible(leg, q_rigid, n: int, gravity: float):
+    """The flexible leg's mechanism, q at ``q_rigid`` and the springs ``(nv,)``.
+
+    The elastic joints start unstrained (zero); the stiffness is per
+    coordinate [N/m or N m/rad], zero on the rigid joints.
+    """
+    spec, stiff = flexible_spec(leg, q_rigid, n)
+    mech = Mechanism(
+        urdf_text(spec),
+        json.loads(sidecar_text(spec, spec.name)),
+        gravity=gravity,
+        source=f"flexible leg n={n}",
+    )
+    q = np.zeros(mech.model.nq)
+    for name in leg.joint_names:
+        q[mech.q_index(name)] = q_rigid[leg.q_index(name)]
+    K = np.zeros(mech.model.nv)
+    for name, k in stiff.items():
+        K[mech.v_index(name)] = k
+    return mech, q, K
+
+
 @dataclass(frozen=True)
 class FlexibleModes:
     """Small vibrations of the flexible leg about a pose, actuators locked.
@@ -367,20 +377,8 @@ def flexible_modes(leg, pose: NDArray[np.float64], n: int = 4) -> FlexibleModes:
     import scipy.linalg
 
     q_rigid = leg.closed_configuration(np.asarray(pose, dtype=float))
-    spec, stiff = flexible_spec(leg, q_rigid, n)
-    mech = Mechanism(
-        urdf_text(spec),
-        json.loads(sidecar_text(spec, spec.name)),
-        gravity=0.0,
-        source=f"flexible leg n={n}",
-    )
+    mech, q, K = _flexible(leg, q_rigid, n, 0.0)
     model = mech.model
-    q = np.zeros(model.nq)
-    for name in leg.joint_names:
-        q[mech.q_index(name)] = q_rigid[leg.q_index(name)]
-    K = np.zeros(model.nv)
-    for name, k in stiff.items():
-        K[mech.v_index(name)] = k
     free = np.array(sorted(set(range(model.nv)) - set(mech.actuated_v)))
     J = mech.closure_jacobian(q)[:, free]
     _, s, vt = np.linalg.svd(J)

@@ -6,8 +6,12 @@ breaks; a length that looks like millimetres says so.
 
 from __future__ import annotations
 
+import contextlib
 import math
-from typing import Any, Mapping
+from typing import Any, Iterator, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
 
 from ski_pin.exceptions import ParameterError
 
@@ -98,3 +102,54 @@ def numbers(
     ):
         raise ParameterError(f"{where}.{key}", value, f"must be a list of {n} numbers")
     return tuple(float(v) for v in value)
+
+
+def inertia_matrix(six: tuple[float, ...]) -> NDArray[np.float64]:
+    """``(3, 3)`` of ``(Ixx, Iyy, Izz, Ixy, Ixz, Iyz)`` [kg m^2]."""
+    ixx, iyy, izz, ixy, ixz, iyz = six
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def check_inertia(field: str, six: tuple[float, ...]) -> None:
+    """A physical inertia: 6 finite numbers, positive definite, triangle inequality."""
+    if len(six) != 6 or not all(math.isfinite(x) for x in six):
+        raise ParameterError(
+            field, six, "needs 6 finite numbers Ixx, Iyy, Izz, Ixy, Ixz, Iyz"
+        )
+    principal = np.linalg.eigvalsh(inertia_matrix(six))
+    if principal.min() <= 0:
+        raise ParameterError(
+            field, six, f"must be positive definite (principal moments {principal})"
+        )
+    a, b, c = principal
+    if c > a + b + 1e-12 * c:
+        raise ParameterError(
+            field, six, f"violates the triangle inequality (principal {principal})"
+        )
+
+
+class Problems:
+    """Every parameter error of a file, collected section by section."""
+
+    def __init__(self) -> None:
+        self.errors: list[ParameterError] = []
+
+    @contextlib.contextmanager
+    def section(self) -> Iterator[None]:
+        """A block whose ParameterError is recorded, not raised."""
+        try:
+            yield
+        except ParameterError as exc:
+            self.errors.append(exc)
+
+    def raise_if_any(self) -> None:
+        """Raise the one error recorded, or one that lists them all."""
+        if len(self.errors) == 1:
+            raise self.errors[0]
+        if self.errors:
+            raise ParameterError(
+                "file",
+                None,
+                f"{len(self.errors)} problems: "
+                + "; ".join(str(e) for e in self.errors),
+            )

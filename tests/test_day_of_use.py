@@ -138,3 +138,44 @@ def test_a_study_on_two_workers_ends_quietly(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "heartbeat" not in err and "Traceback" not in err
     assert len(err.splitlines()) <= 6, err
+
+
+def test_ctrl_c_during_a_two_worker_study_prints_one_line_and_keeps_the_results(
+    tmp_path,
+):
+    # The terminal sends SIGINT to the whole process group, Dask's workers
+    # included: the run must still end with ski-pin's one line, exit 130, and
+    # a results file that a rerun resumes.
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import pandas as pd
+
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[study]\nsampler = "latin_hypercube"\nn = 400\nseed = 1\n'
+        'metrics = ["coverage", "peak_force_N"]\nduration_s = 0.1\nbox_points = 3\n'
+        'pareto = ["coverage", "peak_force_N"]\n\n[study.parameters]\n'
+        '"geometry.rod_length" = [0.75, 0.9]\n'
+    )
+    out = tmp_path / "r.parquet"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ski_pin.cli", "study", "--config", str(study),
+         "--workers", "2", "--out", str(out), "--no-progress"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True,
+    )  # fmt: skip
+    deadline = time.time() + 120
+    while not out.exists() and time.time() < deadline:  # some designs done
+        time.sleep(0.5)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert lines[-1].startswith("ski-pin study: interrupted; the designs"), err
+    assert "Traceback" not in err and len(lines) <= 3, err
+    done = pd.read_parquet(out)
+    assert 0 < len(done) < 400

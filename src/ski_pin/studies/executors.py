@@ -18,6 +18,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import signal
+import threading
 from typing import Any, Callable, Iterable, Iterator
 
 from ski_pin.exceptions import InputError
@@ -48,9 +50,36 @@ def local_cluster(workers: int | None = None, dashboard: bool = False) -> Iterat
         "distributed.scheduler.http.routes": [],
         "distributed.worker.http.routes": [],
     }  # fmt: skip
+    # The cluster's processes are started with SIGINT ignored (a disposition
+    # that a child keeps): the terminal's Ctrl-C reaches the whole process
+    # group, and only this process should answer it, by shutting the cluster
+    # down, instead of every worker printing its own traceback.
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+    try:
+        cluster = _start_cluster(LocalCluster, dask, warnings, routes, n, dashboard)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGINT, previous)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        # In order: the workers first (none left to miss a heartbeat), then the
+        # client, then the scheduler.
+        try:
+            cluster.scale(0)
+        except Exception:  # noqa: BLE001 - shutting down: nothing to report
+            pass
+        client.close()
+        cluster.close()
+
+
+def _start_cluster(LocalCluster, dask, warnings, routes, n: int, dashboard: bool):
+    """The LocalCluster of :func:`local_cluster` (127.0.0.1, one thread a worker)."""
     with dask.config.set(routes), warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Port 8787 is already in use")
-        cluster = LocalCluster(
+        return LocalCluster(
             n_workers=n,
             threads_per_worker=1,
             processes=True,
@@ -64,18 +93,6 @@ def local_cluster(workers: int | None = None, dashboard: bool = False) -> Iterat
             if os.environ.get("SKI_PIN_DASK_LOGS")
             else logging.CRITICAL,
         )
-    client = Client(cluster)
-    try:
-        yield client
-    finally:
-        # In order: the workers first (none left to miss a heartbeat), then the
-        # client, then the scheduler.
-        try:
-            cluster.scale(0)
-        except Exception:  # noqa: BLE001 - shutting down: nothing to report
-            pass
-        client.close()
-        cluster.close()
 
 
 def _is_dask_client(obj: Any) -> bool:

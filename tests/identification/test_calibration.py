@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from ski_pin import Leg
 from ski_pin.exceptions import InputError
@@ -74,3 +75,46 @@ def test_bad_input_is_refused():
         calibrate(leg, np.zeros((10, 6)), np.zeros((10, 5)))
     with pytest.raises(InputError, match="unknown geometry key"):
         calibrate(leg, np.zeros((10, 6)), np.zeros((10, 6)), keys=("rod",))
+
+
+def test_a_generic_mechanisms_joint_placements_are_calibrated():
+    # The Stewart platform as a generic mechanism (its URDF and sidecar): the
+    # built machine has leg 0's base joint 2 mm and -1.5 mm off the drawing;
+    # its closed-form IK (another route) gives the "measured" leg lengths.
+
+    from ski_pin import Mechanism, StewartPlatform
+
+    drawing = StewartPlatform()
+    generic = Mechanism(drawing.urdf_text, drawing.sidecar, gravity=9.81)
+    generic.plate_frame = drawing.plate_frame
+    j = drawing.joint_id("leg0_u_x")
+    built = StewartPlatform()
+    M = built.model.jointPlacements[j]
+    true_xy = M.translation[:2] + np.array([2e-3, -1.5e-3])
+    rng = np.random.default_rng(1)
+    poses = drawing.stewart.neutral_pose + rng.uniform(-1, 1, (40, 6)) * [
+        0.08,
+        0.08,
+        0.06,
+        0.08,
+        0.08,
+        0.1,
+    ]
+    # The built leg lengths: the distance from the moved base point to the
+    # platform point, by the closed form with the base point replaced.
+    b = built.stewart.base_points().copy()
+    b[0, :2] = true_xy
+    R = Rotation.from_euler("XYZ", poses[:, 3:]).as_matrix()
+    tops = poses[:, None, :3] + np.einsum(
+        "nij,kj->nki", R, built.stewart.platform_points()
+    )
+    lengths = np.linalg.norm(tops - b[None], axis=2)
+    cal = calibrate(generic, poses, lengths, keys=("leg0_u_x.x", "leg0_u_x.y"))
+    np.testing.assert_allclose(
+        [cal.geometry["leg0_u_x.x"], cal.geometry["leg0_u_x.y"]], true_xy, atol=1e-6
+    )
+    assert cal.rank == 2
+    with pytest.raises(InputError, match="JOINT.x"):
+        calibrate(generic, poses, lengths)
+    with pytest.raises(InputError, match="parameter file"):
+        cal.to_toml("x.toml")

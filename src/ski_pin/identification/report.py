@@ -70,7 +70,6 @@ def identification_markdown(idf: Identification, m: Measurements) -> str:
 
 def calibration_markdown(cal: Calibration) -> str:
     """``calibration.md``: the lengths, their spread and the identifiability."""
-    g0 = cal.leg.params.geometry
     lines = [
         "# Geometric calibration",
         "",
@@ -80,11 +79,11 @@ def calibration_markdown(cal: Calibration) -> str:
         + ", ".join(f"{x:.3g}" for x in cal.singular_values)
         + ").",
         "",
-        "| length | drawing [m] | calibrated [m] | change [mm] | std [mm] |",
+        "| length | start (drawing) [m] | calibrated [m] | change [mm] | std [mm] |",
         "|---|---|---|---|---|",
     ]
     for k, v in cal.geometry.items():
-        d = getattr(g0, k)
+        d = cal.start[k]
         lines.append(
             f"| {k} | {d:.6g} | {v:.6g} | {1e3 * (v - d):+.4g} | "
             f"{1e3 * cal.std[k]:.3g} |"

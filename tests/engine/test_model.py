@@ -70,3 +70,30 @@ def test_generic_mechanism_loads_from_files():
     np.testing.assert_allclose(
         mech.closure_jacobian(q), leg.closure_jacobian(q), atol=0
     )
+
+
+def test_a_new_end_effector_frame_drops_what_was_computed_for_the_old():
+    # The compiled kernel once kept the first end-effector frame's id: after
+    # mech.plate_frame = ..., the next inverse dynamics differed from a fresh
+    # mechanism's by 27 N (measured). Now the caches go with the frame.
+    import numpy as np
+
+    from ski_pin import Leg, Mechanism
+    from ski_pin.exceptions import UnknownNameError
+
+    pose = np.array([0.0, 0.32, 0.92, 0.1, 0.05, 0.1])
+    twist, accel = np.full(6, 0.3), np.full(6, 2.0)
+    q = Leg("left").closed_configuration(pose)
+    used = Mechanism.from_files("urdf/left_leg.urdf")
+    used.q_guess = q
+    used.inverse_dynamics(pose, twist, accel)  # builds the caches for E
+    used.plate_frame = "ski_plate"
+    other = used.plate_pose(q)
+    fresh = Mechanism.from_files("urdf/left_leg.urdf")
+    fresh.q_guess = q
+    fresh.plate_frame = "ski_plate"
+    a = used.inverse_dynamics(other, twist, accel).actuator_forces
+    b = fresh.inverse_dynamics(other, twist, accel).actuator_forces
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
+    with pytest.raises(UnknownNameError):
+        fresh.plate_frame = "ski_plat"

@@ -357,7 +357,12 @@ class ClosedChain:
 
     @plate_frame.setter
     def plate_frame(self, name: str) -> None:
+        self.frame_id(name)  # an unknown frame is named now, not at first use
         self.__dict__["_plate_frame"] = name
+        # What was computed for the old end effector (the compiled kernels
+        # hold its frame id) is dropped: the next query rebuilds it.
+        for key in DERIVED_CACHES:
+            self.__dict__.pop(key, None)
 
     def plate_pose(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-effector pose ``(6,)`` of the tree configuration ``q``."""
@@ -397,6 +402,17 @@ class ClosedChain:
 
 
 # ------------------------------------------------------- reading the sidecar
+#: The caches other modules keep on a chain; a change of end effector drops
+#: them (the model/data split of the structure issue will retire them).
+DERIVED_CACHES = (
+    "_kernels",
+    "_tree_batch",
+    "_dynamics_variants",
+    "_independent_rows",
+    "_subtree_masks",
+)
+
+
 def _check_sidecar(chain: ClosedChain, sidecar: Mapping[str, Any]) -> None:
     if sidecar.get("format") != SIDECAR_FORMAT:
         raise ClosureFileError(

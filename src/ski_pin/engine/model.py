@@ -124,8 +124,7 @@ class ClosedChain:
         self.model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity]), np.zeros(3))
         self.data: pin.Data = self.model.createData()
         _check_sidecar(self, sidecar)
-        #: The sidecar it was built from (a copy: variants of the description
-        #: are new mechanisms built from an edited copy).
+        #: The sidecar it was built from (a copy; variants are new chains).
         self.sidecar: dict[str, Any] = json.loads(json.dumps(sidecar))
         self.closures: tuple[Closure, ...] = tuple(
             _closure(self, c) for c in sidecar["closures"]
@@ -359,10 +358,7 @@ class ClosedChain:
     def plate_frame(self, name: str) -> None:
         self.frame_id(name)  # an unknown frame is named now, not at first use
         self.__dict__["_plate_frame"] = name
-        # What was computed for the old end effector (the compiled kernels
-        # hold its frame id) is dropped: the next query rebuilds it.
-        for key in DERIVED_CACHES:
-            self.__dict__.pop(key, None)
+        _drop_derived_caches(self)
 
     def plate_pose(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-effector pose ``(6,)`` of the tree configuration ``q``."""
@@ -411,6 +407,15 @@ DERIVED_CACHES = (
     "_independent_rows",
     "_subtree_masks",
 )
+
+
+def _drop_derived_caches(chain: ClosedChain) -> None:
+    """Forget what was computed for the old end effector.
+
+    The compiled kernels hold its frame id; the next query rebuilds them.
+    """
+    for key in DERIVED_CACHES:
+        chain.__dict__.pop(key, None)
 
 
 def _check_sidecar(chain: ClosedChain, sidecar: Mapping[str, Any]) -> None:

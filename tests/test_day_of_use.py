@@ -156,7 +156,7 @@ def test_ctrl_c_during_a_two_worker_study_prints_one_line_and_keeps_the_results(
 
     study = tmp_path / "s.toml"
     study.write_text(
-        '[study]\nsampler = "latin_hypercube"\nn = 400\nseed = 1\n'
+        '[study]\nsampler = "latin_hypercube"\nn = 4000\nseed = 1\n'
         'metrics = ["coverage", "peak_force_N"]\nduration_s = 0.1\nbox_points = 3\n'
         'pareto = ["coverage", "peak_force_N"]\n\n[study.parameters]\n'
         '"geometry.rod_length" = [0.75, 0.9]\n'
@@ -171,6 +171,9 @@ def test_ctrl_c_during_a_two_worker_study_prints_one_line_and_keeps_the_results(
     deadline = time.time() + 120
     while not out.exists() and time.time() < deadline:  # some designs done
         time.sleep(0.5)
+    # 4000 designs take minutes: the run is surely still going (with 400 a
+    # loaded machine once finished them before the signal arrived).
+    assert proc.poll() is None, "the study ended before it could be interrupted"
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
@@ -178,4 +181,4 @@ def test_ctrl_c_during_a_two_worker_study_prints_one_line_and_keeps_the_results(
     assert lines[-1].startswith("ski-pin study: interrupted; the designs"), err
     assert "Traceback" not in err and len(lines) <= 3, err
     done = pd.read_parquet(out)
-    assert 0 < len(done) < 400
+    assert 0 < len(done) < 4000

@@ -12,13 +12,6 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "ski_pin"
 
-#: The deprecated module paths kept for one release (they sit at the top).
-SHIMS = {
-    "analysis", "batch", "compliance", "crosscheck", "dynamics", "flexible",
-    "kinematics", "leg", "machine", "mechanism", "parameters", "plots",
-    "replay", "report", "stewart", "trajectory", "urdf",
-}  # fmt: skip
-
 #: Layers, lowest first: a module may import only from its own layer or below.
 LAYERS = (
     ("leaves", ("ski_pin.exceptions", "ski_pin._tables", "ski_pin._outputs")),
@@ -42,12 +35,11 @@ LAYERS = (
             "ski_pin.cli_study",
             "ski_pin.cli_identify",
             "ski_pin.cli_views",
-        )
-        + tuple(f"ski_pin.{s}" for s in sorted(SHIMS)),
+        ),
     ),
 )
 #: Modules nothing in the package may import.
-UNIMPORTABLE = ("ski_pin.cli",) + tuple(f"ski_pin.{s}" for s in sorted(SHIMS))
+UNIMPORTABLE = ("ski_pin.cli",)
 
 
 def module_name(path: Path) -> str:

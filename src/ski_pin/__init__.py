@@ -22,7 +22,7 @@ from ski_pin.machines.ski.motions import carving, carving_skier, paper
 from ski_pin.machines.ski.parameters import ACTUATOR_NAMES, MechanismParameters
 from ski_pin.machines.stewart.platform import StewartParameters, StewartPlatform
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "ACTUATOR_NAMES",

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = ["add_parsers", "cmd_calibrate", "cmd_excite", "cmd_identify"]
+
 
 def add_parsers(sub) -> None:
     """Register the three subcommands on ``sub``."""

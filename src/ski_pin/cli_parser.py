@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+__all__ = ["DESCRIPTION", "build_parser", "name_list", "positive", "positive_list"]
+
 DESCRIPTION = """\
 Kinematics, dynamics and compliance of the 12-DOF 2(P-(2PRU-PRPR)-2R) ski
 simulator (and a 6-UPS Stewart platform), on Pinocchio. Units are SI

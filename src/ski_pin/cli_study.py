@@ -17,6 +17,8 @@ from typing import Any, Iterator
 
 from ski_pin.exceptions import InputError, choices_hint
 
+__all__ = ["add_parsers", "cmd_study", "cmd_tolerance"]
+
 
 @contextlib.contextmanager
 def _executor(args: argparse.Namespace) -> Iterator[Any]:

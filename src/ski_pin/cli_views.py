@@ -9,6 +9,8 @@ import numpy as np
 
 from ski_pin.exceptions import InputError
 
+__all__ = ["ANGLES", "cmd_replay", "cmd_workspace"]
+
 
 def cmd_replay(args: argparse.Namespace, params, trajectory) -> int:
     """``ski-pin replay``: a self-contained HTML replay."""
@@ -103,7 +105,7 @@ def cmd_workspace(args: argparse.Namespace, params, quantity) -> int:
     """``ski-pin workspace``: heatmaps and the CSV of a workspace map."""
     from ski_pin.machines.ski.leg import Leg
     from ski_pin.machines.ski.workspace import POSE_AXES, SWEEP_RANGES, workspace_map
-    from ski_pin.viz.plots import workspace_plot
+    from ski_pin.viz.design_plots import workspace_plot
 
     leg = Leg(args.leg, params)
     axes = [a.strip() for a in args.axes.split(",")]

@@ -8,6 +8,22 @@ from __future__ import annotations
 
 from typing import Any
 
+__all__ = [
+    "ClosureFileError",
+    "ConvergenceError",
+    "InputError",
+    "MissingExtraError",
+    "ParameterError",
+    "SimulationDivergedError",
+    "SingularConfigurationError",
+    "SkiPinError",
+    "StrokeLimitError",
+    "TrajectoryFormatError",
+    "UnknownNameError",
+    "UnreachablePoseError",
+    "choices_hint",
+]
+
 
 class SkiPinError(Exception):
     """Base class of every ski_pin error."""

@@ -2,8 +2,8 @@
 
 Independent references: ``pin.forwardKinematics`` placements, Pinocchio's own
 world Jacobian and its time variation, ``pin.rnea`` with ``fext`` and its
-``data.f``, and the per-sample route of :mod:`ski_pin.kinematics` and
-:mod:`ski_pin.dynamics`, which never touches :mod:`ski_pin.batch`.
+``data.f``, and the per-sample route of :mod:`ski_pin.engine.kinematics` and
+:mod:`ski_pin.engine.dynamics`, which never touches :mod:`ski_pin.engine.batch`.
 """
 
 import numpy as np

@@ -121,9 +121,9 @@ def test_power_balance_along_a_crank_motion(fourbar):
 def test_fourbar_against_mujoco(fourbar):
     from ski_pin.validation.metrics import peak_normalised_error
     from ski_pin.validation.mujoco import (
-        mujoco_model_from_mechanism,
         projected_inverse_dynamics,
     )
+    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
 
     mech, q0 = fourbar
     t = np.linspace(0.0, 1.0, 201)

@@ -110,8 +110,8 @@ def test_double_pendulum_closed_at_its_tip():
     from ski_pin.validation.mujoco import (
         joint_map,
         mass_matrix,
-        mujoco_model_from_mechanism,
     )
+    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
 
     text = open(_erd_urdf("double_pendulum.urdf")).read()
     base = Mechanism.from_urdf(

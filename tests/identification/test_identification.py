@@ -138,9 +138,9 @@ def test_the_stewart_platform_too():
     from dataclasses import replace
 
     from ski_pin.validation.mujoco import (
-        mujoco_model_from_mechanism,
         projected_inverse_dynamics,
     )
+    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
 
     nominal = StewartPlatform()
     plant = StewartPlatform(replace(nominal.stewart, platform_mass=230.0, rod_mass=7.0))

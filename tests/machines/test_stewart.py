@@ -143,9 +143,9 @@ def test_mujoco_agreement_through_the_generic_converter(stewart):
     from ski_pin.validation.mujoco import (
         joint_map,
         mass_matrix,
-        mujoco_model_from_mechanism,
         projected_inverse_dynamics,
     )
+    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
 
     model = mujoco_model_from_mechanism(stewart)
     jm = joint_map(model, stewart.joint_names, stewart.actuated_joints)

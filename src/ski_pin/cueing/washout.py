@@ -43,6 +43,20 @@ from ski_pin.exceptions import (
 )
 from ski_pin.machines.ski.sizing import actuator_report
 
+__all__ = [
+    "CueResult",
+    "G",
+    "SIM_CSV_COLUMNS",
+    "SimulatedMotion",
+    "WashoutParameters",
+    "cue",
+    "cue_table",
+    "rotational_washout",
+    "tilt_coordination",
+    "translational_washout",
+    "washout_from_toml",
+]
+
 G = 9.81
 
 

@@ -11,6 +11,8 @@ import functools
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = ["solve_actuation"]
+
 
 def solve_actuation(
     S: NDArray[np.float64],

@@ -15,6 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 from ski_pin.engine.model import LOCAL, ClosedChain, placement_from_pose
 from ski_pin.exceptions import ConvergenceError, InputError, SingularConfigurationError
 
+__all__ = ["close_loops", "solve_pose"]
+
 
 def close_loops(
     chain: ClosedChain,

@@ -35,6 +35,22 @@ from numpy.typing import NDArray
 from ski_pin.engine.model import ClosedChain
 from ski_pin.exceptions import InputError
 
+__all__ = [
+    "BATCH_CHUNK",
+    "BATCH_MIN_SAMPLES",
+    "TreeBatch",
+    "TreeSamples",
+    "chunks",
+    "cross",
+    "motion_cross",
+    "rotate",
+    "rotate_back",
+    "supports_batch",
+    "to_frame",
+    "tree_batch",
+    "use_batch",
+]
+
 #: Below this many samples the per-sample route is faster (the batch route's
 #: cost is mostly a fixed few hundred numpy calls).
 BATCH_MIN_SAMPLES = 16

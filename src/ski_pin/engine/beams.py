@@ -17,6 +17,16 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = [
+    "COMPONENTS",
+    "Segment",
+    "Stiffness",
+    "compatible_coefficients",
+    "end_deformation",
+    "energy_inner",
+    "internal_forces",
+]
+
 #: Gauss-Legendre points on [-1, 1] (exact for polynomials of degree <= 9).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(5)
 #: Internal-force components, in the member frame: axial force N (tension

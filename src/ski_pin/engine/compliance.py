@@ -61,6 +61,15 @@ from ski_pin.engine.reactions import closure_wrenches, reactions_from
 from ski_pin.engine.trajectory import Load, Trajectory
 from ski_pin.exceptions import ConvergenceError, InputError, SingularConfigurationError
 
+__all__ = [
+    "MemberResult",
+    "compliant_inverse_dynamics",
+    "deflected_poses",
+    "geometric_iteration",
+    "member_extents",
+    "member_segment",
+]
+
 
 @dataclass(frozen=True)
 class MemberResult:

@@ -21,6 +21,22 @@ from numpy.typing import NDArray
 
 from ski_pin.exceptions import ClosureFileError
 
+__all__ = [
+    "CLOSURE_KINDS",
+    "ClosureSpec",
+    "JointSpec",
+    "LinkSpec",
+    "MemberSpec",
+    "SIDECAR_FORMAT",
+    "TreeSpec",
+    "VisualSpec",
+    "mirror_spec",
+    "sidecar_text",
+    "solid_inertia",
+    "to_urdf",
+    "urdf_text",
+]
+
 SIDECAR_FORMAT = "ski_pin-closures/1"
 # Drive ratings are not part of a description; URDF requires a value.
 _EFFORT = 1.0e5  # [N or N m]

@@ -48,6 +48,15 @@ from ski_pin.engine.reactions import JointReaction, reactions_from
 from ski_pin.engine.trajectory import Load
 from ski_pin.exceptions import UnknownNameError
 
+__all__ = [
+    "FULL",
+    "InverseDynamicsResult",
+    "Terms",
+    "inverse_dynamics",
+    "plate_load_local",
+    "variant",
+]
+
 
 @dataclass(frozen=True)
 class Terms:

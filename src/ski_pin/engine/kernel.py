@@ -33,6 +33,14 @@ from typing import Any, Iterator
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = [
+    "available",
+    "chain_kernel",
+    "inverse_dynamics",
+    "kernel_info",
+    "numpy_route",
+]
+
 _STATE: tuple[Any, dict[str, Any]] | None = None
 _WARNED = False
 

@@ -32,6 +32,18 @@ from ski_pin.engine.batch import (
 )
 from ski_pin.engine.model import ClosedChain
 
+__all__ = [
+    "BodyKinematics",
+    "KinematicState",
+    "WORLD_ALIGNED",
+    "actuated_state",
+    "body_joints",
+    "body_kinematics",
+    "joint_state",
+    "relative_placements",
+    "solve_state",
+]
+
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -57,7 +69,7 @@ class KinematicState:
         Indices of a maximal set of independent closure rows.
     tree
         World Jacobians, their rates and the joint placements at the samples
-        (:class:`ski_pin.batch.TreeSamples`) when the batch route made them.
+        (:class:`ski_pin.engine.batch.TreeSamples`) when the batch route made them.
     passive_inverse
         ``(N, n_passive, n_passive)`` inverse of the passive columns of the
         independent closure rows, when the batch route could form it (the

@@ -43,6 +43,8 @@ from ski_pin.engine.trajectory import (
 )
 from ski_pin.exceptions import ClosureFileError, InputError, StrokeLimitError
 
+__all__ = ["Mechanism", "read_description", "read_sidecar"]
+
 
 class Mechanism(ClosedChain):
     """A closed chain with its queries (constructor: see :class:`ClosedChain`)."""

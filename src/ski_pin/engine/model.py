@@ -39,6 +39,18 @@ from ski_pin.exceptions import (
     UnknownNameError,
 )
 
+__all__ = [
+    "ClosedChain",
+    "Closure",
+    "DERIVED_CACHES",
+    "LOCAL",
+    "ParallelModule",
+    "WORLD_ALIGNED",
+    "check_strokes",
+    "placement_from_pose",
+    "pose_from_placement",
+]
+
 LOCAL = pin.ReferenceFrame.LOCAL
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -18,6 +18,14 @@ from numpy.typing import NDArray
 from ski_pin.engine.batch import cross, rotate, rotate_back
 from ski_pin.engine.model import ClosedChain
 
+__all__ = [
+    "JointReaction",
+    "closure_forces",
+    "closure_wrenches",
+    "joint_frames",
+    "reactions_from",
+]
+
 #: World rotations ``R (3, 3, N, nj)`` and positions ``p (3, N, nj)`` of joints.
 Frames = tuple[NDArray[np.float64], NDArray[np.float64]]
 

@@ -39,6 +39,8 @@ from ski_pin.engine.dynamics import FULL, Terms
 from ski_pin.engine.trajectory import Load
 from ski_pin.exceptions import InputError
 
+__all__ = ["NumpyRealTime", "chain_rows", "load_argument", "load_rows", "realtime"]
+
 _UNITS = {
     "pose": "[m, rad]",
     "twist": "[m/s, rad/s]",

@@ -15,6 +15,21 @@ from ski_pin.engine.model import WORLD_ALIGNED, ClosedChain
 from ski_pin.engine.trajectory import euler_rate_matrix
 from ski_pin.exceptions import SkiPinError
 
+__all__ = [
+    "Conditioning",
+    "MobilityResult",
+    "NEAR_SINGULAR_ANGLE",
+    "NEAR_SINGULAR_CONDITION",
+    "POSE_AXES",
+    "RANK_TOL",
+    "TWIST_LABELS",
+    "actuation_jacobian",
+    "conditioning",
+    "free_twists",
+    "mobility",
+    "numerical_rank",
+]
+
 #: Rank decision: a singular value counts when it exceeds RANK_TOL * sigma_max.
 #: At the default machine's closed configurations the retained singular values
 #: are above 1e-2 sigma_max and the dropped ones below 1e-15 sigma_max (checked

@@ -17,6 +17,14 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+__all__ = [
+    "BaseParameters",
+    "COLUMN_FLOOR",
+    "NAME_COEFFICIENT_FLOOR",
+    "RANK_TOLERANCE",
+    "base_parameters",
+]
+
 #: Relative threshold on QR's diagonal for a column to count as independent.
 RANK_TOLERANCE = 1e-8
 #: A column whose norm is below this fraction of the largest is round-off

@@ -28,6 +28,17 @@ from ski_pin.identification.regressor import closed_chain_regressor
 from ski_pin.machines.ski.leg import Leg
 from ski_pin.machines.stewart.platform import StewartPlatform
 
+__all__ = [
+    "BASE_FREQUENCY_HZ",
+    "DEFAULT_AMPLITUDE",
+    "DESIGN_SAMPLES",
+    "RAMP_S",
+    "condition_number",
+    "excitation",
+    "fourier_trajectory",
+    "home_pose",
+]
+
 #: Ramp in and out [s].
 RAMP_S = 1.0
 #: Default base frequency [Hz]: harmonics 0.4-2 Hz for 5 of them.

@@ -23,6 +23,8 @@ from ski_pin._tables import checked_series, read_series, split_unit
 from ski_pin.engine.trajectory import Trajectory
 from ski_pin.exceptions import TrajectoryFormatError
 
+__all__ = ["DEFAULT_SMOOTHING", "Measurements", "POSE_COLUMNS"]
+
 POSE_COLUMNS = ("t", "x", "y", "z", "alpha", "beta", "gamma")
 #: Default smoothing of the pose spline (``make_smoothing_spline``'s lam, in
 #: s^3): small enough to keep a 5 Hz motion, large enough that millimetre

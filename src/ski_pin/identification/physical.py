@@ -15,6 +15,17 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = [
+    "LOG_BOUND",
+    "consistent",
+    "from_log_cholesky",
+    "from_log_cholesky_batch",
+    "inertia_about_origin",
+    "parameters_of",
+    "pseudo_inertia",
+    "to_log_cholesky",
+]
+
 
 def pseudo_inertia(pi: NDArray[np.float64]) -> NDArray[np.float64]:
     """``(4, 4)`` pseudo-inertia of one body's ten parameters (Pinocchio order)."""

@@ -23,6 +23,16 @@ from numpy.typing import NDArray
 from ski_pin.engine.kinematics import KinematicState
 from ski_pin.engine.trajectory import Load
 
+__all__ = [
+    "PARAMETER_KINDS",
+    "PARAMETER_UNITS",
+    "Regressor",
+    "actuator_projection",
+    "body_names",
+    "closed_chain_regressor",
+    "nominal_parameters",
+]
+
 #: Names of the ten parameters of a body, in Pinocchio's order.
 PARAMETER_KINDS = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 #: Their units (mass, first moment, second moment about the joint origin).

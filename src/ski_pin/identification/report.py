@@ -8,6 +8,8 @@ from ski_pin.identification.calibration import Calibration
 from ski_pin.identification.fit import Identification
 from ski_pin.identification.measurements import Measurements
 
+__all__ = ["calibration_markdown", "identification_markdown"]
+
 
 def identification_markdown(idf: Identification, m: Measurements) -> str:
     """``identification.md``: fit quality, base parameters, friction, bodies."""

@@ -1,1 +1,3 @@
 """Machines built on the engine: the ski simulator and the Stewart platform."""
+
+__all__: list[str] = []

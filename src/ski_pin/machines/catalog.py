@@ -14,6 +14,8 @@ from ski_pin.machines.ski.description import FILE_STEMS, machine_spec, side_spec
 from ski_pin.machines.ski.parameters import MechanismParameters
 from ski_pin.machines.stewart.platform import StewartParameters, stewart_spec
 
+__all__ = ["default_urdf_dir", "generate", "write_urdf"]
+
 
 def generate(params: MechanismParameters | None = None) -> dict[str, str]:
     """All generated files: file name -> text (URDF and sidecar per description)."""

@@ -33,6 +33,8 @@ import tomllib
 from ski_pin.exceptions import InputError
 from ski_pin.studies.metrics import METRIC_GROUPS
 
+__all__ = ["SAMPLERS", "StudyConfig", "parse_study", "read_study"]
+
 SAMPLERS = ("grid", "latin_hypercube", "saltelli")
 _KEYS = {
     "sampler", "n", "seed", "metrics", "motions", "duration_s", "box_points",

@@ -24,6 +24,8 @@ from typing import Any, Callable, Iterable, Iterator
 
 from ski_pin.exceptions import InputError
 
+__all__ = ["EXECUTOR_NAMES", "local_cluster", "run_tasks"]
+
 #: The executors a study accepts by name.
 EXECUTOR_NAMES = ("serial", "processes", "local")
 

@@ -36,6 +36,15 @@ from ski_pin.machines.ski.leg import Leg
 from ski_pin.machines.ski.parameters import MechanismParameters
 from ski_pin.machines.ski.workspace import POSE_AXES
 
+__all__ = [
+    "Evaluation",
+    "METRIC_GROUPS",
+    "MOTIONS",
+    "SELF_CHECK_POSE",
+    "box_poses",
+    "evaluate",
+]
+
 #: Metric -> the group that computes it.
 METRIC_GROUPS: dict[str, str] = {
     "coverage": "workspace",

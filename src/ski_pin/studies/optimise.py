@@ -17,6 +17,8 @@ import numpy as np
 from ski_pin.exceptions import InputError
 from ski_pin.studies.study import Study, Task, evaluate_task
 
+__all__ = ["OptimisationResult", "PENALTY", "optimise"]
+
 Objective = Union[str, Callable[[Mapping[str, Any]], float]]
 #: Penalty weight per unit of (relative) constraint violation.
 PENALTY = 1e6

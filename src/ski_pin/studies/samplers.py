@@ -13,6 +13,17 @@ import numpy as np
 
 from ski_pin.exceptions import InputError
 
+__all__ = [
+    "TOLERANCE_KEYS",
+    "check_ranges",
+    "grid",
+    "keys_of",
+    "latin_hypercube",
+    "salib_problem",
+    "saltelli",
+    "tolerances",
+]
+
 Ranges = Mapping[str, tuple[float, float]]
 Design = dict[str, float]
 

@@ -9,6 +9,8 @@ import numpy as np
 from ski_pin.exceptions import InputError
 from ski_pin.studies.samplers import salib_problem
 
+__all__ = ["sobol_indices"]
+
 
 def sobol_indices(
     parameters: Mapping[str, tuple[float, float]],

@@ -23,6 +23,8 @@ from ski_pin.machines.ski.workspace import POSE_AXES
 from ski_pin.studies import samplers
 from ski_pin.studies.study import Task, run_designs
 
+__all__ = ["ERROR_COLUMNS", "motion_poses", "pose_errors", "tolerance_study"]
+
 #: Column of each pose axis's error, and its scale from SI.
 ERROR_COLUMNS: tuple[tuple[str, float], ...] = tuple(
     (f"pose_error_{a}_{'mm' if k < 3 else 'mrad'}", 1e3)

@@ -11,6 +11,8 @@ import numpy as np
 from ski_pin.engine.trajectory import Load, Trajectory
 from ski_pin.machines.ski.motions import carving, carving_skier, for_right_leg, paper
 
+__all__ = ["Motion", "csv_motion", "default_motions", "truncate"]
+
 
 @dataclass(frozen=True)
 class Motion:

@@ -22,6 +22,16 @@ from ski_pin.validation.controllability import (
 )
 from ski_pin.viz.plots import controllability_plot
 
+__all__ = [
+    "Crossover",
+    "crossover",
+    "findings",
+    "report_section",
+    "summary_markdown",
+    "table_markdown",
+    "write_outputs",
+]
+
 
 @dataclass(frozen=True)
 class Crossover:

@@ -19,6 +19,14 @@ from ski_pin.engine.simulation import tracking_controller
 from ski_pin.exceptions import SkiPinError
 from ski_pin.validation.mujoco import TIGHT_SOLIMP, mujoco_tracking
 
+__all__ = [
+    "DIVERGED_ANGLE_DEG",
+    "DIVERGED_POSITION_M",
+    "SOFT_SOLIMP",
+    "cosimulate",
+    "diverged",
+]
+
 #: A co-simulation whose plate leaves the reference by more than this has
 #: diverged [m, deg]: no conclusion rests on it.
 DIVERGED_POSITION_M = 0.05

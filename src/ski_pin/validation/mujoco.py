@@ -1,7 +1,7 @@
 """MuJoCo as an independent engine: its own model writer and inverse dynamics.
 
 The MuJoCo model is built with ``mujoco.MjSpec`` straight from
-:class:`~ski_pin.parameters.MechanismParameters`, with its own joint table
+:class:`~ski_pin.machines.ski.parameters.MechanismParameters`, with its own joint table
 and its own mirroring, not from our URDF: an error in the URDF writer or in
 the dynamics shows up as a disagreement. Joint names are those of
 docs/machine.md (prefixed ``left_`` / ``right_`` in the machine).
@@ -25,6 +25,24 @@ from ski_pin.engine.trajectory import Load
 from ski_pin.exceptions import InputError, UnknownNameError
 from ski_pin.machines.ski.parameters import MechanismParameters
 
+__all__ = [
+    "configured",
+    "mujoco_module",
+    "JointMap",
+    "MJ_ACTUATED",
+    "MujocoInverseDynamics",
+    "MujocoTracking",
+    "TIGHT_SOLIMP",
+    "TIGHT_SOLREF",
+    "build_mujoco_model",
+    "joint_map",
+    "mass_matrix",
+    "mujoco_inverse_dynamics",
+    "mujoco_tracking",
+    "mujoco_xml",
+    "projected_inverse_dynamics",
+]
+
 #: Tight weld settings (default MuJoCo welds keep loops closed to ~1e-4 m only).
 TIGHT_SOLREF = (0.005, 1.0)
 TIGHT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
@@ -32,7 +50,8 @@ TIGHT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 MJ_ACTUATED = ("L1", "L2", "L3", "pulley", "pitch", "steer")
 
 
-def _mujoco():
+def mujoco_module():
+    """The ``mujoco`` module, or an ImportError that says how to install it."""
     try:
         import mujoco
     except ImportError as exc:  # pragma: no cover - mujoco is a dependency
@@ -90,7 +109,7 @@ def _add_leg(
     solref: Sequence[float],
     solimp: Sequence[float],
 ) -> None:
-    mujoco = _mujoco()
+    mujoco = mujoco_module()
     sy = -1.0 if side == "right" else 1.0
 
     def pos(p):  # mirror a point about the x-z plane for the right leg
@@ -150,7 +169,7 @@ def _set_options(opt, gravity, timestep: float) -> None:
 
     ``opt`` is a compiled model's ``opt`` or a spec's ``option``.
     """
-    mujoco = _mujoco()
+    mujoco = mujoco_module()
     opt.gravity = np.asarray(gravity, dtype=float)
     opt.timestep = timestep
     opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
@@ -158,7 +177,7 @@ def _set_options(opt, gravity, timestep: float) -> None:
     opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
 
 
-def _configured(model, gravity, timestep: float):
+def configured(model, gravity, timestep: float):
     """``model`` with the options of :func:`_set_options`."""
     _set_options(model.opt, gravity, timestep)
     return model
@@ -194,7 +213,7 @@ def build_mujoco_model(
 
 def _spec(params, side, solref, solimp, timestep):
     """The MjSpec of one leg or both, with the options of :func:`_configured`."""
-    mujoco = _mujoco()
+    mujoco = mujoco_module()
     if side not in ("left", "right", "both"):
         raise InputError(f"unknown side {side!r}; expected 'left', 'right' or 'both'")
     spec = mujoco.MjSpec()
@@ -236,7 +255,7 @@ class JointMap:
 
 def joint_map(model, joint_names: Sequence[str], actuated: Sequence[str]) -> JointMap:
     """Map joint names (ours) to a MuJoCo model's addresses."""
-    mujoco = _mujoco()
+    mujoco = mujoco_module()
 
     def jid(name):
         i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
@@ -254,7 +273,7 @@ def joint_map(model, joint_names: Sequence[str], actuated: Sequence[str]) -> Joi
 
 def mass_matrix(model, data, qpos: NDArray[np.float64]) -> NDArray[np.float64]:
     """MuJoCo's joint-space mass matrix ``(nv, nv)`` at ``qpos``."""
-    mujoco = _mujoco()
+    mujoco = mujoco_module()
     data.qpos[:] = qpos
     mujoco.mj_forward(model, data)
     M = np.zeros((model.nv, model.nv))
@@ -298,11 +317,11 @@ def mujoco_inverse_dynamics(
     model
         From :func:`build_mujoco_model`.
     trajectory
-        A :class:`~ski_pin.trajectory.Trajectory` of the leg's ski plate.
+        A :class:`~ski_pin.engine.trajectory.Trajectory` of the leg's ski plate.
     load
         Load on frame E, or ``None``.
     leg
-        The :class:`~ski_pin.leg.Leg` that gives the joint trajectory. By
+        The :class:`~ski_pin.machines.ski.leg.Leg` that gives the joint trajectory. By
         default the default-parameter leg of the model's side (``left_leg`` /
         ``right_leg``); pass it for other parameters or for the two-leg model.
     prefix
@@ -310,7 +329,7 @@ def mujoco_inverse_dynamics(
     state
         ``leg.kinematic_state(trajectory)`` if already computed.
     """
-    _mujoco()  # a clear ImportError early if mujoco is missing
+    mujoco_module()  # a clear ImportError early if mujoco is missing
     if leg is None:
         from ski_pin.machines.ski.leg import Leg
 
@@ -349,7 +368,7 @@ def projected_inverse_dynamics(
     ``[S, J^T] [u; lambda] = tau`` with the rows of the named equalities.
     ``joint_names`` are MuJoCo's names of ``mech.joint_names`` (same order).
     """
-    mujoco = _mujoco()
+    mujoco = mujoco_module()
     data = mujoco.MjData(model)
     jm = joint_map(model, list(joint_names), list(actuated))
     our_v = np.array([mech.v_index(n) for n in mech.joint_names])
@@ -399,80 +418,6 @@ def projected_inverse_dynamics(
     return MujocoInverseDynamics(u, res)
 
 
-def mujoco_model_from_mechanism(
-    mech,
-    solref: Sequence[float] = TIGHT_SOLREF,
-    solimp: Sequence[float] = TIGHT_SOLIMP,
-    timestep: float = 5e-4,
-):
-    """Convert any :class:`~ski_pin.mechanism.Mechanism` to MuJoCo.
-
-    MuJoCo reads the URDF tree itself (static links kept, not fused); sites
-    are added at every closure frame and at the end effector, and the
-    closures become ``weld`` (6D) or ``connect`` (3D point) equalities.
-    Joint names are kept.
-    """
-    import pinocchio as pin
-
-    mujoco = _mujoco()
-    from lxml import etree
-
-    # Dynamics only: drop visuals and collisions (meshes need not exist here).
-    root = etree.fromstring(mech.urdf_text.encode())
-    for el in root.xpath("//visual | //collision"):
-        el.getparent().remove(el)
-    root.append(
-        etree.fromstring(
-            '<mujoco><compiler fusestatic="false" discardvisual="true"/></mujoco>'
-        )
-    )
-    urdf = etree.tostring(root).decode()
-    spec = mujoco.MjSpec.from_string(urdf)
-    model_pin = mech.model
-
-    def add_site(frame_name: str) -> str:
-        f = mech.frame(frame_name)
-        # The body moved by the frame's joint is the link of that joint.
-        link = (
-            next(
-                fr.name
-                for fr in model_pin.frames
-                if fr.type == pin.FrameType.BODY
-                and fr.parentJoint == f.parentJoint
-                and model_pin.frames[fr.parentFrame].type == pin.FrameType.JOINT
-            )
-            if f.parentJoint > 0
-            else "world"
-        )
-        body = spec.worldbody if link == "world" else spec.body(link)
-        name = f"site_{frame_name}"
-        if spec.site(name) is None:
-            M = f.placement
-            quat = pin.Quaternion(M.rotation)
-            body.add_site(
-                name=name,
-                pos=list(M.translation),
-                quat=[quat.w, quat.x, quat.y, quat.z],
-            )
-        return name
-
-    for c in mech.closures:
-        s1, s2 = add_site(c.parent_frame), add_site(c.child_frame)
-        eq = spec.add_equality(name=c.name)
-        eq.type = mujoco.mjtEq.mjEQ_WELD if c.rows == 6 else mujoco.mjtEq.mjEQ_CONNECT
-        eq.objtype = mujoco.mjtObj.mjOBJ_SITE
-        eq.name1, eq.name2 = s1, s2
-        data = np.zeros(mujoco.mjNEQDATA)
-        if c.rows == 6:
-            data[10] = 1.0  # torquescale
-        eq.data = data
-        eq.solref = list(solref)
-        eq.solimp = list(solimp)
-    for frame in mech.end_effector_frames:
-        add_site(frame)
-    return _configured(spec.compile(), mech.model.gravity.linear, timestep)
-
-
 @dataclass(frozen=True)
 class MujocoTracking:
     """MuJoCo forward co-simulation of one leg.
@@ -506,13 +451,13 @@ def mujoco_tracking(
 ) -> MujocoTracking:
     """Drive MuJoCo with our inverse-dynamics forces plus the light PD.
 
-    ``reference`` is our :class:`~ski_pin.dynamics.InverseDynamicsResult` for
+    ``reference`` is our :class:`~ski_pin.engine.dynamics.InverseDynamicsResult` for
     ``trajectory``; forces are interpolated linearly to MuJoCo's step, and the
     PD acts on the actuator errors (gains as in the rigid-dynamics issue).
     """
     import pinocchio as pin
 
-    mujoco = _mujoco()
+    mujoco = mujoco_module()
     data = mujoco.MjData(model)
     jm = joint_map(model, list(leg.joint_names), list(MJ_ACTUATED))
     our_q = np.array([leg.q_index(n) for n in leg.joint_names])

@@ -21,6 +21,8 @@ from ski_pin.machines.ski.leg import Leg
 from ski_pin.machines.ski.parameters import MechanismParameters
 from ski_pin.validation.mujoco import build_mujoco_model, mujoco_inverse_dynamics
 
+__all__ = ["PLANT_FRICTION", "plant_forces", "plant_parameters"]
+
 #: The plant's drive friction: viscous, Coulomb, offset per actuator [SI].
 PLANT_FRICTION: tuple[Friction, ...] = tuple(
     Friction(a, v, c, o)

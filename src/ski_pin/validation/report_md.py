@@ -9,6 +9,8 @@ from ski_pin.machines.ski.parameters import ACTUATOR_NAMES
 from ski_pin.validation.controllability_report import table_markdown
 from ski_pin.validation.metrics import NEGLIGIBLE_PEAK
 
+__all__ = ["cosimulation_lines", "headline", "report_markdown"]
+
 
 def headline(summary: dict) -> dict:
     """The engine-agreement figures of a summary (worst over motions and legs).

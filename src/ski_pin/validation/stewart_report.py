@@ -13,12 +13,12 @@ from tqdm import tqdm
 from ski_pin._tables import write_table
 from ski_pin.machines.stewart.platform import StewartPlatform, surge_pitch_step
 from ski_pin.validation.metrics import peak_normalised_error, rms
-from ski_pin.validation.mujoco import (
-    mujoco_model_from_mechanism,
-    projected_inverse_dynamics,
-)
+from ski_pin.validation.mujoco import projected_inverse_dynamics
+from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
 from ski_pin.viz.plots import engine_comparison
 from ski_pin.viz.replay import record_html
+
+__all__ = ["run_stewart_validation"]
 
 
 def run_stewart_validation(
@@ -28,7 +28,8 @@ def run_stewart_validation(
 ) -> dict:
     """The Stewart platform's validation: ours against MuJoCo, power balance.
 
-    The test motion is :func:`ski_pin.stewart.surge_pitch_step` (a filtered
+    The test motion is
+    :func:`ski_pin.machines.stewart.platform.surge_pitch_step` (a filtered
     surge and pitch step); MuJoCo's model comes from the generic converter.
     """
     t_start = _time.perf_counter()

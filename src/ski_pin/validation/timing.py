@@ -10,6 +10,8 @@ import time as _time
 
 import numpy as np
 
+__all__ = ["realtime_rate", "single_call_rate"]
+
 
 def single_call_rate(legs) -> float:
     """One 12-DOF inverse-dynamics call (both legs, one pose each) per second.

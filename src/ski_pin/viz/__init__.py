@@ -1,1 +1,3 @@
 """Views: matplotlib figures and self-contained meshcat replays."""
+
+__all__: list[str] = []

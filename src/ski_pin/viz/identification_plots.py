@@ -10,6 +10,8 @@ from numpy.typing import NDArray
 
 from ski_pin.viz.plots import pyplot, save_figure
 
+__all__ = ["fit_plot", "residual_histogram"]
+
 
 def _panels(n: int, height: float):
     """A figure of three panels a row for ``n`` actuators (spares hidden)."""

@@ -9,6 +9,15 @@ import numpy as np
 
 from ski_pin.viz.plots import pyplot, save_figure
 
+__all__ = [
+    "MAXIMISED",
+    "parallel_plot",
+    "pareto_mask",
+    "pareto_plot",
+    "sobol_plot",
+    "tolerance_plot",
+]
+
 #: Metrics where more is better (the rest are minimised).
 MAXIMISED = frozenset({"coverage", "first_frequency_hz", "rating_margin"})
 

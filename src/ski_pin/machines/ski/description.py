@@ -26,6 +26,19 @@ from ski_pin.exceptions import InputError
 from ski_pin.machines.ski.members import leg_members
 from ski_pin.machines.ski.parameters import ACTUATOR_NAMES, MechanismParameters
 
+__all__ = [
+    "ACTUATED_JOINTS",
+    "END_EFFECTOR_BODIES",
+    "FILE_STEMS",
+    "PLATE_FRAME",
+    "PLATFORM_FRAME",
+    "SIDECAR_FORMAT",
+    "SIDES",
+    "leg_spec",
+    "machine_spec",
+    "side_spec",
+]
+
 #: Frame E, the ski plate (``docs/machine.md``, frames), a fixed child of ``ski_plate``.
 PLATE_FRAME = "ski_plate_E"
 #: Point P, the platform centre on the pitch axis, a fixed child of ``platform``.

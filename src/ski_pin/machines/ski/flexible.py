@@ -1,4 +1,6 @@
-"""Discretised flexible reference model (verification of :mod:`ski_pin.compliance`).
+"""Discretised flexible reference model.
+
+It verifies :mod:`ski_pin.engine.compliance`.
 
 Each compliant bar is cut into ``n`` elements of length ``l``; each element's
 flexibility is lumped into one elastic joint at its midpoint (axial slider
@@ -36,6 +38,14 @@ from ski_pin.engine.trajectory import Load
 from ski_pin.exceptions import InputError
 from ski_pin.machines.ski.description import side_spec
 from ski_pin.machines.ski.parameters import BodyParameters
+
+__all__ = [
+    "FlexibleEquilibrium",
+    "FlexibleModes",
+    "flexible_modes",
+    "flexible_spec",
+    "static_equilibrium",
+]
 
 _FLEX_AXES = (
     ("ax", "prismatic", (0.0, 0.0, 1.0)),

@@ -20,6 +20,8 @@ from ski_pin.machines.ski.ratings import ACTUATOR_NAMES
 from ski_pin.machines.ski.toml_fields import check_keys, finite, number
 from ski_pin.machines.ski.toml_fields import table as sub_table
 
+__all__ = ["Friction", "VELOCITY_SCALE", "friction_forces", "parse_friction"]
+
 #: Velocity scale of the Coulomb term's tanh [m/s or rad/s].
 VELOCITY_SCALE = 1e-3
 _KEYS = {"viscous", "coulomb", "offset"}

@@ -22,6 +22,8 @@ from ski_pin.machines.ski.description import machine_spec
 from ski_pin.machines.ski.leg import Leg
 from ski_pin.machines.ski.parameters import MechanismParameters
 
+__all__ = ["SkiSimulator"]
+
 
 class SkiSimulator:
     """The 12-DOF machine: two mirror-image legs on one fixed base.
@@ -123,7 +125,7 @@ class SkiSimulator:
         loads
             ``(left_load, right_load)`` on the plates (held within a step).
         **options
-            Passed to :func:`ski_pin.dynamics.simulate` (``integrator``,
+            Passed to :func:`ski_pin.engine.simulation.simulate` (``integrator``,
             Baumgarte gains, ``mu``, ``progress``).
 
         Returns

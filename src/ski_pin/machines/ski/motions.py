@@ -16,6 +16,16 @@ from numpy.typing import NDArray
 from ski_pin.engine.trajectory import Load, Trajectory
 from ski_pin.exceptions import InputError
 
+__all__ = [
+    "CARVING_PERIOD",
+    "DEG",
+    "PAPER_PERIOD",
+    "carving",
+    "carving_skier",
+    "for_right_leg",
+    "paper",
+]
+
 DEG = math.pi / 180.0
 
 #: Period of the paper motion's x, y, beta, gamma at time scale 1 [s].

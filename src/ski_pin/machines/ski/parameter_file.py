@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from ski_pin.machines.ski.parameters import ACTUATOR_NAMES, MechanismParameters
 
+__all__ = ["to_toml"]
+
 #: The dimension keys of each body shape, in the order of ``dimensions``.
 _DIMENSION_KEYS = {
     "tube": ("outer_diameter", "inner_diameter", "length"),

@@ -18,6 +18,14 @@ from ski_pin.exceptions import ParameterError
 from ski_pin.machines.ski.toml_fields import check_keys, number, positive
 from ski_pin.machines.ski.toml_fields import table as sub_table
 
+__all__ = [
+    "ACTUATOR_NAMES",
+    "Rating",
+    "example_ratings_path",
+    "parse_ratings",
+    "read_ratings",
+]
+
 #: Actuator names, in the order used everywhere (docs/machine.md).
 ACTUATOR_NAMES: tuple[str, ...] = ("L1", "L2", "L3", "L4", "pitch", "steer")
 

@@ -15,6 +15,20 @@ from numpy.typing import NDArray
 
 from ski_pin.exceptions import ParameterError
 
+__all__ = [
+    "MAX_LENGTH",
+    "Problems",
+    "check_inertia",
+    "check_keys",
+    "finite",
+    "inertia_matrix",
+    "length",
+    "number",
+    "numbers",
+    "positive",
+    "table",
+]
+
 
 def positive(field: str, value: float) -> None:
     """Refuse a value that is not a finite number > 0."""

@@ -35,6 +35,8 @@ from ski_pin.machines.ski.parameter_file import to_toml
 from ski_pin.machines.ski.parameters import MechanismParameters
 from ski_pin.machines.ski.parameters import _from_mapping as from_mapping
 
+__all__ = ["get_key", "to_mapping", "vary"]
+
 _ROD_BODIES = ("pru_front_rod", "pru_rear_rod")
 
 

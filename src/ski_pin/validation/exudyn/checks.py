@@ -22,6 +22,20 @@ from ski_pin.validation.exudyn.model import (
     version,
 )
 
+__all__ = [
+    "CHECK_POSES",
+    "CHECK_WRENCH",
+    "MESHES",
+    "MeshStudy",
+    "cross_check",
+    "load_scale",
+    "mesh_study",
+    "plate_compliance",
+    "reaction_errors",
+    "side_poses",
+    "static_solution",
+]
+
 #: Element counts of the default mesh study.
 MESHES: tuple[int, ...] = (8, 16, 32)
 

@@ -19,6 +19,15 @@ from ski_pin.engine.description import MemberSpec
 from ski_pin.engine.model import ClosedChain
 from ski_pin.exceptions import ConvergenceError, InputError, MissingExtraError
 
+__all__ = [
+    "ElasticModel",
+    "StaticSolution",
+    "available",
+    "joint_torque",
+    "quiet_settings",
+    "version",
+]
+
 #: Newton tolerance on the increments [m, Euler parameters]. The residual is
 #: a poor test here: the stiff sections (EA ~ 1e8 N, shear x1000) leave a
 #: round-off floor near 1e-5 of the load, while the increments reach 1e-11.

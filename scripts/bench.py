@@ -233,7 +233,7 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
         r[key] = sl.duration / t_sim
     # Accuracy: plate-position deviation from RK4's run, left leg [m].
     poses = {
-        i: np.array([left.plate_pose(q) for q in runs[i, "left"].q])
+        i: np.array([left.end_effector_pose(q) for q in runs[i, "left"].q])
         for i in ("rk4", "midpoint", "euler")
     }
     for i in ("midpoint", "euler"):

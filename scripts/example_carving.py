@@ -24,7 +24,7 @@ def main(out_dir: str = "out") -> dict:
 
     peak_force = np.abs(rigid.actuator_forces).max(axis=0)
     hinge = rigid.reaction("pru_front_hinge").force_world
-    sag_mm = 1e3 * np.abs(compliant.plate_deflection[:, :3]).max()
+    sag_mm = 1e3 * np.abs(compliant.end_effector_deflection[:, :3]).max()
     print(
         "peak actuator forces:",
         ", ".join(f"{n} {f:.1f}" for n, f in zip(leg.actuator_names, peak_force)),

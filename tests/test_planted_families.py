@@ -26,11 +26,11 @@ def test_a_plate_frame_load_rotates_to_world_with_R_not_R_transposed():
     traj = Trajectory(np.zeros(1), pose[None], np.zeros((1, 6)), np.zeros((1, 6)))
     R = Rotation.from_euler("XYZ", pose[3:]).as_matrix()
     f_plate, m_plate = np.array([1.0, 2.0, -3.0]), np.array([0.5, -1.0, 2.0])
-    ld = Load.in_plate_frame(f_plate, m_plate, traj)
+    ld = Load.in_end_effector_frame(f_plate, m_plate, traj)
     f, m = ld.samples(1)
     np.testing.assert_allclose(R.T @ f[0], f_plate, atol=1e-12)
     np.testing.assert_allclose(R.T @ m[0], m_plate, atol=1e-12)
-    unit = Load.in_plate_frame([1.0, 0, 0], [0, 0, 1.0], traj).samples(1)
+    unit = Load.in_end_effector_frame([1.0, 0, 0], [0, 0, 1.0], traj).samples(1)
     np.testing.assert_allclose(unit[0][0], R[:, 0], atol=1e-12)
     np.testing.assert_allclose(unit[1][0], R[:, 2], atol=1e-12)
 
@@ -73,10 +73,11 @@ def test_the_right_leg_transmission_is_the_left_legs_mirror_image():
     for alpha in (-0.3, -0.1, 0.0, 0.15, 0.3):
         pose = np.array([0.03, 0.35, 0.9, alpha, 0.05, 0.1])
         mirrored = right.to_left_pose(pose[None])[0]  # its own mirror map
-        tl, al, _ = left.transmission(pose, left.closed_configuration(pose))
-        tr, ar, _ = right.transmission(mirrored, right.closed_configuration(mirrored))
-        np.testing.assert_allclose(tr, tl, atol=1e-12)
-        assert ar == pytest.approx(al, abs=1e-12)
+        tl, _ = left.transmission(pose, left.closed_configuration(pose))
+        tr, _ = right.transmission(mirrored, right.closed_configuration(mirrored))
+        assert tr.keys() == tl.keys()
+        for name in tl:
+            assert tr[name] == pytest.approx(tl[name], abs=1e-12), name
 
 
 def test_the_pitch_motor_torque_is_the_joint_torque_over_the_reducer():

@@ -4,11 +4,11 @@
 // It computes exactly what the numpy route of ski_pin.engine computes
 // (kinematics.solve_state, dynamics.inverse_dynamics, actuation, reactions):
 //
-//   1. q: Newton on the closures and the plate placement, warm-started from
+//   1. q: Newton on the closures and the end-effector placement, warm-started from
 //      the previous sample (the first one is seeded from Python);
 //   2. v, a: [J_closures; J_E] x = [0; v_E] and [-drift; a_E - bias], one
 //      column-pivoted QR serving both;
-//   3. tau: RNEA with the plate load (the Terms variant's model and rates);
+//   3. tau: RNEA with the end-effector load (the Terms variant's model and rates);
 //   4. [S, J^T][u; lambda] = tau: the minimum-norm lambda from a QR of the
 //      passive columns of J (rank(J_p) = rank(J)), the complete orthogonal
 //      decomposition of [S, J^T] where that rank test fails;
@@ -40,18 +40,18 @@ Mat3 euler_xyz(double a, double b, double c) {
 }  // namespace
 
 ChainKernel::Impl::Impl(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
-     int plate_frame, std::vector<int> act_v, std::vector<int> act_q,
+     int ee_frame, std::vector<int> act_v, std::vector<int> act_q,
      std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
      bool inertia, std::string label)
     : model_(extract_model(model)), dyn_(extract_model(dyn_model)), data_(model_),
-      dyn_data_(dyn_), plate_frame_(plate_frame), act_v_(act_v), act_q_(act_q),
+      dyn_data_(dyn_), ee_frame_(ee_frame), act_v_(act_v), act_q_(act_q),
       act_names_(act_names), lower_(lower), upper_(upper),
       velocity_products_(velocity_products), inertia_(inertia), label_(label) {
   const int nv = model_.nv;
   if (dyn_.nv != nv || dyn_.nq != model_.nq)
     input_error("the dynamics model must be a variant of the kinematics model");
-  if (plate_frame < 0 || plate_frame >= (int)model_.nframes)
-    input_error("plate frame id out of range");
+  if (ee_frame < 0 || ee_frame >= (int)model_.nframes)
+    input_error("end-effector frame id out of range");
   nc_ = 0;
   for (const auto &c : closures) {
     if (c.size() != 3) input_error("a closure is (parent frame, child frame, rows)");
@@ -65,7 +65,7 @@ ChainKernel::Impl::Impl(PyObject *model, PyObject *dyn_model, std::vector<std::v
   for (int i : act_v_) is_act.at(i) = true;
   for (int i = 0; i < nv; ++i)
     if (!is_act[i]) pas_v_.push_back(i);
-  plate_joint_ = (int)model_.frames[plate_frame_].parentJoint;
+  ee_joint_ = (int)model_.frames[ee_frame_].parentJoint;
   const int nj = model_.njoints;
   // sign[i][k]: +1 when joint i's subtree holds closure k's parent side, -1
   // for its child side (reactions.closure_wrenches: +lambda acts on the
@@ -181,7 +181,7 @@ void ChainKernel::Impl::closure_pass(bool jacobian_only, bool fk_done) {
     r += c.rows;
   }
   JE_.setZero(6, model_.nv);
-  pin::getFrameJacobian(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED, JE_);
+  pin::getFrameJacobian(model_, data_, ee_frame_, pin::LOCAL_WORLD_ALIGNED, JE_);
   A_.bottomRows(6) = JE_;
 }
 
@@ -214,10 +214,10 @@ void ChainKernel::Impl::residual_pass() {
       F_.segment<3>(r) = rel.translation();
     r += c.rows;
   }
-  plate_residual(pin::updateFramePlacement(model_, data_, plate_frame_));
+  ee_residual(pin::updateFramePlacement(model_, data_, ee_frame_));
 }
 
-void ChainKernel::Impl::plate_residual(const pin::SE3 &oE) {
+void ChainKernel::Impl::ee_residual(const pin::SE3 &oE) {
   F_.segment<3>(nc_) = oE.translation() - target_.translation();
   const Mat3 E = oE.rotation() * target_.rotation().transpose();
   F_.segment<3>(nc_ + 3) = pin::log3(E);
@@ -255,13 +255,13 @@ void ChainKernel::Impl::newton(bool predict) {
   for (int it = 0; it < 30; ++it, ++iterations_) {
     closure_pass(false, fk_done);
     fk_done = false;
-    const pin::SE3 &oE = data_.oMf[plate_frame_];
-    plate_residual(oE);
+    const pin::SE3 &oE = data_.oMf[ee_frame_];
+    ee_residual(oE);
     const double res = F_.cwiseAbs().maxCoeff();
     if (!std::isfinite(res)) break;
     if (res < tol) return;  // data_ holds the converged pass
     closure_newton_rows();
-    // The exact Jacobian of the world-axes plate residual.
+    // The exact Jacobian of the world-axes end-effector residual.
     const Mat3 E = oE.rotation() * target_.rotation().transpose();
     Mat3 Jl;
     pin::Jlog3(E, Jl);
@@ -417,7 +417,7 @@ void ChainKernel::Impl::rates() {
     r += c.rows;
   }
   const pin::Motion bias =
-      pin::getFrameClassicalAcceleration(model_, data_, plate_frame_, pin::LOCAL_WORLD_ALIGNED);
+      pin::getFrameClassicalAcceleration(model_, data_, ee_frame_, pin::LOCAL_WORLD_ALIGNED);
   rhs.head(nc_) = -drift_;
   rhs.tail<6>() = aE_ - bias.toVector();
   bool ok = false;
@@ -445,9 +445,9 @@ void ChainKernel::Impl::dynamics() {
   if (!load_.isZero(0.0)) {
     const Mat3 Rt = target_.rotation().transpose();
     const pin::Force fE(Rt * load_.head<3>(), Rt * load_.tail<3>());
-    fext_[plate_joint_] = model_.frames[plate_frame_].placement.act(fE);
+    fext_[ee_joint_] = model_.frames[ee_frame_].placement.act(fE);
   } else {
-    fext_[plate_joint_].setZero();
+    fext_[ee_joint_].setZero();
   }
   tau_ = pin::rnea(dyn_, dyn_data_, q_, vd, ad, fext_);
   if (keep_tree_) {  // the batch route's tree wrenches and placements
@@ -604,11 +604,11 @@ void ChainKernel::Impl::reactions() {
 }
 
 ChainKernel::ChainKernel(PyObject *model, PyObject *dyn_model,
-                         std::vector<std::vector<int>> closures, int plate_frame,
+                         std::vector<std::vector<int>> closures, int ee_frame,
                          std::vector<int> act_v, std::vector<int> act_q,
                          std::vector<std::string> act_names, Vec lower, Vec upper,
                          bool velocity_products, bool inertia, std::string label)
-    : p_(new Impl(model, dyn_model, closures, plate_frame, act_v, act_q, act_names, lower, upper,
+    : p_(new Impl(model, dyn_model, closures, ee_frame, act_v, act_q, act_names, lower, upper,
                   velocity_products, inertia, label)) {}
 ChainKernel::~ChainKernel() = default;
 const char *pin_version() { return PINOCCHIO_VERSION; }

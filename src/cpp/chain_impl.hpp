@@ -32,7 +32,7 @@ struct Member {
 struct ChainKernel::Impl {
  public:
   Impl(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
-       int plate_frame, std::vector<int> act_v, std::vector<int> act_q,
+       int ee_frame, std::vector<int> act_v, std::vector<int> act_q,
        std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
        bool inertia, std::string label);
 
@@ -106,14 +106,14 @@ struct ChainKernel::Impl {
   // when Newton has to step.
   void closure_newton_rows();
 
-  // Closure and plate residuals only (forward kinematics, no Jacobians).
+  // Closure and end-effector residuals only (forward kinematics, no Jacobians).
   void residual_pass();
 
-  // The plate's residual in world axes: [p - p_target; log3(R R_target^T)],
+  // The end effector's residual in world axes: [p - p_target; log3(R R_target^T)],
   // whose Jacobian is close to the LOCAL_WORLD_ALIGNED frame Jacobian (the
-  // plate rows of A): the previous sample's factorisation of A serves as a
+  // end-effector rows of A): the previous sample's factorisation of A serves as a
   // chord for the next sample's first iterations.
-  void plate_residual(const pin::SE3 &oE);
+  void ee_residual(const pin::SE3 &oE);
 
   // Whether the motion is smooth enough at this sample for the predictor:
   // the target moved by about as much as at the last sample.
@@ -126,7 +126,7 @@ struct ChainKernel::Impl {
   // (Into the workspace: no allocation on the split's path.)
   void chord(const Vec &F, Vec &dq);
 
-  // A x = b by the passive split (b: closure rows, then the plate's six;
+  // A x = b by the passive split (b: closure rows, then the end effector's six;
   // after rates factorised it).
   void split_solve(const Vec &b, Vec &x);
 
@@ -139,7 +139,7 @@ struct ChainKernel::Impl {
 
   // The independent closure rows (structural: chosen once, at the first
   // configuration) and whether the passive split applies: rank = passive
-  // count, and as many actuators as plate coordinates.
+  // count, and as many actuators as end-effector coordinates.
   void choose_rows();
 
   // v and a. With the passive split (kinematics._PassiveSplit): P = J_sp^-1,
@@ -208,7 +208,7 @@ struct ChainKernel::Impl {
   Vec6 deflection_ = Vec6::Zero();
   RowMat react_joint_c_, react_world_c_, member_st_, member_f_, member_end_;
   std::vector<Closure> closures_;
-  int nc_ = 0, plate_frame_, plate_joint_ = 0, n_react_ = 0, iterations_ = 0;
+  int nc_ = 0, ee_frame_, ee_joint_ = 0, n_react_ = 0, iterations_ = 0;
   std::vector<int> act_v_, act_q_, pas_v_;
   std::vector<std::string> act_names_;
   Vec lower_, upper_;

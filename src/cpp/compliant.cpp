@@ -2,7 +2,7 @@
 // (compliance.compliant_inverse_dynamics): the redundant multipliers that make
 // the elastic members' deformations compatible, by the minimum of their
 // complementary energy over the null space of J^T; the members' internal
-// forces, end deformations and the plate's deflection (unit-load method).
+// forces, end deformations and the end effector's deflection (unit-load method).
 
 #include "chain_impl.hpp"
 
@@ -127,20 +127,20 @@ void ChainKernel::Impl::compliant(size_t sample) {
   } else if (k != k_null_) {
     throw SingularError(nc - k, nc - k_null_);
   }
-  // The null moves' and the unit plate wrenches' closure wrenches (world).
+  // The null moves' and the unit end-effector wrenches' closure wrenches (world).
   null_w_.resize(k);
   for (int j = 0; j < k; ++j) closure_world(N.col(j), null_w_[j]);
   const Mat3 Rt = target_.rotation().transpose();
-  const pin::SE3 &Xf = model_.frames[plate_frame_].placement;
-  const pin::SE3 &oP = data_.oMi[plate_joint_];
+  const pin::SE3 &Xf = model_.frames[ee_frame_].placement;
+  const pin::SE3 &oP = data_.oMi[ee_joint_];
   Jw_.setZero(6, nv);
-  pin::getJointJacobian(model_, data_, plate_joint_, pin::WORLD, Jw_);
+  pin::getJointJacobian(model_, data_, ee_joint_, pin::WORLD, Jw_);
   Mat T(nv, 6);
   for (int m = 0; m < 6; ++m) {
     Vec6 e = Vec6::Zero();
     e[m] = 1.0;
     const pin::Force fl = Xf.act(pin::Force(Rt * e.head<3>(), Rt * e.tail<3>()));
-    unit_body_[m] = oP.act(fl);  // on the plate's body, world origin
+    unit_body_[m] = oP.act(fl);  // on the end effector's body, world origin
     T.col(m).noalias() = -(Jw_.transpose() * unit_body_[m].toVector());
   }
   multipliers_block(T, unit_lam_);
@@ -167,7 +167,7 @@ void ChainKernel::Impl::compliant(size_t sample) {
     fd.W0 = known(react_joint_.row(kj - 1).transpose());
     fd.Wn.resize(k);
     for (int j = 0; j < k; ++j) fd.Wn[j] = known(closure_share(kj, null_w_[j]));
-    const bool below = holds(kj, plate_joint_);
+    const bool below = holds(kj, ee_joint_);
     for (int m = 0; m < 6; ++m) {
       Vec6 w = closure_share(kj, unit_w_[m]);
       if (below) w -= data_.oMi[kj].actInv(unit_body_[m]).toVector();

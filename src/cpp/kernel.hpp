@@ -58,7 +58,7 @@ struct SingularError : std::runtime_error {
 class ChainKernel {
  public:
   ChainKernel(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
-              int plate_frame, std::vector<int> act_v, std::vector<int> act_q,
+              int ee_frame, std::vector<int> act_v, std::vector<int> act_q,
               std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
               bool inertia, std::string label);
   ~ChainKernel();

@@ -46,7 +46,7 @@ In as_in(nb::handle h, const char *what, nb::object &keep) {
   return out;
 }
 
-// A group of chains solved in one call: one leg, or the two legs of the machine.
+// A group of chains solved in one call: one chain, or several (a machine's two legs).
 // inverse_dynamics returns the same array object every call (a view of the
 // kernel's buffer, overwritten by the next call): no allocation per call.
 class RealTime {
@@ -179,7 +179,7 @@ class RealTime {
       } catch (const NewtonError &e) {
         if (attempt == 1) {
           nb::object err = g_convergence_error(
-              (c.label().empty() ? std::string("") : c.label() + " leg ") +
+              (c.label().empty() ? std::string("") : c.label() + " ") +
                   "loop closure (compiled kernel)",
               e.iterations, e.residual, 1e-12);
           PyErr_SetObject(g_convergence_error.ptr(), err.ptr());
@@ -307,10 +307,10 @@ NB_MODULE(_kernel, m) {
   nb::class_<ChainKernel>(m, "ChainKernel")
       .def("__init__",
            [](ChainKernel *self, nb::handle model, nb::handle dyn_model,
-              std::vector<std::vector<int>> closures, int plate_frame, std::vector<int> act_v,
+              std::vector<std::vector<int>> closures, int ee_frame, std::vector<int> act_v,
               std::vector<int> act_q, std::vector<std::string> act_names, Vec lower, Vec upper,
               bool velocity_products, bool inertia, std::string label) {
-             new (self) ChainKernel(model.ptr(), dyn_model.ptr(), closures, plate_frame, act_v,
+             new (self) ChainKernel(model.ptr(), dyn_model.ptr(), closures, ee_frame, act_v,
                                     act_q, act_names, lower, upper, velocity_products, inertia,
                                     label);
            })

@@ -56,7 +56,7 @@ class StrokeLimitError(SkiPinError, ValueError):
     Parameters
     ----------
     actuator
-        Actuator name (``L1`` ... ``steer``), prefixed with the leg if known.
+        Actuator name (``L1`` ... ``steer`` on the ski leg).
     index
         Sample index in the trajectory (0 for a single pose).
     time
@@ -65,6 +65,10 @@ class StrokeLimitError(SkiPinError, ValueError):
         The actuator coordinate [m or rad].
     lower, upper
         The stroke [m or rad].
+    chain
+        The chain's label (the ski machine's ``"left leg"``), or ``None``.
+    hint
+        A remedy, appended to the message.
     """
 
     def __init__(
@@ -75,12 +79,12 @@ class StrokeLimitError(SkiPinError, ValueError):
         value: float,
         lower: float,
         upper: float,
-        leg: str | None = None,
+        chain: str | None = None,
         hint: str = "",
     ) -> None:
         self.actuator = actuator
         self.hint = hint
-        self.leg = leg
+        self.chain = chain
         self.index = index
         self.time = time
         self.value = value
@@ -88,7 +92,7 @@ class StrokeLimitError(SkiPinError, ValueError):
         self.upper = upper
         when = f"sample {index}" + ("" if time is None else f" (t = {time:.6g} s)")
         who = (
-            f"actuator {actuator}" if leg is None else f"{leg} leg actuator {actuator}"
+            f"actuator {actuator}" if chain is None else f"{chain} actuator {actuator}"
         )
         super().__init__(
             f"{who} leaves its stroke at {when}: "
@@ -100,7 +104,7 @@ class StrokeLimitError(SkiPinError, ValueError):
         """The same error with a remedy appended to its message."""
         return StrokeLimitError(
             self.actuator, self.index, self.time, self.value, self.lower,
-            self.upper, self.leg, hint,
+            self.upper, self.chain, hint,
         )  # fmt: skip
 
 

@@ -55,7 +55,9 @@ def test_the_fast_path_needs_no_pseudo_inverse_fallback(carving_state, monkeypat
     monkeypatch.setattr(actuation.np.linalg, "pinv", counting_pinv)
     from ski_pin.engine.dynamics import inverse_dynamics
 
-    res = inverse_dynamics(leg, state, leg.plate_frame, traj.pose, carving_skier(traj))
+    res = inverse_dynamics(
+        leg, state, leg.end_effector_frame, traj.pose, carving_skier(traj)
+    )
     # Every sample is solved by the fast path: a wrong Woodbury sign would
     # leave residuals that the fallback silently repairs (2498 of 2501).
     assert sum(calls) == 0, f"{sum(calls)} samples fell back to the pseudo-inverse"

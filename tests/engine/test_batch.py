@@ -68,7 +68,7 @@ def test_joint_wrenches_are_rneas_with_external_forces():
     mech = problems.leg("left")
     _, state, v, a = _state_inputs(mech)
     rng = np.random.default_rng(5)
-    plate = mech.frame(mech.plate_frame).parentJoint
+    plate = mech.frame(mech.end_effector_frame).parentJoint
     f_ext = 50.0 * rng.standard_normal((state.q.shape[0], 6))
     batch = tree_batch(mech)
     tree = batch.with_rates(batch.samples(state.q), state.q, v)
@@ -126,13 +126,15 @@ def test_batch_ablation_variants_equal_the_per_sample_route(monkeypatch):
     variants = list(ABLATIONS.values())
     fast = [
         inverse_dynamics(
-            mech, state, mech.plate_frame, traj.pose, None, t
+            mech, state, mech.end_effector_frame, traj.pose, None, t
         ).actuator_forces
         for t in variants
     ]
     _per_sample_route(monkeypatch)
     for t, u in zip(variants, fast):
-        slow = inverse_dynamics(mech, state, mech.plate_frame, traj.pose, None, t)
+        slow = inverse_dynamics(
+            mech, state, mech.end_effector_frame, traj.pose, None, t
+        )
         np.testing.assert_allclose(u, slow.actuator_forces, atol=1e-9)
 
 
@@ -183,9 +185,11 @@ def test_compliant_split_is_the_same_below_and_above_the_batch_threshold():
         small, load=carving_skier(small), reaction_split="compliant"
     )
     assert a.newton_euler_residual is not None and b.newton_euler_residual is None
-    assert np.abs(a.plate_deflection).max() > 1e-4  # a real deflection
+    assert np.abs(a.end_effector_deflection).max() > 1e-4  # a real deflection
     np.testing.assert_allclose(b.multipliers, a.multipliers[:5], atol=1e-9)
-    np.testing.assert_allclose(b.plate_deflection, a.plate_deflection[:5], atol=1e-15)
+    np.testing.assert_allclose(
+        b.end_effector_deflection, a.end_effector_deflection[:5], atol=1e-15
+    )
 
 
 def test_chunked_batches_equal_one_batch(monkeypatch):
@@ -201,7 +205,9 @@ def test_chunked_batches_equal_one_batch(monkeypatch):
     np.testing.assert_allclose(cut.actuator_forces, whole.actuator_forces, atol=1e-10)
     np.testing.assert_allclose(cut.multipliers, whole.multipliers, atol=1e-9)
     np.testing.assert_allclose(cut.state.a, whole.state.a, atol=1e-12)
-    np.testing.assert_allclose(cut.plate_deflection, whole.plate_deflection, atol=1e-15)
+    np.testing.assert_allclose(
+        cut.end_effector_deflection, whole.end_effector_deflection, atol=1e-15
+    )
     for name, r in whole.reactions.items():
         np.testing.assert_allclose(cut.reaction(name).world, r.world, atol=1e-9)
     assert cut.state.tree is not None and cut.state.tree.jacobian.shape[1] == 80

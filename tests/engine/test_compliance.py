@@ -116,7 +116,7 @@ def test_clapeyron_the_load_does_twice_the_stored_energy_in_work():
     # complementary energy stored in the bars. The deflection comes from the
     # unit-load method, the energy from the bars' own internal forces.
     leg, pose, w, load, comp = _static_weightless_case()
-    work = 0.5 * w @ comp.plate_deflection[0]
+    work = 0.5 * w @ comp.end_effector_deflection[0]
     np.testing.assert_allclose(work, _energy(leg, comp, comp.multipliers[0]), rtol=1e-9)
 
 
@@ -233,16 +233,16 @@ def test_geometric_iteration_converges_and_reports_the_correction():
     from scipy.spatial.transform import Rotation
 
     for i in range(len(traj)):
-        moved = leg.plate_pose(res.state.q[i])
+        moved = leg.end_effector_pose(res.state.q[i])
         np.testing.assert_allclose(
-            moved[:3], traj.pose[i, :3] + res.plate_deflection[i, :3], atol=1e-9
+            moved[:3], traj.pose[i, :3] + res.end_effector_deflection[i, :3], atol=1e-9
         )
         R_moved = Rotation.from_euler("XYZ", moved[3:])
         R_expected = Rotation.from_rotvec(
-            res.plate_deflection[i, 3:]
+            res.end_effector_deflection[i, 3:]
         ) * Rotation.from_euler("XYZ", traj.pose[i, 3:])
         assert (R_moved.inv() * R_expected).magnitude() < 1e-9
-    assert np.abs(res.plate_deflection[:, :3]).max() > 1e-6  # a real move
+    assert np.abs(res.end_effector_deflection[:, :3]).max() > 1e-6  # a real move
     with pytest.raises(ValueError, match="needs reaction_split='compliant'"):
         leg.inverse_dynamics(traj, load=load, geometric_correction=True)
     with pytest.raises(ValueError, match="unknown reaction_split"):
@@ -258,7 +258,7 @@ def flexible_case():
 def _errors(leg, pose, load, n):
     comp = compliant_inverse_dynamics(leg, leg.kinematic_state(pose), pose[None], load)
     fe = static_equilibrium(leg, pose, load, n)
-    C, F = comp.plate_deflection[0], fe.plate_deflection
+    C, F = comp.end_effector_deflection[0], fe.end_effector_deflection
     rel = lambda a, b: np.linalg.norm(a - b) / np.linalg.norm(b)  # noqa: E731
     return (
         rel(F[:3], C[:3]),
@@ -334,5 +334,5 @@ def test_cli_dynamics_with_the_compliant_split(tmp_path):
     )
     col = header.index("left_plate_deflection_y[m]")
     np.testing.assert_allclose(
-        data[:, col], ref.plate_deflection[:, 1], rtol=1e-9, atol=1e-15
+        data[:, col], ref.end_effector_deflection[:, 1], rtol=1e-9, atol=1e-15
     )

@@ -46,7 +46,7 @@ def test_stewart_plate_compliance_matches_the_leg_flexibilities():
     res = plat.inverse_dynamics(
         poses, load=Load(unit[:, :3], unit[:, 3:]), reaction_split="compliant"
     )
-    C_ours = res.plate_deflection.T  # column k: the deflection under e_k
+    C_ours = res.end_effector_deflection.T  # column k: the deflection under e_k
     J, L = leg_rate_jacobian(p, pose)
     member = plat.members[0]
     EA = member.youngs_modulus * member.area

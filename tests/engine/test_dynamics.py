@@ -4,7 +4,7 @@ import pytest
 
 import problems
 from ski_pin import Leg, Load
-from ski_pin.engine.trajectory import euler_rate_matrix, plate_velocity
+from ski_pin.engine.trajectory import end_effector_velocity, euler_rate_matrix
 from ski_pin.machines.ski.motions import carving, carving_skier, paper
 from ski_pin.validation.metrics import ABLATIONS, ablation_study
 
@@ -40,7 +40,7 @@ def _power_balance(leg, traj, load):
     h = traj.time[1] - traj.time[0]
     dE = d4(E, h)
     p_act = np.sum(res.actuator_forces * st.actuator_velocities, axis=1)
-    p_load = 0.0 if load is None else load.power(plate_velocity(traj))
+    p_load = 0.0 if load is None else load.power(end_effector_velocity(traj))
     lhs = (p_act + p_load)[2:-2]
     return np.max(np.abs(lhs - dE)) / np.max(np.abs(dE))
 
@@ -155,7 +155,7 @@ def test_machine_inverse_dynamics_matches_the_combined_model():
                 q[k], v[k], a[k] = r.state.q[i, kk], r.state.v[i, kk], r.state.a[i, kk]
         pin.computeJointJacobians(comb.model, data, q)
         for leg, ld in zip(sim.legs, loads):
-            fid = comb.frame_id(f"{leg.side}_{leg.plate_frame}")
+            fid = comb.frame_id(f"{leg.side}_{leg.end_effector_frame}")
             JE = pin.getFrameJacobian(comb.model, data, fid, pin.LOCAL_WORLD_ALIGNED)
             f, m = ld.samples(len(left))
             tau_load += JE.T @ np.concatenate([f[i], m[i]])

@@ -60,7 +60,10 @@ def test_generic_code_paths_reproduce_the_legs_dynamics():
     ours_c = leg.inverse_dynamics(traj, load=load, reaction_split="compliant")
     theirs_c = generic.inverse_dynamics(traj, load=load, reaction_split="compliant")
     np.testing.assert_allclose(
-        theirs_c.plate_deflection, ours_c.plate_deflection, rtol=1e-7, atol=1e-15
+        theirs_c.end_effector_deflection,
+        ours_c.end_effector_deflection,
+        rtol=1e-7,
+        atol=1e-15,
     )
     np.testing.assert_allclose(
         theirs_c.multipliers, ours_c.multipliers, rtol=1e-7, atol=1e-6

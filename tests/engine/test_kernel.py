@@ -74,7 +74,7 @@ def _assert_routes_agree(mech, traj, load, terms, tol=1e-9):
     state, res, _ = kernel.inverse_dynamics(mech, q, traj, load, terms, None)
     ref_state = mech.kinematic_state(traj)
     ref = numpy_inverse_dynamics(
-        mech, ref_state, mech.plate_frame, traj.pose, load, terms
+        mech, ref_state, mech.end_effector_frame, traj.pose, load, terms
     )
     assert _rel(state.v, ref_state.v) < tol
     assert _rel(state.a, ref_state.a) < tol
@@ -126,11 +126,13 @@ def test_the_regular_api_runs_on_the_kernel_and_keeps_its_dataclasses():
     traj, load = _random_motion(leg, problems.poses("left", 10, seed=2), seed=1)
     res = leg.inverse_dynamics(traj, load=load)
     ref = numpy_inverse_dynamics(
-        leg, leg.kinematic_state(traj), leg.plate_frame, traj.pose, load
+        leg, leg.kinematic_state(traj), leg.end_effector_frame, traj.pose, load
     )
     assert _rel(res.actuator_forces, ref.actuator_forces) < 1e-9
     comp = leg.inverse_dynamics(traj, load=load, reaction_split="compliant")
-    assert comp.reaction_split == "compliant" and comp.plate_deflection is not None
+    assert (
+        comp.reaction_split == "compliant" and comp.end_effector_deflection is not None
+    )
 
 
 def _assert_compliant_agree(got, ref, tol=1e-9):
@@ -138,7 +140,7 @@ def _assert_compliant_agree(got, ref, tol=1e-9):
     assert got.reaction_split == ref.reaction_split == "compliant"
     assert _rel(got.actuator_forces, ref.actuator_forces) < tol
     assert _rel(got.multipliers, ref.multipliers) < tol
-    assert _rel(got.plate_deflection, ref.plate_deflection) < tol
+    assert _rel(got.end_effector_deflection, ref.end_effector_deflection) < tol
     # The null-space basis is each route's own (defined up to a rotation), so
     # the coefficients agree in norm; the multipliers above carry the move.
     assert (

@@ -30,7 +30,7 @@ def test_closed_configuration_closes_the_loops(side):
         q = leg.closed_configuration(pose)
         assert np.max(np.abs(leg.closure_residual(q))) < 1e-12
         # The tree's own forward kinematics puts frame E at the pose.
-        np.testing.assert_allclose(leg.plate_pose(q), pose, atol=1e-12)
+        np.testing.assert_allclose(leg.end_effector_pose(q), pose, atol=1e-12)
 
 
 def test_ik_is_vectorised_and_batch_equals_single():

@@ -74,7 +74,7 @@ def test_generic_mechanism_loads_from_files():
 
 def test_a_new_end_effector_frame_drops_what_was_computed_for_the_old():
     # The compiled kernel once kept the first end-effector frame's id: after
-    # mech.plate_frame = ..., the next inverse dynamics differed from a fresh
+    # mech.end_effector_frame = ..., the next inverse dynamics differed from a fresh
     # mechanism's by 27 N (measured). Now the caches go with the frame.
     import numpy as np
 
@@ -87,13 +87,13 @@ def test_a_new_end_effector_frame_drops_what_was_computed_for_the_old():
     used = Mechanism.from_files("urdf/left_leg.urdf")
     used.q_guess = q
     used.inverse_dynamics(pose, twist, accel)  # builds the caches for E
-    used.plate_frame = "ski_plate"
-    other = used.plate_pose(q)
+    used.end_effector_frame = "ski_plate"
+    other = used.end_effector_pose(q)
     fresh = Mechanism.from_files("urdf/left_leg.urdf")
     fresh.q_guess = q
-    fresh.plate_frame = "ski_plate"
+    fresh.end_effector_frame = "ski_plate"
     a = used.inverse_dynamics(other, twist, accel).actuator_forces
     b = fresh.inverse_dynamics(other, twist, accel).actuator_forces
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
     with pytest.raises(UnknownNameError):
-        fresh.plate_frame = "ski_plat"
+        fresh.end_effector_frame = "ski_plat"

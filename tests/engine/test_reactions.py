@@ -70,10 +70,10 @@ def test_reactions_satisfy_every_bodys_newton_euler_equation():
     res = leg.inverse_dynamics(traj, load=load)
     model, data = leg.model, leg.model.createData()
     g = np.array([0, 0, -leg.params.gravity])
-    from ski_pin.engine.dynamics import plate_load_local
+    from ski_pin.engine.dynamics import end_effector_load
 
-    f_load = plate_load_local(leg, leg.plate_frame, traj.pose, load)
-    plate_joint = leg.frame(leg.plate_frame).parentJoint
+    f_load = end_effector_load(leg, leg.end_effector_frame, traj.pose, load)
+    plate_joint = leg.frame(leg.end_effector_frame).parentJoint
     worst = 0.0
     for i in range(len(traj)):
         q, v, a = res.state.q[i], res.state.v[i], res.state.a[i]

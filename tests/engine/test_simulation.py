@@ -22,7 +22,7 @@ def test_constraint_dynamics_returns_the_prescribed_accelerations():
     for cm in cms:
         cds.append(cm.createData())
     pin.initConstraintDynamics(model, data, cms, cds)
-    fid = leg.frame_id(leg.plate_frame)
+    fid = leg.frame_id(leg.end_effector_frame)
     f, m = load.samples(len(traj))
     for i in range(0, len(traj), 10):
         q, v = res.state.q[i], res.state.v[i]
@@ -46,7 +46,7 @@ def test_forward_simulation_drift_and_tracking():
     # Light PD (2000 N/m, 100 N s/m; same in N m/rad for the motors).
     sim = leg.simulate(traj, tracking_controller(leg, ref, kp=2000.0, kd=100.0))
     assert sim.closure_error.max() < 1e-6
-    poses = np.array([leg.plate_pose(q) for q in sim.q])
+    poses = np.array([leg.end_effector_pose(q) for q in sim.q])
     assert np.max(np.abs(poses[:, :3] - traj.pose[:, :3])) < 1e-4  # 0.1 mm
     assert (
         np.degrees(np.max(np.abs(poses[:, 3:] - traj.pose[:, 3:]))) < 0.01
@@ -62,7 +62,7 @@ def test_open_loop_replay_follows_the_reference_at_first():
         full.time[:201], full.pose[:201], full.twist[:201], full.accel[:201]
     )
     sim = leg.simulate(traj)
-    poses = np.array([leg.plate_pose(q) for q in sim.q])
+    poses = np.array([leg.end_effector_pose(q) for q in sim.q])
     assert np.max(np.abs(poses[:, :3] - traj.pose[:, :3])) < 1e-6
 
 

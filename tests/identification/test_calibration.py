@@ -86,7 +86,7 @@ def test_a_generic_mechanisms_joint_placements_are_calibrated():
 
     drawing = StewartPlatform()
     generic = Mechanism(drawing.urdf_text, drawing.sidecar, gravity=9.81)
-    generic.plate_frame = drawing.plate_frame
+    generic.end_effector_frame = drawing.end_effector_frame
     j = drawing.joint_id("leg0_u_x")
     built = StewartPlatform()
     M = built.model.jointPlacements[j]

@@ -26,10 +26,12 @@ def test_a_softer_steel_is_found_from_the_flexible_legs_deflections():
     rng = np.random.default_rng(0)
     P, W, D = [], [], []
     for pose in random_reachable_poses(nominal, 5, rng):
-        d0 = static_equilibrium(soft, pose, None, 8).plate_deflection
+        d0 = static_equilibrium(soft, pose, None, 8).end_effector_deflection
         for _ in range(3):
             w = np.concatenate([rng.normal(0, 300, 3), rng.normal(0, 30, 3)])
-            d = static_equilibrium(soft, pose, Load(w[:3], w[3:]), 8).plate_deflection
+            d = static_equilibrium(
+                soft, pose, Load(w[:3], w[3:]), 8
+            ).end_effector_deflection
             P.append(pose)
             W.append(w)
             D.append(d - d0)

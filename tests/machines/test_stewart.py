@@ -50,7 +50,7 @@ def test_closed_form_matches_numeric_ik_and_fk(stewart):
     for pose in _poses(20, seed=1):
         q = stewart.closed_configuration(pose)
         assert np.max(np.abs(stewart.closure_residual(q))) < 1e-12
-        np.testing.assert_allclose(stewart.plate_pose(q), pose, atol=1e-12)
+        np.testing.assert_allclose(stewart.end_effector_pose(q), pose, atol=1e-12)
         q_num = generic.solve_pose(pose, q_prev)
         np.testing.assert_allclose(q_num, q, atol=1e-10)
         np.testing.assert_allclose(
@@ -99,11 +99,11 @@ def test_power_balance(stewart):
     )
     h = traj.time[1] - traj.time[0]
     dE = (E[:-4] - 8 * E[1:-3] + 8 * E[3:-1] - E[4:]) / (12 * h)
-    from ski_pin.engine.trajectory import plate_velocity
+    from ski_pin.engine.trajectory import end_effector_velocity
 
     power = (
         np.sum(res.actuator_forces * st.actuator_velocities, axis=1)
-        + load.power(plate_velocity(traj))
+        + load.power(end_effector_velocity(traj))
     )[2:-2]
     assert np.max(np.abs(power - dE)) / np.max(np.abs(dE)) < 1e-6
 
@@ -184,7 +184,7 @@ def test_forward_simulation_tracks_the_test_motion(stewart):
     # Light PD per leg (2e4 N/m, 500 N s/m) on a 200 kg platform.
     sim = stewart.simulate(traj, tracking_controller(stewart, ref, kp=2e4, kd=500.0))
     assert sim.closure_error.max() < 1e-6
-    poses = np.array([stewart.plate_pose(q) for q in sim.q])
+    poses = np.array([stewart.end_effector_pose(q) for q in sim.q])
     assert np.max(np.abs(poses[:, :3] - traj.pose[:, :3])) < 1e-4
     assert np.degrees(np.max(np.abs(poses[:, 3:] - traj.pose[:, 3:]))) < 0.01
 

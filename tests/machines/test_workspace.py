@@ -20,10 +20,13 @@ def test_regular_pose_and_transmission_angles():
     c = conditioning(problems.leg("left"), [0, 0.32, 0.92, 0, 0, 0])
     assert c.status == "regular"
     # Independent: rods reach w = sqrt(0.8^2 - 0.55^2) horizontally.
-    np.testing.assert_allclose(c.rod_tilt, np.arcsin(np.sqrt(0.8**2 - 0.55**2) / 0.8))
-    assert c.cylinder_arm_angle == pytest.approx(
-        np.pi / 2
-    )  # vertical cylinder, level arm
+    angles = c.transmission_angles
+    assert set(angles) == {"front_rod_tilt", "rear_rod_tilt", "cylinder_arm_angle"}
+    tilt = np.arcsin(np.sqrt(0.8**2 - 0.55**2) / 0.8)
+    assert angles["front_rod_tilt"] == pytest.approx(tilt, rel=1e-12)
+    assert angles["rear_rod_tilt"] == pytest.approx(tilt, rel=1e-12)
+    # vertical cylinder, level arm
+    assert angles["cylinder_arm_angle"] == pytest.approx(np.pi / 2)
     assert 1 < c.condition_number < 100
     np.testing.assert_allclose(c.stroke_margin[3], 0.32)  # L4 = 0.32 in [0, 5]
 

@@ -191,7 +191,7 @@ def test_report_deflection_peaks_are_those_of_the_compliant_result(quick_report)
         res = Leg(side).inverse_dynamics(
             traj, load=motion.load(traj), reaction_split="compliant"
         )
-        peak = 1e3 * np.abs(res.plate_deflection).max(axis=0)  # mm, mrad
+        peak = 1e3 * np.abs(res.end_effector_deflection).max(axis=0)  # mm, mrad
         got = s["motions"]["carving_skier"]["legs"][side]["compliance"][
             "plate_deflection_peak"
         ]

@@ -120,7 +120,7 @@ def solve_pose(
     model, data = chain.model, chain.data
     target = placement_from_pose(np.asarray(pose, dtype=float))
     q = chain.neutral() if q_guess is None else np.array(q_guess, dtype=float)
-    fid = chain.frame_id(chain.plate_frame)
+    fid = chain.frame_id(chain.end_effector_frame)
     residual = np.inf
     for _ in range(max_iter + 1):
         _, rel = chain._closure_pass(q)

@@ -51,8 +51,8 @@ from ski_pin.engine.dynamics import (
     FULL,
     InverseDynamicsResult,
     Terms,
+    end_effector_load,
     inverse_dynamics,
-    plate_load_local,
     variant,
 )
 from ski_pin.engine.kinematics import KinematicState
@@ -225,7 +225,7 @@ def _known_wrenches(mech, member, W_all, col, R):
 def compliant_inverse_dynamics(
     mech: ClosedChain,
     state: KinematicState,
-    plate_poses: NDArray[np.float64],
+    end_effector_poses: NDArray[np.float64],
     load: Load | None = None,
     terms: Terms = FULL,
     n_stations: int = 11,
@@ -236,7 +236,7 @@ def compliant_inverse_dynamics(
     Returns the rigid result with ``reaction_split = "compliant"``, the
     compatible multipliers and reactions, ``members`` (internal-force
     diagrams at ``n_stations`` evenly spaced stations, end deformations),
-    ``plate_deflection (N, 6)`` (translation [m], rotation [rad], world axes)
+    ``end_effector_deflection (N, 6)`` (translation [m], rotation [rad], world axes)
     and ``split_coefficients (N, k)``.
 
     Every step is batched over the samples: the static load cases (unit moves
@@ -249,7 +249,7 @@ def compliant_inverse_dynamics(
         raise InputError(f"{mech.source}: the description declares no elastic members")
     if rigid is None:
         rigid = inverse_dynamics(
-            mech, state, mech.plate_frame, plate_poses, load, terms
+            mech, state, mech.end_effector_frame, end_effector_poses, load, terms
         )
     if rigid.tree_wrenches is None or rigid.joint_placements is None:
         raise InputError("the rigid result carries no tree wrenches to re-split")
@@ -259,7 +259,7 @@ def compliant_inverse_dynamics(
     tree = state.tree
     if tree is None or tree.jacobian_rate is None:
         tree = batch.with_rates(batch.samples(state.q), state.q, state.v)
-    plate_joint = mech.frame(mech.plate_frame).parentJoint
+    plate_joint = mech.frame(mech.end_effector_frame).parentJoint
     v_dyn, a_dyn = terms.dynamic_rates(state.v, state.a)
     J = state.closure_jacobians
     if J is None:
@@ -270,10 +270,10 @@ def compliant_inverse_dynamics(
     # Unit end-effector wrenches (world axes), carried with the actuators locked.
     unit_local = np.array(
         [
-            plate_load_local(
+            end_effector_load(
                 mech,
-                mech.plate_frame,
-                plate_poses,
+                mech.end_effector_frame,
+                end_effector_poses,
                 Load(np.eye(6)[k, :3], np.eye(6)[k, 3:]),
             )
             for k in range(6)
@@ -362,7 +362,7 @@ def compliant_inverse_dynamics(
         multipliers=lam,
         reaction_split="compliant",
         members=results,
-        plate_deflection=deflection,
+        end_effector_deflection=deflection,
         split_coefficients=c,
     )
 
@@ -370,7 +370,7 @@ def compliant_inverse_dynamics(
 def deflected_poses(
     poses: NDArray[np.float64], deflection: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Poses moved by small plate displacements (translation, world rotation)."""
+    """Poses moved by small end-effector displacements (translation, world rotation)."""
     from scipy.spatial.transform import Rotation
 
     R = Rotation.from_euler("XYZ", poses[:, 3:])
@@ -402,9 +402,9 @@ def geometric_iteration(
     scale = np.maximum(np.abs(u0).max(axis=0), 1e-300)
     current, change = first, np.inf
     for it in range(1, max_iter + 1):
-        if current.plate_deflection is None:
+        if current.end_effector_deflection is None:
             raise InputError("geometric_iteration needs a compliant result")
-        poses = deflected_poses(trajectory.pose, current.plate_deflection)
+        poses = deflected_poses(trajectory.pose, current.end_effector_deflection)
         moved = Trajectory(
             trajectory.time,
             poses,

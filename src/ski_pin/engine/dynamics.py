@@ -3,7 +3,7 @@
 Inverse dynamics
 ----------------
 Pinocchio's RNEA on the spanning tree gives ``tau = M a + h - J_E^T w`` (w
-the plate load). The closed chain satisfies ``tau = S u + J^T lambda`` with
+the end-effector load). The closed chain satisfies ``tau = S u + J^T lambda`` with
 ``J`` the closure Jacobian (see :mod:`ski_pin.engine.model`), so ``[S, J^T]
 [u; lambda] = tau``. The actuator forces ``u`` are unique; ``lambda`` is not
 (3 redundant closure rows per leg) and the minimum-norm one is returned,
@@ -53,7 +53,7 @@ __all__ = [
     "InverseDynamicsResult",
     "Terms",
     "inverse_dynamics",
-    "plate_load_local",
+    "end_effector_load",
     "variant",
 ]
 
@@ -135,7 +135,7 @@ class InverseDynamicsResult:
     members
         With the compliant split: member name -> internal-force diagrams and
         end deformations (:class:`ski_pin.engine.compliance.MemberResult`).
-    plate_deflection
+    end_effector_deflection
         With the compliant split: ``(N, 6)`` small end-effector displacement,
         translation [m] then rotation [rad], world axes.
     split_coefficients
@@ -172,7 +172,7 @@ class InverseDynamicsResult:
     terms: Terms
     state: KinematicState = field(repr=False)
     members: Mapping[str, Any] | None = field(default=None, repr=False)
-    plate_deflection: NDArray[np.float64] | None = None
+    end_effector_deflection: NDArray[np.float64] | None = None
     split_coefficients: NDArray[np.float64] | None = field(default=None, repr=False)
     geometric_iterations: int | None = None
     force_correction: NDArray[np.float64] | None = None
@@ -188,7 +188,7 @@ class InverseDynamicsResult:
         """Columns (with units) and ``(N, k)`` values, time excluded.
 
         The actuator forces; with ``reactions`` every joint's and closure's
-        wrench in joint and world axes; with the compliant split the plate
+        wrench in joint and world axes; with the compliant split the end-effector
         deflection and each member's axial force at its stations.
         """
         units = self.actuator_units or ("",) * len(self.actuator_names)
@@ -203,8 +203,8 @@ class InverseDynamicsResult:
                         f"{prefix}{name}_{c.split('[')[0]}_{frame}[{c.split('[')[1]}"
                         for c in comps
                     ]
-        if self.plate_deflection is not None:
-            blocks.append(self.plate_deflection)
+        if self.end_effector_deflection is not None:
+            blocks.append(self.end_effector_deflection)
             columns += [
                 f"{prefix}plate_deflection_{c}"
                 for c in ("x[m]", "y[m]", "z[m]", "rx[rad]", "ry[rad]", "rz[rad]")
@@ -260,10 +260,13 @@ def variant(mech: ClosedChain, terms: Terms) -> _Variant:
     return cache[terms]
 
 
-def plate_load_local(
-    mech: ClosedChain, plate_frame: str, poses: NDArray[np.float64], load: Load | None
+def end_effector_load(
+    mech: ClosedChain,
+    end_effector_frame: str,
+    poses: NDArray[np.float64],
+    load: Load | None,
 ) -> NDArray[np.float64] | None:
-    """The plate load as ``(N, 6)`` forces in the plate joint's local frame."""
+    """The end-effector load ``(N, 6)`` in the end-effector joint's local frame."""
     if load is None:
         return None
     from scipy.spatial.transform import Rotation
@@ -274,15 +277,15 @@ def plate_load_local(
     f_plate = np.hstack(
         [np.einsum("nij,nj->ni", Rt, f), np.einsum("nij,nj->ni", Rt, m)]
     )
-    X = mech.frame(plate_frame).placement.toDualActionMatrix()
+    X = mech.frame(end_effector_frame).placement.toDualActionMatrix()
     return f_plate @ X.T
 
 
 def inverse_dynamics(
     mech: ClosedChain,
     state: KinematicState,
-    plate_frame: str,
-    plate_poses: NDArray[np.float64],
+    end_effector_frame: str,
+    end_effector_poses: NDArray[np.float64],
     load: Load | None = None,
     terms: Terms = FULL,
 ) -> InverseDynamicsResult:
@@ -294,9 +297,9 @@ def inverse_dynamics(
         The mechanism.
     state
         Closed-loop q, v, a ``(N, ...)``.
-    plate_frame
+    end_effector_frame
         Frame E where the load acts.
-    plate_poses
+    end_effector_poses
         ``(N, 6)`` poses of E (used to rotate the load).
     load
         External load on E, or ``None``.
@@ -306,8 +309,8 @@ def inverse_dynamics(
     var = variant(mech, terms)
     model, data = var.model, var.data
     n, nv = state.q.shape[0], model.nv
-    plate_joint = mech.frame(plate_frame).parentJoint
-    f_load = plate_load_local(mech, plate_frame, plate_poses, load)
+    plate_joint = mech.frame(end_effector_frame).parentJoint
+    f_load = end_effector_load(mech, end_effector_frame, end_effector_poses, load)
     v_dyn, a_dyn = terms.dynamic_rates(state.v, state.a)
     rnea_check = None
     if use_batch(mech, n):
@@ -396,7 +399,7 @@ def _batch_chunk(mech, model, state, v_dyn, a_dyn, plate_joint, f_load):
     f0, world = batch.joint_wrenches(model, tree, v_dyn, a_dyn, external)
     tau = batch.rnea(model, state.q, v_dyn, a_dyn)
     if f_load is not None:
-        # RNEA's -J^T fext: the load's world wrench on the plate's supports.
+        # RNEA's -J^T fext: the load's world wrench on the end effector's supports.
         Rj = tree.rotation[..., plate_joint - 1]
         pj = tree.position[..., plate_joint - 1]
         fw = rotate(Rj, f_load[:, :3].T)

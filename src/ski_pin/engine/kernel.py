@@ -4,7 +4,7 @@
 ``libpinocchio`` (scikit-build-core + nanobind): the chain (``chain.cpp``),
 the compliant split (``compliant.cpp``), the simulation (``sim.cpp``) and the
 bindings (``module.cpp``). The kernel computes, per sample, what the numpy
-route computes: the closed-loop state (Newton on the closures and the plate
+route computes: the closed-loop state (Newton on the closures and the end-effector
 placement, warm-started), the rigid inverse dynamics with the minimum-norm
 multipliers, every joint's and closure's reaction, and the compliant split.
 Tests hold the two routes equal to 1e-9.
@@ -147,7 +147,7 @@ def chain_kernel(mech, terms=None):
             mech.model,
             variant(mech, terms).model,
             closures,
-            int(mech.frame_id(mech.plate_frame)),
+            int(mech.frame_id(mech.end_effector_frame)),
             [int(i) for i in mech.actuated_v],
             [int(i) for i in mech.actuated_q],
             list(mech.actuator_names),
@@ -202,7 +202,7 @@ def _with_members(k, mech, n_stations: int):
 
 
 def _load_rows(load, n: int) -> NDArray[np.float64]:
-    """The plate load ``(N, 6)`` (world force, moment at E), or ``(0, 6)``."""
+    """The end-effector load ``(N, 6)`` (world force, moment at E), or ``(0, 6)``."""
     if load is None:
         return np.zeros((0, 6))
     f, m = load.samples(n)
@@ -312,6 +312,6 @@ def _compliant_result(mech, names, rigid, out):
         multipliers=out["lam_c"],
         reaction_split="compliant",
         members=members,
-        plate_deflection=out["deflection"],
+        end_effector_deflection=out["deflection"],
         split_coefficients=out["coefficients"],
     )

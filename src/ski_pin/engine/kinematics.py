@@ -1,6 +1,6 @@
 """Closed-loop kinematic state (q, v, a) and body centre-of-mass kinematics.
 
-Given the end-effector (ski-plate) pose and its first two time derivatives, the joint
+Given the end-effector pose and its first two time derivatives, the joint
 velocities ``v`` solve the stacked linear system::
 
     [ J_closure ]       [ 0                 ]
@@ -158,12 +158,12 @@ class KinematicState:
 def solve_state(
     mech: ClosedChain,
     q: NDArray[np.float64],
-    plate_frame: str,
-    plate_vel: NDArray[np.float64],
-    plate_acc: NDArray[np.float64],
+    end_effector_frame: str,
+    frame_velocity: NDArray[np.float64],
+    frame_acceleration: NDArray[np.float64],
     time: NDArray[np.float64] | None = None,
 ) -> KinematicState:
-    """Velocities and accelerations of a closed chain from its plate motion.
+    """Velocities and accelerations of a closed chain from its end-effector motion.
 
     Parameters
     ----------
@@ -171,9 +171,9 @@ def solve_state(
         The mechanism.
     q
         ``(N, nq)`` closed configurations.
-    plate_frame
+    end_effector_frame
         The end-effector frame whose motion is prescribed.
-    plate_vel, plate_acc
+    frame_velocity, frame_acceleration
         ``(N, 6)`` world [linear; angular] velocity and classical acceleration.
     """
     n = q.shape[0]
@@ -182,16 +182,16 @@ def solve_state(
             _solve_state_batch(
                 mech,
                 q[sl],
-                plate_frame,
-                plate_vel[sl],
-                plate_acc[sl],
+                end_effector_frame,
+                frame_velocity[sl],
+                frame_acceleration[sl],
                 None if time is None else time[sl],
             )
             for sl in chunks(n)
         ]
         return parts[0] if len(parts) == 1 else KinematicState.concatenate(parts)
     model, data = mech.model, mech.data
-    fid = mech.frame_id(plate_frame)
+    fid = mech.frame_id(end_effector_frame)
     n, nv = q.shape[0], model.nv
     nc = mech.n_closure_rows
     A = np.zeros((n, nc + 6, nv))
@@ -204,7 +204,7 @@ def solve_state(
         pos_err[i] = float(np.max(np.abs(r))) if r.size else 0.0
     rows = _independent_rows(mech, A[0, :nc], nc + 6)
     rhs_v = np.zeros((n, nc + 6))
-    rhs_v[:, nc:] = plate_vel
+    rhs_v[:, nc:] = frame_velocity
     v = _solve_rows(A, rhs_v, rows)
     rhs_a = np.zeros((n, nc + 6))
     drift = np.zeros((n, nc))
@@ -213,7 +213,7 @@ def solve_state(
         pin.forwardKinematics(model, data, q[i], v[i], zero)
         drift[i] = mech._drift_from_data()
         bias = pin.getFrameClassicalAcceleration(model, data, fid, WORLD_ALIGNED)
-        rhs_a[i, nc:] = plate_acc[i] - bias.vector
+        rhs_a[i, nc:] = frame_acceleration[i] - bias.vector
     rhs_a[:, :nc] = -drift
     a = _solve_rows(A, rhs_a, rows)
     return _state(mech, q, v, a, pos_err, A[:, :nc], drift, rows[:-6], time)
@@ -259,14 +259,14 @@ def _state(
 def _solve_state_batch(
     mech: ClosedChain,
     q: NDArray[np.float64],
-    plate_frame: str,
-    plate_vel: NDArray[np.float64],
-    plate_acc: NDArray[np.float64],
+    end_effector_frame: str,
+    frame_velocity: NDArray[np.float64],
+    frame_acceleration: NDArray[np.float64],
     time: NDArray[np.float64] | None,
 ) -> KinematicState:
     """:func:`solve_state` with two Pinocchio calls per sample (batch route)."""
     batch = tree_batch(mech)
-    frame = mech.frame(plate_frame)
+    frame = mech.frame(end_effector_frame)
     n, nc = q.shape[0], mech.n_closure_rows
     tree = batch.samples(q)
     Jc, frames = batch.closure_jacobian(tree, mech.closures)
@@ -276,14 +276,14 @@ def _solve_state_batch(
     pos_err = np.max(np.abs(rel), axis=1)
     rows = _independent_rows(mech, A[0, :nc], nc + 6)
     rhs = np.zeros((n, nc + 6))
-    rhs[:, nc:] = plate_vel
+    rhs[:, nc:] = frame_velocity
     split = _PassiveSplit.of(mech, Jc, JE, rows[:-6])
     v = _solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, None)
     tree = batch.with_rates(tree, q, v)
     drift = batch.closure_drift(tree, mech.closures, frames, v)
     bias = batch.frame_classical_bias(tree, frame.parentJoint, pE, v)
     rhs[:, :nc] = -drift
-    rhs[:, nc:] = plate_acc - bias
+    rhs[:, nc:] = frame_acceleration - bias
     a = _solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, drift)
     P = None if split is None else split.passive_inverse
     return _state(mech, q, v, a, pos_err, Jc, drift, rows[:-6], time, tree, P)
@@ -291,7 +291,7 @@ def _solve_state_batch(
 
 @dataclass(frozen=True)
 class _PassiveSplit:
-    """The plate-driven solve through the passive block of the closure rows.
+    """The pose-driven solve through the passive block of the closure rows.
 
     With ``J_s = [J_sa, J_sp]`` the independent closure rows split into
     actuated and passive columns (``J_sp`` square when the actuators fix the
@@ -306,7 +306,7 @@ class _PassiveSplit:
     passive: NDArray[np.intp]
     passive_inverse: NDArray[np.float64]
     K: NDArray[np.float64]
-    plate_matrix: NDArray[np.float64]
+    end_effector_matrix: NDArray[np.float64]
     JEp: NDArray[np.float64]
 
     @classmethod
@@ -326,17 +326,17 @@ class _PassiveSplit:
         return cls(act, passive, P, K, JE[:, :, act] + JEp @ K, JEp)
 
     def solve(self, A, rhs, rows, drift):
-        """``A x = rhs`` (closure rows ``-drift`` or zero, then the plate rows)."""
+        """``A x = rhs`` (closure rows ``-drift`` or zero, then end-effector rows)."""
         n, nv = A.shape[0], A.shape[2]
         b_E = rhs[:, -6:]
         x = np.zeros((n, nv))
         if drift is None:
-            xa = np.linalg.solve(self.plate_matrix, b_E[..., None])[..., 0]
+            xa = np.linalg.solve(self.end_effector_matrix, b_E[..., None])[..., 0]
             xp = np.einsum("npa,na->np", self.K, xa)
         else:
             y = np.einsum("npr,nr->np", self.passive_inverse, drift[:, rows[:-6]])
             xa = np.linalg.solve(
-                self.plate_matrix,
+                self.end_effector_matrix,
                 (b_E + np.einsum("nep,np->ne", self.JEp, y))[..., None],
             )[..., 0]
             xp = np.einsum("npa,na->np", self.K, xa) - y
@@ -388,10 +388,10 @@ def relative_placements(mech: ClosedChain, tree: TreeSamples) -> NDArray[np.floa
 def _independent_rows(
     mech: ClosedChain, Jc0: NDArray[np.float64], n_rows: int
 ) -> NDArray[np.intp]:
-    """Closure rows independent at the first sample, plus the plate rows.
+    """Closure rows independent at the first sample, plus the end-effector rows.
 
     ``Jc0 (nc, nv)`` is the first sample's closure Jacobian; ``n_rows`` the
-    closure rows plus the plate rows. The redundancy of the closures is
+    closure rows plus the end-effector rows. The redundancy of the closures is
     structural, so the selection is made once per mechanism and reused;
     :func:`_solve_rows` checks every sample and falls back to the
     pseudo-inverse where it does not hold.

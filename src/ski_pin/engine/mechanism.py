@@ -39,7 +39,7 @@ from ski_pin.engine.trajectory import (
     Load,
     Trajectory,
     as_trajectory,
-    plate_spatial_targets,
+    end_effector_targets,
 )
 from ski_pin.exceptions import ClosureFileError, InputError, StrokeLimitError
 
@@ -141,7 +141,7 @@ class Mechanism(ClosedChain):
         guess = q_guess if q_guess is not None else self.q_guess
         q0 = self.neutral() if guess is None else np.asarray(guess, dtype=float)
         q = self.close_loops(q0, np.asarray(actuators, dtype=float))
-        return self.plate_pose(q)
+        return self.end_effector_pose(q)
 
     def actuated_state(
         self,
@@ -208,8 +208,8 @@ class Mechanism(ClosedChain):
         traj = self._as_trajectory(pose, twist, accel)
         times = traj.time if isinstance(pose, Trajectory) else None
         q = np.atleast_2d(self.closed_configuration(traj.pose, times))
-        vel, acc = plate_spatial_targets(traj.pose, traj.twist, traj.accel)
-        return solve_state(self, q, self.plate_frame, vel, acc, times)
+        vel, acc = end_effector_targets(traj.pose, traj.twist, traj.accel)
+        return solve_state(self, q, self.end_effector_frame, vel, acc, times)
 
     def body_kinematics(
         self,
@@ -253,10 +253,10 @@ class Mechanism(ClosedChain):
         reaction_split
             ``"min_norm"`` (rigid model: minimum-norm closure multipliers) or
             ``"compliant"`` (the compatible split of the elastic bars, with
-            member forces, deformations and the plate deflection; see
+            member forces, deformations and the end-effector deflection; see
             :mod:`ski_pin.engine.compliance`).
         geometric_correction
-            With ``"compliant"``: re-solve at the deflected plate pose until
+            With ``"compliant"``: re-solve at the deflected end-effector pose until
             the forces change by less than 1e-9 (the seed's Fig. 10).
 
         Returns an InverseDynamicsResult (forces [N, N m], reactions by name);
@@ -299,7 +299,7 @@ class Mechanism(ClosedChain):
             ``(N, n_act)`` force schedule, a callable ``u(t, q, v)``, or ``None``
             for the trajectory's own inverse-dynamics forces (open loop).
         load
-            Load on the plate, sampled at the trajectory's times (held within
+            Load on the end effector, sampled at the trajectory's times (held within
             a step).
         **options
             Passed to :func:`ski_pin.engine.simulation.simulate` (Baumgarte gains,
@@ -320,7 +320,7 @@ class Mechanism(ClosedChain):
             actuator_input,
             dt,
             len(trajectory) - 1,
-            plate_frame=self.plate_frame,
+            end_effector_frame=self.end_effector_frame,
             load_fn=None if load is None else held_load(load, trajectory),
             t0=float(trajectory.time[0]),
             **options,
@@ -328,13 +328,12 @@ class Mechanism(ClosedChain):
 
     def transmission(
         self, pose: NDArray[np.float64], q: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], float, str] | None:
+    ) -> tuple[dict[str, float], str] | None:
         """The machine's transmission angles at a closed configuration.
 
-        Returns ``(rod angles [rad], cylinder angle [rad], reason)``, with a
-        non-empty ``reason`` when an angle is near singular, or ``None`` (the
-        default) for a machine that reports none. Used by
-        :func:`ski_pin.engine.structure.conditioning`.
+        Returns ``({name: angle [rad]}, reason)``, with a non-empty ``reason``
+        when an angle is near singular, or ``None`` (the default) for a machine
+        that reports none. Used by :func:`ski_pin.engine.structure.conditioning`.
         """
         return None
 
@@ -358,9 +357,11 @@ def _solve(mech: Mechanism, traj: Trajectory, times, load, terms, compliant: boo
     q = np.atleast_2d(mech.closed_configuration(traj.pose, times))
     if kernel.available():
         return kernel.inverse_dynamics(mech, q, traj, load, terms, times, compliant)
-    vel, acc = plate_spatial_targets(traj.pose, traj.twist, traj.accel)
-    state = solve_state(mech, q, mech.plate_frame, vel, acc, times)
-    rigid = inverse_dynamics(mech, state, mech.plate_frame, traj.pose, load, terms)
+    vel, acc = end_effector_targets(traj.pose, traj.twist, traj.accel)
+    state = solve_state(mech, q, mech.end_effector_frame, vel, acc, times)
+    rigid = inverse_dynamics(
+        mech, state, mech.end_effector_frame, traj.pose, load, terms
+    )
     if not compliant:
         return state, rigid, None
     comp = compliant_inverse_dynamics(mech, state, traj.pose, load, terms, rigid=rigid)

@@ -164,7 +164,7 @@ class ClosedChain:
             MemberSpec.from_json(m, self.source) for m in sidecar.get("members", ())
         )
         _check_members(self)
-        #: Who raises stroke errors (a leg's side, say), or ``None``.
+        #: The chain's name in error messages (the ski machine's ``"left leg"``).
         self.label: str | None = None
         #: Length that makes rotations commensurate with translations in the
         #: conditioning [m] (a machine sets its own: the ski leg's rod length).
@@ -357,7 +357,7 @@ class ClosedChain:
         return np.concatenate(out) if out else np.zeros(0)
 
     @property
-    def plate_frame(self) -> str:
+    def end_effector_frame(self) -> str:
         """The end-effector frame whose pose trajectories prescribe."""
         frame = self.__dict__.get("_plate_frame")
         if frame is not None:
@@ -366,15 +366,15 @@ class ClosedChain:
             raise InputError(f"{self.source}: no end-effector frame in the sidecar")
         return self.end_effector_frames[0]
 
-    @plate_frame.setter
-    def plate_frame(self, name: str) -> None:
+    @end_effector_frame.setter
+    def end_effector_frame(self, name: str) -> None:
         self.frame_id(name)  # an unknown frame is named now, not at first use
         self.__dict__["_plate_frame"] = name
         _drop_derived_caches(self)
 
-    def plate_pose(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    def end_effector_pose(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-effector pose ``(6,)`` of the tree configuration ``q``."""
-        return pose_from_placement(self.frame_placement(q, self.plate_frame))
+        return pose_from_placement(self.frame_placement(q, self.end_effector_frame))
 
     # ------------------------------------------------------------ placements
     def frame_placement(self, q: NDArray[np.float64], frame: str) -> pin.SE3:
@@ -524,7 +524,7 @@ def check_strokes(
         float(A[i, k]),
         float(lower[k]),
         float(upper[k]),
-        leg=label,
+        chain=label,
     )
 
 

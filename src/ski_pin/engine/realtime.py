@@ -149,7 +149,7 @@ class NumpyRealTime:
         self.route = "numpy"
 
     def set_load(self, force: ArrayLike, moment: ArrayLike | None = None) -> None:
-        """Plate loads held for the next calls: force [N], moment [N m] at E, world."""
+        """End-effector loads held for the next calls: force [N], moment [N m]."""
         self._load = load_rows(force, moment, len(self._mechs))
 
     def inverse_dynamics(self, pose, twist, accel, load=None):
@@ -207,7 +207,7 @@ def _compiled_class() -> type:
             route = "compiled"
 
             def set_load(self, force, moment=None):
-                """Plate loads held for the next calls [N, N m] (world, at E)."""
+                """End-effector loads held for the next calls [N, N m] (world, at E)."""
                 self._set_loads(load_rows(force, moment, len(self)))
 
         _COMPILED = CompiledRealTime

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -211,13 +211,10 @@ class Conditioning:
     stroke_margin
         ``(n_act,)`` distance to the nearer stroke end per actuator [m or rad]
         (negative when outside).
-    rod_tilt
-        Transmission angles of the machine's rods from vertical [rad]
-        (the ski leg: front and rear PRU rods); NaN where it reports none.
-    cylinder_arm_angle
-        A transmission angle of the machine's cylinder [rad] (the ski leg:
-        between the cylinder D -> C2 and the platform arm P -> C2; pi/2
-        transmits best, 0 or pi is singular); NaN where it reports none.
+    transmission_angles
+        The machine's named transmission angles [rad] (``{name: angle}``, from
+        :meth:`~ski_pin.engine.mechanism.Mechanism.transmission`); empty for a
+        machine that reports none, or where the pose is unreachable.
     """
 
     status: str
@@ -226,8 +223,7 @@ class Conditioning:
     condition_number: float
     closure_sigma_min: float
     stroke_margin: NDArray[np.float64]
-    rod_tilt: NDArray[np.float64]
-    cylinder_arm_angle: float
+    transmission_angles: Mapping[str, float] = field(default_factory=dict)
 
 
 def actuation_jacobian(
@@ -239,8 +235,8 @@ def actuation_jacobian(
     E = euler_rate_matrix(pose[None, 3:])[0]
     vel = np.zeros((6, 6))
     vel[:3, :3] = np.eye(3)
-    vel[3:, 3:] = E  # pose-rate unit vectors -> plate twists
-    st = solve_state(mech, q, mech.plate_frame, vel.T.copy(), np.zeros((6, 6)))
+    vel[3:, 3:] = E  # pose-rate unit vectors -> end-effector twists
+    st = solve_state(mech, q, mech.end_effector_frame, vel.T.copy(), np.zeros((6, 6)))
     return st.actuator_velocities.T
 
 
@@ -271,8 +267,6 @@ def conditioning(
             np.inf,
             np.nan,
             nan,
-            np.full(2, np.nan),
-            np.nan,
         )
     margin = np.minimum(act - mech.actuator_lower, mech.actuator_upper - act)
     q = mech.closed_configuration(pose, check_limits=False)
@@ -285,12 +279,15 @@ def conditioning(
     angles = mech.transmission(pose, q)
     if angles is None:
         return base
-    tilt, arm_angle, why = angles
+    named, why = angles
     status, reason = base.status, base.reason
     if status == "regular" and why:
         status, reason = "near_singular", why
     return replace(
-        base, status=status, reason=reason, rod_tilt=tilt, cylinder_arm_angle=arm_angle
+        base,
+        status=status,
+        reason=reason,
+        transmission_angles={k: float(v) for k, v in named.items()},
     )
 
 
@@ -327,8 +324,6 @@ def _generic_conditioning(mech, pose, q, margin, Lc) -> Conditioning:
         kappa,
         float(sc[rank - 1]) if rank else np.nan,
         margin,
-        np.full(0, np.nan),
-        np.nan,
     )
 
 

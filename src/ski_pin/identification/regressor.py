@@ -117,7 +117,7 @@ def closed_chain_regressor(
     if load is not None:
         f, m = load.samples(n)
         w = np.hstack([f, m])
-        fid = mech.frame_id(mech.plate_frame)
+        fid = mech.frame_id(mech.end_effector_frame)
         for i in range(n):
             pin.computeJointJacobians(model, data, state.q[i])
             pin.updateFramePlacements(model, data)

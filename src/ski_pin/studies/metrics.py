@@ -247,7 +247,7 @@ def _compliance(d: _Design) -> dict[str, float]:
     trans = rot = 0.0
     for _, side, traj, load in runs:
         res = d.leg(side).inverse_dynamics(traj, load=load, reaction_split="compliant")
-        defl = res.plate_deflection
+        defl = res.end_effector_deflection
         if defl is None:  # pragma: no cover - the compliant split always sets it
             raise InputError("the compliant split gave no plate deflection")
         trans = max(trans, float(1e3 * np.linalg.norm(defl[:, :3], axis=1).max()))

@@ -47,7 +47,7 @@ def cosimulate(leg, traj, load, ours, motion, mj_tight, mj_soft, out, side, runs
         sim = leg.simulate(
             traj, tracking_controller(leg, ours, motion.kp, motion.kd), load=load
         )
-        poses = np.array([leg.plate_pose(q) for q in sim.q])
+        poses = np.array([leg.end_effector_pose(q) for q in sim.q])
         pos = np.linalg.norm(poses[:, :3] - traj.pose[:, :3], axis=1)
         R_sim = Rotation.from_euler("XYZ", poses[:, 3:]).as_matrix()
         R_ref = Rotation.from_euler("XYZ", traj.pose[:, 3:]).as_matrix()

@@ -250,7 +250,7 @@ class FlexibleEquilibrium:
         Equilibrium configuration of the flexible model.
     multipliers
         ``(12,)`` weld wrenches (parent on child, c1 axes), as in the rigid model.
-    plate_deflection
+    end_effector_deflection
         ``(6,)`` plate displacement from the rigid pose: translation [m],
         rotation [rad], world axes.
     iterations
@@ -259,7 +259,7 @@ class FlexibleEquilibrium:
 
     q: NDArray[np.float64]
     multipliers: NDArray[np.float64]
-    plate_deflection: NDArray[np.float64]
+    end_effector_deflection: NDArray[np.float64]
     iterations: int
     mechanism: Mechanism
 
@@ -284,8 +284,8 @@ def static_equilibrium(
     model = mech.model
     data = model.createData()
     free = np.array(sorted(set(range(model.nv)) - set(mech.actuated_v)))
-    fid = mech.frame_id(leg.plate_frame)
-    plate_joint = mech.frame(leg.plate_frame).parentJoint
+    fid = mech.frame_id(leg.end_effector_frame)
+    plate_joint = mech.frame(leg.end_effector_frame).parentJoint
     w = np.zeros(6) if load is None else np.concatenate([f[0] for f in load.samples(1)])
     zero = np.zeros(model.nv)
 
@@ -324,8 +324,8 @@ def static_equilibrium(
         step = np.linalg.solve(KKT, -F)
         q[free] += step[: free.size]
         lam += step[free.size :]
-    pose_flex = mech.frame_placement(q, leg.plate_frame)
-    pose_rigid = leg.frame_placement(q_rigid, leg.plate_frame)
+    pose_flex = mech.frame_placement(q, leg.end_effector_frame)
+    pose_rigid = leg.frame_placement(q_rigid, leg.end_effector_frame)
     dpos = pose_flex.translation - pose_rigid.translation
     drot = pin.log3(pose_flex.rotation @ pose_rigid.rotation.T)
     return FlexibleEquilibrium(q, lam, np.concatenate([dpos, drot]), it, mech)
@@ -405,7 +405,7 @@ def flexible_modes(leg, pose: NDArray[np.float64], n: int = 4) -> FlexibleModes:
     pin.updateFramePlacements(model, data)
     Jp = (
         pin.getFrameJacobian(
-            model, data, mech.frame_id(leg.plate_frame), pin.LOCAL_WORLD_ALIGNED
+            model, data, mech.frame_id(leg.end_effector_frame), pin.LOCAL_WORLD_ALIGNED
         )[:, free]
         @ N
     )

@@ -160,7 +160,9 @@ class SkiSimulator:
                 q0[comb.q_index(f"{leg.side}_{name}")] = st.q[0, leg.q_index(name)]
                 v0[comb.v_index(f"{leg.side}_{name}")] = st.v[0, leg.v_index(name)]
             if load is not None:
-                frame_loads[f"{leg.side}_{leg.plate_frame}"] = held_load(load, traj)
+                frame_loads[f"{leg.side}_{leg.end_effector_frame}"] = held_load(
+                    load, traj
+                )
         ctl = tracking_controller_from(
             comb,
             left.time,

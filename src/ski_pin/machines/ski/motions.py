@@ -17,6 +17,8 @@ from ski_pin.engine.trajectory import Load, Trajectory
 from ski_pin.exceptions import InputError
 
 __all__ = [
+    "MIRROR",
+    "mirrored",
     "CARVING_PERIOD",
     "DEG",
     "PAPER_PERIOD",
@@ -32,6 +34,22 @@ DEG = math.pi / 180.0
 PAPER_PERIOD = 200.0
 #: Period of the carving turn [s].
 CARVING_PERIOD = 2.5
+
+
+#: Sign flips of a pose mirrored about the world x-z plane (y -> -y): the right
+#: leg's motion is the left leg's mirror image.
+MIRROR = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+
+
+def mirrored(trajectory: Trajectory) -> Trajectory:
+    """The mirror-image motion (y, alpha, gamma change sign), same times."""
+    return Trajectory(
+        trajectory.time,
+        trajectory.pose * MIRROR,
+        trajectory.twist * MIRROR,
+        trajectory.accel * MIRROR,
+        name=f"{trajectory.name} mirrored",
+    )
 
 
 def _sinusoids(
@@ -105,7 +123,7 @@ def paper(
     ]
     p, d1, d2 = _sinusoids(t, terms)
     traj = Trajectory(t, p, d1, d2, name=f"paper(s={s:g})")
-    return traj.mirrored() if side == "right" else traj
+    return mirrored(traj) if side == "right" else traj
 
 
 def carving(
@@ -144,7 +162,7 @@ def for_right_leg(trajectory: Trajectory, delay: float = 0.0) -> Trajectory:
     (right leg behind), treating the motion as periodic over its duration.
     """
     if delay == 0.0:
-        return trajectory.mirrored()
+        return mirrored(trajectory)
     period = trajectory.duration
     if period <= 0:
         raise InputError("a delayed copy needs at least two samples")
@@ -163,7 +181,7 @@ def for_right_leg(trajectory: Trajectory, delay: float = 0.0) -> Trajectory:
         trajectory.accel[idx],
         name=f"{trajectory.name} delayed {delay:g} s",
     )
-    return moved.mirrored()
+    return mirrored(moved)
 
 
 # ------------------------------------------------------------------ CSV

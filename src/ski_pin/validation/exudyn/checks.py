@@ -157,7 +157,7 @@ CHECK_WRENCH = np.array([0.0, -160.0, -392.4, 30.0, 10.0, 0.0])
 
 def side_poses(poses: NDArray[np.float64], side: str) -> NDArray[np.float64]:
     """``poses`` for ``side``: the right leg's mirror image (y, roll, steer)."""
-    from ski_pin.engine.trajectory import MIRROR
+    from ski_pin.machines.ski.motions import MIRROR
 
     out = np.array(poses, dtype=float)
     return out * MIRROR if side == "right" else out

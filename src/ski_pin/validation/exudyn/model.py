@@ -393,11 +393,11 @@ class ElasticModel:
             )
             joints.append((att, obj, point))
 
-        frame = model.frames[mech.frame_id(mech.plate_frame)]
+        frame = model.frames[mech.frame_id(mech.end_effector_frame)]
         b = frame.parentJoint
         if b in self._beams:
             raise InputError(
-                f"frame {mech.plate_frame!r} sits on a member; it must be rigid"
+                f"frame {mech.end_effector_frame!r} sits on a member; it must be rigid"
             )
         pE = np.asarray(frame.placement.translation)
         mE = mbs.AddMarker(

@@ -291,7 +291,7 @@ def kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r) -> dict:
     warm-started Newton sees a control loop's steps); the numpy route's batch
     is timed in the same run for the ratio.
     """
-    from ski_pin.engine import kernel
+    from ski_pin.engine import backend, kernel
 
     out: dict = {}
     rt = sim.realtime()
@@ -306,8 +306,8 @@ def kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r) -> dict:
 
     out["rt_machine_call_s"] = median_time(walk, repeat) / n
     out["rt_machine_over_floor"] = out["rt_machine_call_s"] / r["floor_per_sample_s"]
-    module, _ = kernel._load()
-    if module is not None:
+    if sim.left.backend == "compiled":
+        module = backend.compiled_module()
         k = kernel.chain_kernel(sim.left)
         k.seed(sim.left.closed_configuration(fast_l.pose[0]))
         out["kernel_step_per_leg_s"] = min(
@@ -318,20 +318,25 @@ def kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r) -> dict:
             )
             for _ in range(3)
         )  # fmt: skip
-        # The numpy route in the same run (the reference and the fallback).
-        with kernel.numpy_route():
-            out["numpy_rigid_id_machine_batch_per_sample_s"] = median_time(
-                lambda: sim.inverse_dynamics(bl, br), max(1, repeat // 2)
-            ) / len(bl.time)
-            one_l = (fast_l.pose[0], fast_l.twist[0], fast_l.accel[0])
-            one_r = (fast_r.pose[0], fast_r.twist[0], fast_r.accel[0])
-            out["numpy_rigid_id_machine_single_call_s"] = median_time(
-                lambda: (
-                    sim.left.inverse_dynamics(*one_l),
-                    sim.right.inverse_dynamics(*one_r),
-                ),
-                repeat,
-            )
+        # Two threads, each with its own chain data, batch at once (the GIL
+        # is released in a batch call): their speed-up over one after the other.
+        out.update(thread_rows(module, sim, fast_l, n, repeat))
+        # The numpy route in the same run (the reference and the fallback):
+        # a machine whose legs' data were made on it.
+        with backend.numpy_route():
+            ref = SkiSimulator(sim.params)
+        out["numpy_rigid_id_machine_batch_per_sample_s"] = median_time(
+            lambda: ref.inverse_dynamics(bl, br), max(1, repeat // 2)
+        ) / len(bl.time)
+        one_l = (fast_l.pose[0], fast_l.twist[0], fast_l.accel[0])
+        one_r = (fast_r.pose[0], fast_r.twist[0], fast_r.accel[0])
+        out["numpy_rigid_id_machine_single_call_s"] = median_time(
+            lambda: (
+                ref.left.inverse_dynamics(*one_l),
+                ref.right.inverse_dynamics(*one_r),
+            ),
+            repeat,
+        )
     # The control loop's tick distribution (10 s at 1 kHz; 0.5 s when quick).
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import control_loop
@@ -343,6 +348,38 @@ def kernel_rows(quick, repeat, sim, fast_l, fast_r, bl, br, r) -> dict:
         loop["plate_tracking_error_max_mm"] * 1e-3
     )
     return out
+
+
+def thread_rows(module, sim, traj, n: int, repeat: int) -> dict:
+    """Two batch calls one after the other, then in two threads at once."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ski_pin.engine import kernel
+
+    legs = [sim.left.replace(), sim.left.replace()]  # one data each
+    q = np.atleast_2d(sim.left.closed_configuration(traj.pose[:n]))
+    rest = [np.ascontiguousarray(a[:n]) for a in (traj.pose, traj.twist, traj.accel)]
+    calls = [
+        (kernel.chain_kernel(leg), q, *rest, np.zeros((0, 6))) for leg in legs
+    ]
+
+    def serial():
+        for c in calls:
+            module.batch(*c)
+
+    pool = ThreadPoolExecutor(max_workers=2)
+
+    def threaded():
+        list(pool.map(lambda c: module.batch(*c), calls))
+
+    one_after_other = median_time(serial, repeat)
+    at_once = median_time(threaded, repeat)
+    pool.shutdown()
+    return {
+        "batch_two_calls_serial_s": one_after_other,
+        "batch_two_calls_two_threads_s": at_once,
+        "batch_two_threads_speedup": one_after_other / at_once,
+    }
 
 
 def identification_rows(quick: bool) -> dict:

@@ -5,17 +5,35 @@ from functools import lru_cache
 import numpy as np
 
 from ski_pin import Leg, SkiSimulator
+from ski_pin.engine import backend
 from ski_pin.machines.ski.workspace import random_reachable_poses
 
 
-@lru_cache(maxsize=None)
+def _backend() -> str:
+    """The backend new data gets now (numpy inside ``numpy_route()``)."""
+    return "compiled" if backend.available(warn=False) else "reference"
+
+
 def leg(side: str = "left") -> Leg:
-    return Leg(side)
+    """The reference leg of ``side``, on the backend new data gets now."""
+    return _leg(side, _backend())
 
 
 @lru_cache(maxsize=None)
+def _leg(side: str, on: str) -> Leg:
+    return Leg(side).replace(backend=on)
+
+
 def machine() -> SkiSimulator:
-    return SkiSimulator()
+    """The reference machine, on the backend new data gets now."""
+    return _machine(_backend())
+
+
+@lru_cache(maxsize=None)
+def _machine(on: str) -> SkiSimulator:
+    machine = SkiSimulator()
+    assert all(m.backend == on for m in machine.legs), "made inside the route"
+    return machine
 
 
 @lru_cache(maxsize=None)
@@ -46,3 +64,11 @@ def animated_positions(scene: list[dict], node: str) -> np.ndarray:
     (clip,) = [a["clip"] for a in anim["animations"] if a["path"].endswith(node)]
     (track,) = [t for t in clip["tracks"] if t["name"] == ".position"]
     return np.array([k["value"] for k in track["keys"]], dtype=float)
+
+
+def paper_motion(side: str = "left", n: int = 100):
+    """The first ``n`` samples of the paper's motion at 1 kHz, time scale 0.01."""
+    from ski_pin import Trajectory, paper
+
+    t = paper(0.01, 1000.0, side=side)
+    return Trajectory(t.time[:n], t.pose[:n], t.twist[:n], t.accel[:n], name=t.name)

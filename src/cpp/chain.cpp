@@ -39,24 +39,32 @@ Mat3 euler_xyz(double a, double b, double c) {
 
 }  // namespace
 
-ChainKernel::Impl::Impl(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
-     int ee_frame, std::vector<int> act_v, std::vector<int> act_q,
-     std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
-     bool inertia, std::string label)
+ChainKernel::Impl::Impl(PyObject *model, PyObject *dyn_model, const ChainSpec &spec)
     : model_(extract_model(model)), dyn_(extract_model(dyn_model)), data_(model_),
-      dyn_data_(dyn_), ee_frame_(ee_frame), act_v_(act_v), act_q_(act_q),
-      act_names_(act_names), lower_(lower), upper_(upper),
-      velocity_products_(velocity_products), inertia_(inertia), label_(label) {
+      dyn_data_(dyn_), ee_frame_(spec.end_effector_frame), act_v_(spec.actuated_v),
+      act_q_(spec.actuated_q), act_names_(spec.actuator_names), lower_(spec.lower),
+      upper_(spec.upper), velocity_products_(spec.velocity_products),
+      inertia_(spec.inertia), label_(spec.label) {
+  const int ee_frame = spec.end_effector_frame;
+  const size_t na = act_v_.size();
+  if (act_q_.size() != na || act_names_.size() != na || (size_t)lower_.size() != na ||
+      (size_t)upper_.size() != na)
+    input_error("the actuators' v and q indices, names and bounds differ in number");
+  for (size_t i = 0; i < na; ++i)
+    if (act_v_[i] < 0 || act_v_[i] >= model_.nv || act_q_[i] < 0 || act_q_[i] >= model_.nq)
+      input_error("actuator index out of range: " + act_names_[i]);
   const int nv = model_.nv;
   if (dyn_.nv != nv || dyn_.nq != model_.nq)
     input_error("the dynamics model must be a variant of the kinematics model");
   if (ee_frame < 0 || ee_frame >= (int)model_.nframes)
     input_error("end-effector frame id out of range");
   nc_ = 0;
-  for (const auto &c : closures) {
-    if (c.size() != 3) input_error("a closure is (parent frame, child frame, rows)");
-    Closure k{c[0], c[1], (int)model_.frames[c[0]].parentJoint,
-              (int)model_.frames[c[1]].parentJoint, c[2]};
+  for (const auto &c : spec.closures) {
+    if (c.parent_frame < 0 || c.parent_frame >= (int)model_.nframes || c.child_frame < 0 ||
+        c.child_frame >= (int)model_.nframes)
+      input_error("closure frame id out of range");
+    Closure k{c.parent_frame, c.child_frame, (int)model_.frames[c.parent_frame].parentJoint,
+              (int)model_.frames[c.child_frame].parentJoint, c.rows};
     if (k.rows != 6 && k.rows != 3) input_error("closure rows must be 6 or 3");
     closures_.push_back(k);
     nc_ += k.rows;
@@ -603,13 +611,8 @@ void ChainKernel::Impl::reactions() {
   reactions_for(lam_, react_joint_, react_world_);
 }
 
-ChainKernel::ChainKernel(PyObject *model, PyObject *dyn_model,
-                         std::vector<std::vector<int>> closures, int ee_frame,
-                         std::vector<int> act_v, std::vector<int> act_q,
-                         std::vector<std::string> act_names, Vec lower, Vec upper,
-                         bool velocity_products, bool inertia, std::string label)
-    : p_(new Impl(model, dyn_model, closures, ee_frame, act_v, act_q, act_names, lower, upper,
-                  velocity_products, inertia, label)) {}
+ChainKernel::ChainKernel(PyObject *model, PyObject *dyn_model, const ChainSpec &spec)
+    : p_(new Impl(model, dyn_model, spec)) {}
 ChainKernel::~ChainKernel() = default;
 const char *pin_version() { return PINOCCHIO_VERSION; }
 void ChainKernel::seed(const Eigen::Ref<const Vec> &q) { return p_->seed(q); }
@@ -617,7 +620,7 @@ bool ChainKernel::seeded() const { return p_->seeded(); }
 void ChainKernel::set_load(const Eigen::Ref<const Vec> &w) { return p_->set_load(w); }
 void ChainKernel::step(const double *pose, const double *twist, const double *accel) { return p_->step(pose, twist, accel); }
 void ChainKernel::at(const double *q, const double *pose, const double *twist, const double *accel) { return p_->at(q, pose, twist, accel); }
-void ChainKernel::set_members(const std::vector<std::vector<double>> &rows, int n_stations) { return p_->set_members(rows, n_stations); }
+void ChainKernel::set_members(const std::vector<MemberSpec> &members, int n_stations) { return p_->set_members(members, n_stations); }
 void ChainKernel::compliant(size_t sample) { return p_->compliant(sample); }
 bool ChainKernel::has_members() const { return p_->has_members(); }
 int ChainKernel::n_members() const { return p_->n_members(); }

@@ -31,10 +31,7 @@ struct Member {
 
 struct ChainKernel::Impl {
  public:
-  Impl(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
-       int ee_frame, std::vector<int> act_v, std::vector<int> act_q,
-       std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
-       bool inertia, std::string label);
+  Impl(PyObject *model, PyObject *dyn_model, const ChainSpec &spec);
 
   // --- the state --------------------------------------------------------
   void seed(const Eigen::Ref<const Vec> &q);
@@ -53,7 +50,7 @@ struct ChainKernel::Impl {
   // One row per member: joint id, known-joint id, known end (1 start, 0 end),
   // z_start, z_end [m], EA [N], EI, GJ [N m^2], mass_start, mass_end [m],
   // line density [kg/m], z_known [m], free-length q index (-1: fixed), offset [m].
-  void set_members(const std::vector<std::vector<double>> &rows, int n_stations);
+  void set_members(const std::vector<MemberSpec> &members, int n_stations);
 
   // The compatible split at the current sample (after step or at): sample 0
   // of a run fixes the null-space dimension, a later sample that differs is

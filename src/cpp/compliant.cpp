@@ -56,31 +56,30 @@ Vec6 internal_force(const Member &m, const Vec6 &W, double s, bool load, const V
 
 }  // namespace
 
-void ChainKernel::Impl::set_members(const std::vector<std::vector<double>> &rows, int n_stations) {
+void ChainKernel::Impl::set_members(const std::vector<MemberSpec> &members, int n_stations) {
   members_.clear();
-  for (const auto &r : rows) {
-    if (r.size() != 14) input_error("a member row has 14 numbers");
+  for (const auto &r : members) {
     Member m;
-    m.joint = (int)r[0];
-    m.loaded_by = (int)r[1];
+    m.joint = r.joint;
+    m.loaded_by = r.loaded_by;
     if (m.joint < 1 || m.joint >= (int)model_.njoints || m.loaded_by < 1 ||
         m.loaded_by >= (int)model_.njoints)
       input_error("member joint id out of range");
-    m.known_start = r[2] != 0.0;
-    m.z_start = r[3];
-    m.z_end = r[4];
-    const double EA = r[5], EI = r[6], GJ = r[7];
-    if (!(EA > 0.0 && EI > 0.0 && GJ > 0.0)) input_error("member stiffnesses must be positive");
-    m.C[0] = 1.0 / EA;
+    m.known_start = r.known_start;
+    m.z_start = r.z_start;
+    m.z_end = r.z_end;
+    if (!(r.EA > 0.0 && r.EI > 0.0 && r.GJ > 0.0))
+      input_error("member stiffnesses must be positive");
+    m.C[0] = 1.0 / r.EA;
     m.C[1] = m.C[2] = 0.0;
-    m.C[3] = m.C[4] = 1.0 / EI;
-    m.C[5] = 1.0 / GJ;
-    m.mass_start = r[8];
-    m.mass_end = r[9];
-    m.density = r[10];
-    m.z_known = r[11];
-    m.free_q = (int)r[12];
-    m.free_offset = r[13];
+    m.C[3] = m.C[4] = 1.0 / r.EI;
+    m.C[5] = 1.0 / r.GJ;
+    m.mass_start = r.mass_start;
+    m.mass_end = r.mass_end;
+    m.density = r.line_density;
+    m.z_known = r.z_known;
+    m.free_q = r.free_q;
+    m.free_offset = r.free_offset;
     if (m.free_q >= (int)model_.nq) input_error("member free-length index out of range");
     members_.push_back(m);
   }

@@ -25,8 +25,13 @@ using Mat3 = Eigen::Matrix3d;
 using Vec3 = Eigen::Vector3d;
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// Bad input: raises ski_pin.exceptions.InputError with the message (module.cpp).
-[[noreturn]] void input_error(const std::string &msg);
+// Bad input: throws InputFailure, which the binding raises in Python as
+// ski_pin.exceptions.InputError with the message. A C++ exception, so the
+// kernel may throw it while the GIL is released (batch calls).
+struct InputFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+[[noreturn]] inline void input_error(const std::string &msg) { throw InputFailure(msg); }
 // A Python TypeError with the message (module.cpp).
 [[noreturn]] void type_error(const std::string &msg);
 // The Pinocchio version the kernel was compiled against (chain.cpp).
@@ -53,21 +58,49 @@ struct SingularError : std::runtime_error {
   SingularError(int r, int e) : std::runtime_error("singular"), rank(r), expected(e) {}
 };
 
+// One loop closure: frame ids of its parent (c1) and child (c2) frames, and
+// its rows (6: a weld, 3: a point).
+struct ClosureSpec {
+  int parent_frame = 0, child_frame = 0, rows = 6;
+};
+
+// What the kernel needs of a chain besides its Pinocchio models: the typed
+// description the Python side fills in (ski_pin.engine.kernel.chain_kernel).
+struct ChainSpec {
+  std::vector<ClosureSpec> closures;
+  int end_effector_frame = 0;              // frame id
+  std::vector<int> actuated_v, actuated_q;  // indices in v and q, actuator order
+  std::vector<std::string> actuator_names;
+  Vec lower, upper;                         // actuator bounds [m, rad]
+  bool velocity_products = true, inertia = true;  // the Terms kept
+  std::string label;                        // the chain's name in errors
+};
+
+// An elastic member as the compliant split reads it
+// (ski_pin.engine.compliance.member_segment): a straight bar along z of its
+// joint's frame, loaded at its known end.
+struct MemberSpec {
+  int joint = 0, loaded_by = 0;  // joint ids: the member's body; the joint at its known end
+  bool known_start = true;       // the known end is the bar's start (else its end)
+  double z_start = 0, z_end = 0, z_known = 0;  // along the bar [m]
+  double EA = 0, EI = 0, GJ = 0;               // [N, N m^2, N m^2]
+  double mass_start = 0, mass_end = 0, line_density = 0;  // [kg, kg, kg/m]
+  int free_q = -1;               // q index of the joint giving its free length, or -1
+  double free_offset = 0;        // [m]
+};
+
 // The kernel of one closed chain (see chain.cpp). The Python pin.Model
 // objects are read through boost.python, the pin wheel's own converters.
 class ChainKernel {
  public:
-  ChainKernel(PyObject *model, PyObject *dyn_model, std::vector<std::vector<int>> closures,
-              int ee_frame, std::vector<int> act_v, std::vector<int> act_q,
-              std::vector<std::string> act_names, Vec lower, Vec upper, bool velocity_products,
-              bool inertia, std::string label);
+  ChainKernel(PyObject *model, PyObject *dyn_model, const ChainSpec &spec);
   ~ChainKernel();
   void seed(const Eigen::Ref<const Vec> &q);
   bool seeded() const;
   void set_load(const Eigen::Ref<const Vec> &w);
   void step(const double *pose, const double *twist, const double *accel);
   void at(const double *q, const double *pose, const double *twist, const double *accel);
-  void set_members(const std::vector<std::vector<double>> &rows, int n_stations);
+  void set_members(const std::vector<MemberSpec> &members, int n_stations);
   void compliant(size_t sample);
   bool has_members() const;
   int n_members() const;

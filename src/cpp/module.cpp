@@ -4,6 +4,9 @@
 
 #include "bind.hpp"
 
+#include <nanobind/stl/optional.h>
+
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -14,11 +17,6 @@
 static nb::handle g_stroke_error, g_convergence_error, g_input_error, g_singular_error,
     g_asarray;
 nb::handle g_diverged_error;
-
-[[noreturn]] void input_error(const std::string &msg) {
-  PyErr_SetString(g_input_error.ptr(), msg.c_str());
-  throw nb::python_error();
-}
 
 [[noreturn]] void type_error(const std::string &msg) { throw nb::type_error(msg.c_str()); }
 
@@ -216,83 +214,122 @@ class RealTime {
   nb::object forces_, lam_obj_, react_obj_;
 };
 
-// Batch over samples at given closed q: every output the numpy route makes;
-// with compliant, the compatible split's too (the mechanism's members).
-nb::dict batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load, bool compliant) {
+// What a batch call returns: every output the numpy route makes, one row
+// per sample; the compliant fields only with ``compliant`` (else None).
+using Out = nb::ndarray<double, nb::numpy>;
+struct BatchResult {
+  Out v, a, u, lam, reactions_joint, reactions_world, f0, placements, closure_jacobians, residual,
+      closure_position_error, closure_velocity_error, closure_acceleration_error;
+  std::optional<Out> lam_c, reactions_joint_c, reactions_world_c, deflection, coefficients,
+      member_stations, member_forces, member_end;
+};
+
+// Batch over samples at given closed q. The outputs are allocated first and
+// the samples run with the GIL released (only C++ inside: errors are C++
+// exceptions, raised in Python once the GIL is back), so threads, each with
+// its own kernel (one chain data per thread), run in parallel.
+BatchResult batch(ChainKernel &k, In2 q, In2 pose, In2 twist, In2 accel, In2 load,
+                  bool compliant) {
   const size_t n = q.shape(0);
   if (pose.shape(0) != n || twist.shape(0) != n || accel.shape(0) != n ||
       (load.shape(0) != n && load.shape(0) != 0))
     input_error("batch: every input needs one row per sample");
+  if ((size_t)q.shape(1) != k.q().size() || pose.shape(1) != 6 || twist.shape(1) != 6 ||
+      accel.shape(1) != 6 || (load.shape(0) && load.shape(1) != 6))
+    input_error("batch: q needs nq columns; pose, twist, accel and load six");
   if (compliant && !k.has_members()) input_error("batch: the kernel has no elastic members");
   const size_t nv = k.v().size(), na = k.n_act(), nc = k.nc(), nr = k.n_reactions(),
                nj = k.f0().rows();
-  auto V = new_array({n, nv}, true), Aa = new_array({n, nv}, true), U = new_array({n, na}, true), L = new_array({n, nc}, true),
-       RJ = new_array({n, nr, 6}, true), RW = new_array({n, nr, 6}, true), F0 = new_array({n, nj, 6}, true), PL = new_array({n, nj, 4, 4}, true),
-       JC = new_array({n, nc, nv}, true), RES = new_array({n}, true), PE = new_array({n}, true), VE = new_array({n}, true), AE = new_array({n}, true);
+  auto V = new_array({n, nv}, true), Aa = new_array({n, nv}, true), U = new_array({n, na}, true),
+       L = new_array({n, nc}, true), RJ = new_array({n, nr, 6}, true),
+       RW = new_array({n, nr, 6}, true), F0 = new_array({n, nj, 6}, true),
+       PL = new_array({n, nj, 4, 4}, true), JC = new_array({n, nc, nv}, true),
+       RES = new_array({n}, true), PE = new_array({n}, true), VE = new_array({n}, true),
+       AE = new_array({n}, true);
   const size_t nm = compliant ? k.n_members() : 0, S = compliant ? k.n_stations() : 0;
   const size_t nc_c = compliant ? nc : 0, nr_c = compliant ? nr : 0, n_c = compliant ? n : 0;
-  auto LC = new_array({n_c, nc_c}, true), RJC = new_array({n_c, nr_c, 6}, true), RWC = new_array({n_c, nr_c, 6}, true),
-       DEF = new_array({n_c, 6}, true), MST = new_array({n_c, nm, S}, true), MF = new_array({n_c, nm, S, 6}, true),
+  auto LC = new_array({n_c, nc_c}, true), RJC = new_array({n_c, nr_c, 6}, true),
+       RWC = new_array({n_c, nr_c, 6}, true), DEF = new_array({n_c, 6}, true),
+       MST = new_array({n_c, nm, S}, true), MF = new_array({n_c, nm, S, 6}, true),
        MEND = new_array({n_c, nm, 6}, true);
-  // Every element of every output is written below (filled: no memset).
-  nb::ndarray<double, nb::numpy> COEF;
-  size_t kn = 0;
-  for (size_t i = 0; i < n; ++i) {
-    if (load.shape(0) == n) k.set_load(Eigen::Map<const Vec>(load.data() + 6 * i, 6));
-    k.at(q.data() + i * q.shape(1), pose.data() + 6 * i, twist.data() + 6 * i, accel.data() + 6 * i);
-    std::copy(k.v().data(), k.v().data() + nv, V.data() + i * nv);
-    std::copy(k.a().data(), k.a().data() + nv, Aa.data() + i * nv);
-    std::copy(k.u().data(), k.u().data() + na, U.data() + i * na);
-    std::copy(k.lam().data(), k.lam().data() + nc, L.data() + i * nc);
-    std::copy(k.react_joint().data(), k.react_joint().data() + nr * 6, RJ.data() + i * nr * 6);
-    std::copy(k.react_world().data(), k.react_world().data() + nr * 6, RW.data() + i * nr * 6);
-    std::copy(k.f0().data(), k.f0().data() + nj * 6, F0.data() + i * nj * 6);
-    std::copy(k.placements().data(), k.placements().data() + nj * 16, PL.data() + i * nj * 16);
-    Eigen::Map<RowMat>(JC.data() + i * nc * nv, nc, nv) = k.Jc();
-    RES.data()[i] = k.residual();
-    PE.data()[i] = k.pos_err();
-    VE.data()[i] = k.vel_err();
-    AE.data()[i] = k.acc_err();
-    if (!compliant) continue;
+  std::vector<double> coef;  // (n, kn): kn is known after the first sample
+  size_t kn = 0, failed_at = 0;
+  bool singular = false;
+  SingularError why(0, 0);
+  {
+    // Every element of every output is written below (filled: no memset).
+    nb::gil_scoped_release release;
     try {
-      k.compliant(i);
+      for (size_t i = 0; i < n; ++i) {
+        failed_at = i;
+        if (load.shape(0) == n) k.set_load(Eigen::Map<const Vec>(load.data() + 6 * i, 6));
+        k.at(q.data() + i * q.shape(1), pose.data() + 6 * i, twist.data() + 6 * i,
+             accel.data() + 6 * i);
+        std::copy(k.v().data(), k.v().data() + nv, V.data() + i * nv);
+        std::copy(k.a().data(), k.a().data() + nv, Aa.data() + i * nv);
+        std::copy(k.u().data(), k.u().data() + na, U.data() + i * na);
+        std::copy(k.lam().data(), k.lam().data() + nc, L.data() + i * nc);
+        std::copy(k.react_joint().data(), k.react_joint().data() + nr * 6, RJ.data() + i * nr * 6);
+        std::copy(k.react_world().data(), k.react_world().data() + nr * 6, RW.data() + i * nr * 6);
+        std::copy(k.f0().data(), k.f0().data() + nj * 6, F0.data() + i * nj * 6);
+        std::copy(k.placements().data(), k.placements().data() + nj * 16,
+                  PL.data() + i * nj * 16);
+        Eigen::Map<RowMat>(JC.data() + i * nc * nv, nc, nv) = k.Jc();
+        RES.data()[i] = k.residual();
+        PE.data()[i] = k.pos_err();
+        VE.data()[i] = k.vel_err();
+        AE.data()[i] = k.acc_err();
+        if (!compliant) continue;
+        k.compliant(i);
+        if (i == 0) {
+          kn = k.coef().size();
+          coef.resize(n * kn);
+        }
+        std::copy(k.lam_c().data(), k.lam_c().data() + nc, LC.data() + i * nc);
+        std::copy(k.react_joint_c().data(), k.react_joint_c().data() + nr * 6,
+                  RJC.data() + i * nr * 6);
+        std::copy(k.react_world_c().data(), k.react_world_c().data() + nr * 6,
+                  RWC.data() + i * nr * 6);
+        std::copy(k.deflection().data(), k.deflection().data() + 6, DEF.data() + i * 6);
+        std::copy(k.coef().data(), k.coef().data() + kn, coef.data() + i * kn);
+        std::copy(k.member_st().data(), k.member_st().data() + nm * S, MST.data() + i * nm * S);
+        std::copy(k.member_f().data(), k.member_f().data() + nm * S * 6,
+                  MF.data() + i * nm * S * 6);
+        std::copy(k.member_end().data(), k.member_end().data() + nm * 6,
+                  MEND.data() + i * nm * 6);
+      }
     } catch (const SingularError &e) {
-      std::ostringstream msg;
-      msg << "closure Jacobian rank " << e.rank << " at sample " << i << " differs from "
-          << e.expected << " at sample 0: the motion passes a singular configuration";
-      PyErr_SetString(g_singular_error.ptr(), msg.str().c_str());
-      throw nb::python_error();
+      singular = true;
+      why = e;
+    } catch (...) {
+      if (load.shape(0) == n) k.set_load(Vec::Zero(6));
+      throw;
     }
-    if (i == 0) {
-      kn = k.coef().size();
-      COEF = new_array({n, kn}, true);
-    }
-    std::copy(k.lam_c().data(), k.lam_c().data() + nc, LC.data() + i * nc);
-    std::copy(k.react_joint_c().data(), k.react_joint_c().data() + nr * 6, RJC.data() + i * nr * 6);
-    std::copy(k.react_world_c().data(), k.react_world_c().data() + nr * 6, RWC.data() + i * nr * 6);
-    std::copy(k.deflection().data(), k.deflection().data() + 6, DEF.data() + i * 6);
-    std::copy(k.coef().data(), k.coef().data() + kn, COEF.data() + i * kn);
-    std::copy(k.member_st().data(), k.member_st().data() + nm * S, MST.data() + i * nm * S);
-    std::copy(k.member_f().data(), k.member_f().data() + nm * S * 6, MF.data() + i * nm * S * 6);
-    std::copy(k.member_end().data(), k.member_end().data() + nm * 6, MEND.data() + i * nm * 6);
+    if (load.shape(0) == n) k.set_load(Vec::Zero(6));
   }
-  if (load.shape(0) == n) k.set_load(Vec::Zero(6));
-  nb::dict out;
-  out["v"] = V; out["a"] = Aa; out["u"] = U; out["lam"] = L;
-  out["reactions_joint"] = RJ; out["reactions_world"] = RW; out["f0"] = F0;
-  out["placements"] = PL; out["closure_jacobians"] = JC; out["residual"] = RES;
-  out["closure_position_error"] = PE; out["closure_velocity_error"] = VE;
-  out["closure_acceleration_error"] = AE;
+  if (singular) {
+    std::ostringstream msg;
+    msg << "closure Jacobian rank " << why.rank << " at sample " << failed_at << " differs from "
+        << why.expected << " at sample 0: the motion passes a singular configuration";
+    PyErr_SetString(g_singular_error.ptr(), msg.str().c_str());
+    throw nb::python_error();
+  }
+  BatchResult out{V, Aa, U, L, RJ, RW, F0, PL, JC, RES, PE, VE, AE};
   if (compliant) {
-    out["lam_c"] = LC; out["reactions_joint_c"] = RJC; out["reactions_world_c"] = RWC;
-    out["deflection"] = DEF; out["coefficients"] = n ? nb::object(nb::cast(COEF)) : nb::none();
-    out["member_stations"] = MST; out["member_forces"] = MF; out["member_end"] = MEND;
+    out.lam_c = LC; out.reactions_joint_c = RJC; out.reactions_world_c = RWC;
+    out.deflection = DEF;
+    if (n) {
+      auto COEF = new_array({n, kn}, true);
+      std::copy(coef.begin(), coef.end(), COEF.data());
+      out.coefficients = COEF;
+    }
+    out.member_stations = MST; out.member_forces = MF; out.member_end = MEND;
   }
   return out;
 }
 
 NB_MODULE(_kernel, m) {
-  m.doc() = "ski_pin's compiled kernel on Pinocchio (see ski_pin.engine.kernel)";
+  m.doc() = "ski_pin's compiled kernel on Pinocchio (see ski_pin.engine.kernel).";
   m.attr("PIN_VERSION") = pin_version();
   // The kernels live as long as their mechanisms' caches, some until exit.
   nb::set_leak_warnings(false);
@@ -303,20 +340,85 @@ NB_MODULE(_kernel, m) {
   g_diverged_error = nb::object(exc.attr("SimulationDivergedError")).release();
   g_singular_error = nb::object(exc.attr("SingularConfigurationError")).release();
   g_asarray = nb::object(nb::module_::import_("numpy").attr("ascontiguousarray")).release();
+  nb::register_exception_translator([](const std::exception_ptr &p, void *) {
+    try {
+      std::rethrow_exception(p);
+    } catch (const InputFailure &e) {
+      PyErr_SetString(g_input_error.ptr(), e.what());
+    }
+  });
+
+  nb::class_<ClosureSpec>(m, "ClosureSpec", "One loop closure: frame ids and rows (6 or 3).")
+      .def(nb::init<>())
+      .def("__init__",
+           [](ClosureSpec *self, int parent_frame, int child_frame, int rows) {
+             new (self) ClosureSpec{parent_frame, child_frame, rows};
+           },
+           nb::arg("parent_frame"), nb::arg("child_frame"), nb::arg("rows") = 6)
+      .def_rw("parent_frame", &ClosureSpec::parent_frame)
+      .def_rw("child_frame", &ClosureSpec::child_frame)
+      .def_rw("rows", &ClosureSpec::rows);
+  nb::class_<ChainSpec>(m, "ChainSpec",
+                        "What the kernel needs of a chain besides its Pinocchio models.")
+      .def(nb::init<>())
+      .def_rw("closures", &ChainSpec::closures)
+      .def_rw("end_effector_frame", &ChainSpec::end_effector_frame)
+      .def_rw("actuated_v", &ChainSpec::actuated_v)
+      .def_rw("actuated_q", &ChainSpec::actuated_q)
+      .def_rw("actuator_names", &ChainSpec::actuator_names)
+      .def_rw("lower", &ChainSpec::lower)
+      .def_rw("upper", &ChainSpec::upper)
+      .def_rw("velocity_products", &ChainSpec::velocity_products)
+      .def_rw("inertia", &ChainSpec::inertia)
+      .def_rw("label", &ChainSpec::label);
+  nb::class_<MemberSpec>(m, "MemberSpec", "An elastic member of the compliant split.")
+      .def(nb::init<>())
+      .def_rw("joint", &MemberSpec::joint)
+      .def_rw("loaded_by", &MemberSpec::loaded_by)
+      .def_rw("known_start", &MemberSpec::known_start)
+      .def_rw("z_start", &MemberSpec::z_start)
+      .def_rw("z_end", &MemberSpec::z_end)
+      .def_rw("z_known", &MemberSpec::z_known)
+      .def_rw("EA", &MemberSpec::EA)
+      .def_rw("EI", &MemberSpec::EI)
+      .def_rw("GJ", &MemberSpec::GJ)
+      .def_rw("mass_start", &MemberSpec::mass_start)
+      .def_rw("mass_end", &MemberSpec::mass_end)
+      .def_rw("line_density", &MemberSpec::line_density)
+      .def_rw("free_q", &MemberSpec::free_q)
+      .def_rw("free_offset", &MemberSpec::free_offset);
+  nb::class_<BatchResult>(m, "BatchResult", "Every output of a batch call, one row a sample.")
+      .def_prop_ro("v", [](const BatchResult &r) { return r.v; }, nb::rv_policy::automatic)
+      .def_prop_ro("a", [](const BatchResult &r) { return r.a; }, nb::rv_policy::automatic)
+      .def_prop_ro("u", [](const BatchResult &r) { return r.u; }, nb::rv_policy::automatic)
+      .def_prop_ro("lam", [](const BatchResult &r) { return r.lam; }, nb::rv_policy::automatic)
+      .def_prop_ro("reactions_joint", [](const BatchResult &r) { return r.reactions_joint; }, nb::rv_policy::automatic)
+      .def_prop_ro("reactions_world", [](const BatchResult &r) { return r.reactions_world; }, nb::rv_policy::automatic)
+      .def_prop_ro("f0", [](const BatchResult &r) { return r.f0; }, nb::rv_policy::automatic)
+      .def_prop_ro("placements", [](const BatchResult &r) { return r.placements; }, nb::rv_policy::automatic)
+      .def_prop_ro("closure_jacobians", [](const BatchResult &r) { return r.closure_jacobians; }, nb::rv_policy::automatic)
+      .def_prop_ro("residual", [](const BatchResult &r) { return r.residual; }, nb::rv_policy::automatic)
+      .def_prop_ro("closure_position_error", [](const BatchResult &r) { return r.closure_position_error; }, nb::rv_policy::automatic)
+      .def_prop_ro("closure_velocity_error", [](const BatchResult &r) { return r.closure_velocity_error; }, nb::rv_policy::automatic)
+      .def_prop_ro("closure_acceleration_error", [](const BatchResult &r) { return r.closure_acceleration_error; }, nb::rv_policy::automatic)
+      .def_prop_ro("lam_c", [](const BatchResult &r) { return r.lam_c; }, nb::rv_policy::automatic)
+      .def_prop_ro("reactions_joint_c", [](const BatchResult &r) { return r.reactions_joint_c; }, nb::rv_policy::automatic)
+      .def_prop_ro("reactions_world_c", [](const BatchResult &r) { return r.reactions_world_c; }, nb::rv_policy::automatic)
+      .def_prop_ro("deflection", [](const BatchResult &r) { return r.deflection; }, nb::rv_policy::automatic)
+      .def_prop_ro("coefficients", [](const BatchResult &r) { return r.coefficients; }, nb::rv_policy::automatic)
+      .def_prop_ro("member_stations", [](const BatchResult &r) { return r.member_stations; }, nb::rv_policy::automatic)
+      .def_prop_ro("member_forces", [](const BatchResult &r) { return r.member_forces; }, nb::rv_policy::automatic)
+      .def_prop_ro("member_end", [](const BatchResult &r) { return r.member_end; }, nb::rv_policy::automatic);
 
   nb::class_<ChainKernel>(m, "ChainKernel")
       .def("__init__",
-           [](ChainKernel *self, nb::handle model, nb::handle dyn_model,
-              std::vector<std::vector<int>> closures, int ee_frame, std::vector<int> act_v,
-              std::vector<int> act_q, std::vector<std::string> act_names, Vec lower, Vec upper,
-              bool velocity_products, bool inertia, std::string label) {
-             new (self) ChainKernel(model.ptr(), dyn_model.ptr(), closures, ee_frame, act_v,
-                                    act_q, act_names, lower, upper, velocity_products, inertia,
-                                    label);
-           })
-      .def("seed", &ChainKernel::seed)
-      .def("set_load", &ChainKernel::set_load)
-      .def("set_members", &ChainKernel::set_members)
+           [](ChainKernel *self, nb::handle model, nb::handle dyn_model, const ChainSpec &spec) {
+             new (self) ChainKernel(model.ptr(), dyn_model.ptr(), spec);
+           },
+           nb::arg("model"), nb::arg("dynamics_model"), nb::arg("spec"))
+      .def("seed", &ChainKernel::seed, nb::arg("q"))
+      .def("set_load", &ChainKernel::set_load, nb::arg("wrench"))
+      .def("set_members", &ChainKernel::set_members, nb::arg("members"), nb::arg("n_stations"))
       .def_prop_ro("has_members", &ChainKernel::has_members)
       .def_prop_ro("n_stations", &ChainKernel::n_stations)
       .def_prop_ro("seeded", &ChainKernel::seeded)
@@ -325,10 +427,11 @@ NB_MODULE(_kernel, m) {
       .def_prop_ro("fallback", &ChainKernel::fallback);
 
   nb::class_<RealTime>(m, "RealTime")
-      .def(nb::init<std::vector<ChainKernel *>, nb::object, bool>(), nb::keep_alive<1, 2>())
+      .def(nb::init<std::vector<ChainKernel *>, nb::object, bool>(), nb::arg("chains"),
+           nb::arg("seeder"), nb::arg("squeeze"), nb::keep_alive<1, 2>())
       .def("inverse_dynamics", &RealTime::inverse_dynamics, nb::arg("pose"), nb::arg("twist"),
            nb::arg("accel"), nb::arg("load") = nb::none())
-      .def("_set_loads", &RealTime::set_loads)
+      .def("_set_loads", &RealTime::set_loads, nb::arg("load"))
       .def_prop_ro("forces", &RealTime::forces)
       .def_prop_ro("multipliers", &RealTime::multipliers)
       .def_prop_ro("reactions", &RealTime::reactions)

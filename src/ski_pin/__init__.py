@@ -1,6 +1,6 @@
 """ski_pin: kinematics, dynamics and compliance of closed-chain parallel mechanisms."""
 
-from ski_pin.engine.kernel import kernel_info
+from ski_pin.engine.backend import kernel_info
 from ski_pin.engine.mechanism import Mechanism
 from ski_pin.engine.trajectory import Load, Trajectory
 from ski_pin.exceptions import (

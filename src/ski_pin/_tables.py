@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ski_pin.exceptions import InputError, TrajectoryFormatError
 
@@ -156,7 +156,7 @@ def write_table(
 
 
 def checked_series(
-    time: NDArray[np.float64] | Sequence[float],
+    time: ArrayLike,
     series: Mapping[str, object],
     width: int,
     min_samples: int = 1,

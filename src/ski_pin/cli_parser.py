@@ -166,7 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_common(p, defaults=True)
     # After the subcommand they must not reset what was given before it.
-    sub_common = argparse.ArgumentParser(add_help=False)
+    sub_common = _Parser(add_help=False)
     _add_common(sub_common, defaults=False)
     sub = p.add_subparsers(dest="command", required=True)
     _add = sub.add_parser

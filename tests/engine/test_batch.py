@@ -21,12 +21,14 @@ from ski_pin.validation.metrics import ABLATIONS
 
 
 @pytest.fixture(autouse=True)
-def numpy_route():
+def numpy_route(monkeypatch):
     # These tests hold the numpy route's batch against its per-sample route;
     # the compiled kernel is compared with the numpy route in test_kernel.py.
-    from ski_pin.engine import kernel
+    from conftest import forbid_the_kernel
+    from ski_pin.engine import backend
 
-    with kernel.numpy_route():
+    with backend.numpy_route():
+        forbid_the_kernel(monkeypatch)
         yield
 
 

@@ -32,7 +32,7 @@ def test_generic_numeric_ik_equals_the_closed_form_on_the_ski_leg():
         np.testing.assert_allclose(q, leg.closed_configuration(pose), atol=1e-10)
     # From the neutral configuration Newton may find another assembly mode (a
     # clear StrokeLimitError then); from a nearby guess it finds this one.
-    generic.q_guess = leg.closed_configuration(poses[3]) + 0.02
+    generic = generic.replace(q_guess=leg.closed_configuration(poses[3]) + 0.02)
     np.testing.assert_allclose(
         generic.forward_kinematics(leg.inverse_kinematics(poses[3])),
         poses[3],
@@ -51,7 +51,7 @@ def test_generic_code_paths_reproduce_the_legs_dynamics():
     leg = problems.leg("left")
     traj = carving(20.0)
     load = carving_skier(traj)
-    generic.q_guess = leg.closed_configuration(traj.pose[0]) + 0.01
+    generic = generic.replace(q_guess=leg.closed_configuration(traj.pose[0]) + 0.01)
     ours = leg.inverse_dynamics(traj, load=load)
     theirs = generic.inverse_dynamics(traj, load=load)
     np.testing.assert_allclose(theirs.actuator_forces, ours.actuator_forces, atol=1e-8)
@@ -73,7 +73,7 @@ def test_generic_code_paths_reproduce_the_legs_dynamics():
         default_urdf_dir() / "left_leg.urdf",
         {**generic_sidecar(), "members": []},
     )
-    bare.q_guess = generic.q_guess
+    bare = bare.replace(q_guess=generic.q_guess)
     with pytest.raises(InputError, match="declares none"):
         bare.inverse_dynamics(traj, load=load, reaction_split="compliant")
 

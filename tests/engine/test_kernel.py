@@ -170,10 +170,9 @@ def test_the_compliant_split_in_the_kernel_equals_the_numpy_route(side, terms):
     leg = problems.leg(side)
     traj, load = _random_motion(leg, problems.poses(side, 20, seed=13), seed=4)
     got = leg.inverse_dynamics(traj, load=load, terms=terms, reaction_split="compliant")
-    with kernel.numpy_route():
-        ref = leg.inverse_dynamics(
-            traj, load=load, terms=terms, reaction_split="compliant"
-        )
+    ref = leg.replace(backend="reference").inverse_dynamics(
+        traj, load=load, terms=terms, reaction_split="compliant"
+    )
     _assert_compliant_agree(got, ref)
 
 
@@ -187,10 +186,9 @@ def test_the_geometric_correction_runs_on_the_kernel():
     got = leg.inverse_dynamics(
         traj, load=load, reaction_split="compliant", geometric_correction=True
     )
-    with kernel.numpy_route():
-        ref = leg.inverse_dynamics(
-            traj, load=load, reaction_split="compliant", geometric_correction=True
-        )
+    ref = leg.replace(backend="reference").inverse_dynamics(
+        traj, load=load, reaction_split="compliant", geometric_correction=True
+    )
     assert got.geometric_iterations == ref.geometric_iterations
     _assert_compliant_agree(got, ref)
     # A difference of nearly equal forces (~1e-5 to 3e-2 of the peak): 5e-13 measured.
@@ -344,8 +342,8 @@ def test_the_simulation_step_equals_the_numpy_rk4_over_100_steps(side):
             if integrator == "midpoint" and inp is not None:
                 continue  # the stiff PD is unstable at 1 ms with midpoint (both routes)
             got = leg.simulate(traj, inp, load=load, integrator=integrator)
-            with kernel.numpy_route():
-                want = leg.simulate(traj, inp, load=load, integrator=integrator)
+            reference = leg.replace(backend="reference")
+            want = reference.simulate(traj, inp, load=load, integrator=integrator)
             assert len(got.time) == 101
             assert np.abs(got.q - want.q).max() < 1e-12  # [m, rad]
             assert np.abs(got.v - want.v).max() < 1e-9

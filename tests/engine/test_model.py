@@ -72,28 +72,57 @@ def test_generic_mechanism_loads_from_files():
     )
 
 
-def test_a_new_end_effector_frame_drops_what_was_computed_for_the_old():
+def test_a_new_end_effector_frame_is_a_new_model_with_the_new_models_answer():
     # The compiled kernel once kept the first end-effector frame's id: after
-    # mech.end_effector_frame = ..., the next inverse dynamics differed from a fresh
-    # mechanism's by 27 N (measured). Now the caches go with the frame.
+    # mech.plate_frame = ..., the next inverse dynamics differed from a fresh
+    # mechanism's by 27 N (measured). Now a chain never changes: another frame
+    # is a new chain, with new data, and its answer is a fresh chain's.
     import numpy as np
 
     from ski_pin import Leg, Mechanism
-    from ski_pin.exceptions import UnknownNameError
+    from ski_pin.exceptions import InputError, UnknownNameError
 
     pose = np.array([0.0, 0.32, 0.92, 0.1, 0.05, 0.1])
     twist, accel = np.full(6, 0.3), np.full(6, 2.0)
     q = Leg("left").closed_configuration(pose)
-    used = Mechanism.from_files("urdf/left_leg.urdf")
-    used.q_guess = q
-    used.inverse_dynamics(pose, twist, accel)  # builds the caches for E
-    used.end_effector_frame = "ski_plate"
-    other = used.end_effector_pose(q)
-    fresh = Mechanism.from_files("urdf/left_leg.urdf")
-    fresh.q_guess = q
-    fresh.end_effector_frame = "ski_plate"
-    a = used.inverse_dynamics(other, twist, accel).actuator_forces
+    used = Mechanism.from_files("urdf/left_leg.urdf").replace(q_guess=q)
+    before = used.inverse_dynamics(pose, twist, accel)  # fills used's data for E
+    moved = used.replace(end_effector_frame="ski_plate")
+    assert moved.end_effector_frame == "ski_plate"
+    assert used.end_effector_frame == "ski_plate_E"  # the old one is unchanged
+    assert moved.chain_data is not used.chain_data
+    assert not moved.chain_data.kernels and moved.chain_data.tree_batch is None
+    other = moved.end_effector_pose(q)
+    fresh = Mechanism.from_urdf(
+        "urdf/left_leg.urdf", "urdf/left_leg.closures.json", end_effector="ski_plate"
+    ).replace(q_guess=q)
+    a = moved.inverse_dynamics(other, twist, accel).actuator_forces
     b = fresh.inverse_dynamics(other, twist, accel).actuator_forces
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
+    # The old chain still answers for its own frame, as before.
+    again = used.inverse_dynamics(pose, twist, accel).actuator_forces
+    np.testing.assert_array_equal(again, before.actuator_forces)
     with pytest.raises(UnknownNameError):
-        fresh.end_effector_frame = "ski_plat"
+        fresh.replace(end_effector_frame="ski_plat")
+    with pytest.raises(InputError, match=r"does not change.*replace\(end_effector"):
+        fresh.end_effector_frame = "ski_plate"  # type: ignore[misc]
+    with pytest.raises(InputError, match="build a new one"):
+        fresh.label = "mine"
+    with pytest.raises(ValueError, match="read-only"):
+        fresh.actuator_lower[0] = -1.0
+
+
+def test_every_machine_implements_the_engine_hooks_and_the_generic_chain_too():
+    from ski_pin import Leg, Mechanism, StewartPlatform
+    from ski_pin.engine.hooks import MachineHooks
+
+    generic = Mechanism.from_files("urdf/left_leg.urdf")
+    for chain in (Leg("left"), StewartPlatform(), generic):
+        assert isinstance(chain, MachineHooks), type(chain).__name__
+    # The machines override the hooks they know better; the generic chain keeps
+    # the engine's defaults (numeric IK, no transmission angles).
+    assert Leg.inverse_kinematics is not Mechanism.inverse_kinematics
+    assert StewartPlatform.inverse_kinematics is not Mechanism.inverse_kinematics
+    assert Leg.transmission is not Mechanism.transmission
+    assert generic.transmission(generic.neutral(), generic.neutral()) is None
+    assert Leg("left").label == "left leg" and generic.label is None

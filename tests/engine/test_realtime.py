@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import problems
-from ski_pin.engine import kernel
+from ski_pin.engine import backend
 from ski_pin.engine.dynamics import FULL
 from ski_pin.engine.realtime import NumpyRealTime
 from ski_pin.engine.trajectory import Load
@@ -32,7 +32,7 @@ def _group(route: str, both: bool):
     legs = machine.legs if both else [machine.legs[0]]
     if route == "numpy":
         return NumpyRealTime(legs, not both, FULL)
-    if not kernel.available():
+    if not backend.available(warn=False):
         pytest.skip("the compiled kernel is not built")
     from ski_pin.engine.realtime import realtime
 

@@ -85,8 +85,9 @@ def test_a_generic_mechanisms_joint_placements_are_calibrated():
     from ski_pin import Mechanism, StewartPlatform
 
     drawing = StewartPlatform()
-    generic = Mechanism(drawing.urdf_text, drawing.sidecar, gravity=9.81)
-    generic.end_effector_frame = drawing.end_effector_frame
+    generic = Mechanism(drawing.urdf_text, drawing.sidecar, gravity=9.81).replace(
+        end_effector_frame=drawing.end_effector_frame
+    )
     j = drawing.joint_id("leg0_u_x")
     built = StewartPlatform()
     M = built.model.jointPlacements[j]

@@ -476,7 +476,7 @@ class TreeBatch:
 
 def tree_batch(mech: ClosedChain) -> TreeBatch:
     """The mechanism's :class:`TreeBatch`, built on first use."""
-    cached = mech.__dict__.get("_tree_batch")
-    if cached is None:
-        cached = mech.__dict__["_tree_batch"] = TreeBatch(mech)
-    return cached
+    data = mech.chain_data
+    if data.tree_batch is None:
+        data.tree_batch = TreeBatch(mech)
+    return data.tree_batch

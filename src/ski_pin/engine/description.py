@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import yourdfpy
@@ -22,6 +22,8 @@ from numpy.typing import NDArray
 from ski_pin.exceptions import ClosureFileError
 
 __all__ = [
+    "check_members",
+    "check_sidecar",
     "CLOSURE_KINDS",
     "ClosureSpec",
     "JointSpec",
@@ -481,3 +483,51 @@ def sidecar_text(spec: TreeSpec, urdf_name: str) -> str:
         "members": [m.to_json() for m in spec.members],
     }
     return json.dumps(doc, indent=2) + "\n"
+
+
+def check_sidecar(sidecar: Mapping[str, Any], source: str) -> None:
+    """Refuse a sidecar of another format or without closures and actuators."""
+    if sidecar.get("format") != SIDECAR_FORMAT:
+        raise ClosureFileError(
+            f"{source}: sidecar format {sidecar.get('format')!r}, "
+            f"expected {SIDECAR_FORMAT!r}"
+        )
+    for key in ("closures", "actuated_joints"):
+        if key not in sidecar:
+            raise ClosureFileError(f"{source}: sidecar has no {key!r}")
+
+
+def check_members(model: Any, members: Sequence[MemberSpec], source: str) -> None:
+    """Refuse members whose joints ``model`` (a ``pin.Model``) lacks or misplaces."""
+    for m in members:
+        where = f"{source}: member {m.name!r}"
+        for key in ("joint", "known_joint", "free_length_joint"):
+            name = m.joint if key == "joint" else getattr(m, key)
+            if name is not None and not model.existJointName(name):
+                raise ClosureFileError(f"{where}: {key} {name!r} is not a joint")
+        jid = model.getJointId(m.joint)
+        if m.known_end == "end":
+            kid = model.getJointId(m.loaded_by)
+            if model.parents[kid] != jid:
+                raise ClosureFileError(
+                    f"{where}: known_joint {m.loaded_by!r} must be a child "
+                    f"joint of {m.joint!r} when known_end is 'end'"
+                )
+            xyz = model.jointPlacements[kid].translation
+            if abs(xyz[0]) > 1e-12 or abs(xyz[1]) > 1e-12:
+                raise ClosureFileError(
+                    f"{where}: known_joint {m.loaded_by!r} origin {xyz} is "
+                    f"off the member's axis (z of {m.joint!r})"
+                )
+        elif m.loaded_by != m.joint:
+            raise ClosureFileError(
+                f"{where}: with known_end 'start' the known joint is the "
+                f"member's own joint {m.joint!r}, got {m.loaded_by!r}"
+            )
+        if m.free_length_joint is not None:
+            fid = model.getJointId(m.free_length_joint)
+            if model.joints[fid].nq != 1:
+                raise ClosureFileError(
+                    f"{where}: free_length joint {m.free_length_joint!r} "
+                    "must be a 1-DOF joint"
+                )

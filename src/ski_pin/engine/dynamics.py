@@ -253,8 +253,8 @@ class _Variant:
 
 
 def variant(mech: ClosedChain, terms: Terms) -> _Variant:
-    """The model of ``mech`` with ``terms``' inertias, and its data (cached)."""
-    cache = mech.__dict__.setdefault("_dynamics_variants", {})
+    """The model of ``mech`` with ``terms``' inertias, and its data (kept)."""
+    cache = mech.chain_data.variants
     if terms not in cache:
         cache[terms] = _Variant(mech, terms)
     return cache[terms]

@@ -9,10 +9,9 @@ placement, warm-started), the rigid inverse dynamics with the minimum-norm
 multipliers, every joint's and closure's reaction, and the compliant split.
 Tests hold the two routes equal to 1e-9.
 
-The route is the kernel when the extension is built and loads against the
-pin it was built with; else the numpy route, said once in a warning.
-``SKI_PIN_KERNEL=0`` forces the numpy route. :func:`kernel_info` says which
-route runs and why.
+Which backend a chain's data runs on is chosen when the data is made
+(:mod:`ski_pin.engine.backend`); the functions here are the compiled
+backend's, and take the data that holds the kernels.
 
 The forward-simulation step has its own class in the kernel
 (:func:`ski_pin.engine.simulation.simulate` takes it for schedules and the
@@ -24,180 +23,79 @@ numpy, fed to the kernel's batch route).
 
 from __future__ import annotations
 
-import contextlib
-import os
-import warnings
 from dataclasses import replace
-from typing import Any, Iterator
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = [
-    "available",
-    "chain_kernel",
-    "inverse_dynamics",
-    "kernel_info",
-    "numpy_route",
-]
+from ski_pin.engine.backend import compiled_module
 
-_STATE: tuple[Any, dict[str, Any]] | None = None
-_WARNED = False
-
-
-def _load() -> tuple[Any, dict[str, Any]]:
-    global _STATE
-    if _STATE is not None:
-        return _STATE
-    import pinocchio as pin
-
-    info: dict[str, Any] = {
-        "route": "numpy",
-        "reason": "",
-        "pin_built": None,
-        "pin_runtime": pin.__version__,
-    }
-    module: Any = None
-    if os.environ.get("SKI_PIN_KERNEL", "1").strip() == "0":
-        info["reason"] = "SKI_PIN_KERNEL=0 forces the numpy route"
-    else:
-        try:
-            from ski_pin.engine import _kernel as compiled  # type: ignore[attr-defined]
-
-            module = compiled
-        except ImportError as exc:
-            info["reason"] = (
-                f"the compiled kernel is not available ({exc}); reinstall with a C++ "
-                "compiler (g++) present: pip install -e ."
-            )
-            module = None
-        if module is not None:
-            info["pin_built"] = module.PIN_VERSION
-            if module.PIN_VERSION != pin.__version__:
-                info["reason"] = (
-                    f"the kernel was built against pin {module.PIN_VERSION} but pin "
-                    f"{pin.__version__} is installed; reinstall ski_pin"
-                )
-                module = None
-            else:
-                info["route"] = "compiled"
-                info["reason"] = (
-                    f"the kernel is built and loaded (pin {pin.__version__})"
-                )
-    _STATE = (module, info)
-    return _STATE
-
-
-def kernel_info() -> dict[str, Any]:
-    """Which route runs and why.
-
-    ``{"route": "compiled" | "numpy", "reason": str, "pin_built": str | None,
-    "pin_runtime": str}``.
-    """
-    return dict(_load()[1])
-
-
-def available() -> bool:
-    """Whether the compiled kernel runs (says once why not)."""
-    global _WARNED
-    module, info = _load()
-    quiet = "SKI_PIN_KERNEL=0" in info["reason"] or "numpy_route()" in info["reason"]
-    if module is None and not _WARNED and not quiet:
-        _WARNED = True
-        warnings.warn(
-            f"ski_pin runs on its numpy route: {info['reason']}",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-    return module is not None
-
-
-@contextlib.contextmanager
-def numpy_route() -> Iterator[None]:
-    """Run the block on the numpy route (benchmarks and tests; no warning)."""
-    global _STATE
-    saved = _load()
-    _STATE = (None, dict(saved[1], route="numpy", reason="forced by numpy_route()"))
-    try:
-        yield
-    finally:
-        _STATE = saved
-
-
-def _reset_for_tests() -> None:
-    """Forget the loaded route (tests that change ``SKI_PIN_KERNEL``)."""
-    global _STATE, _WARNED
-    _STATE, _WARNED = None, False
+__all__ = ["chain_kernel", "inverse_dynamics"]
 
 
 def chain_kernel(mech, terms=None):
-    """The kernel of ``mech`` for ``terms`` (cached on the mechanism)."""
+    """The kernel of ``mech`` for ``terms``, kept in the mechanism's data."""
     from ski_pin.engine.dynamics import FULL, variant
 
-    module, _ = _load()
-    if module is None:
-        raise RuntimeError("the compiled kernel is not available")
-    terms = FULL if terms is None else terms
-    cache = mech.__dict__.setdefault("_kernels", {})
-    if terms not in cache:
-        closures = [
-            [c.parent_frame_id, c.child_frame_id, c.rows] for c in mech.closures
-        ]
-        cache[terms] = module.ChainKernel(
-            mech.model,
-            variant(mech, terms).model,
-            closures,
-            int(mech.frame_id(mech.end_effector_frame)),
-            [int(i) for i in mech.actuated_v],
-            [int(i) for i in mech.actuated_q],
-            list(mech.actuator_names),
-            np.asarray(mech.actuator_lower, dtype=float),
-            np.asarray(mech.actuator_upper, dtype=float),
-            bool(terms.velocity_products),
-            bool(terms.inertia),
-            mech.label or "",
+    data = mech.chain_data
+    if not data.compiled:
+        raise RuntimeError(
+            f"{mech.source}: its data runs on the {data.backend} backend"
         )
+    module = compiled_module()
+    terms = FULL if terms is None else terms
+    cache = data.kernels
+    if terms not in cache:
+        spec = module.ChainSpec()
+        spec.closures = [
+            module.ClosureSpec(c.parent_frame_id, c.child_frame_id, c.rows)
+            for c in mech.closures
+        ]
+        spec.end_effector_frame = int(mech.frame_id(mech.end_effector_frame))
+        spec.actuated_v = [int(i) for i in mech.actuated_v]
+        spec.actuated_q = [int(i) for i in mech.actuated_q]
+        spec.actuator_names = list(mech.actuator_names)
+        spec.lower = np.asarray(mech.actuator_lower, dtype=float)
+        spec.upper = np.asarray(mech.actuator_upper, dtype=float)
+        spec.velocity_products = bool(terms.velocity_products)
+        spec.inertia = bool(terms.inertia)
+        spec.label = mech.label or ""
+        cache[terms] = module.ChainKernel(mech.model, variant(mech, terms).model, spec)
     return cache[terms]
 
 
-def _member_rows(mech) -> list[list[float]]:
-    """The members as the kernel's rows (see ``ChainKernel.set_members``)."""
+def _member_specs(mech) -> list:
+    """The members as the kernel's ``MemberSpec`` objects."""
     from ski_pin.engine.compliance import member_segment
 
-    rows = []
+    module = compiled_module()
+    specs = []
     for m in mech.members:
         seg = member_segment(m)
         kid = mech.joint_id(m.loaded_by)
-        start = m.known_end == "start"
-        z_known = (
-            0.0 if start else float(mech.model.jointPlacements[kid].translation[2])
+        s = module.MemberSpec()
+        s.joint, s.loaded_by = mech.joint_id(m.joint), kid
+        s.known_start = m.known_end == "start"
+        s.z_start, s.z_end = seg.z_start, seg.z_end
+        s.z_known = (
+            0.0
+            if s.known_start
+            else float(mech.model.jointPlacements[kid].translation[2])
         )
-        free = -1 if m.free_length_joint is None else mech.q_index(m.free_length_joint)
-        rows.append(
-            [
-                float(mech.joint_id(m.joint)),
-                float(kid),
-                1.0 if start else 0.0,
-                seg.z_start,
-                seg.z_end,
-                seg.stiffness.EA,
-                seg.stiffness.EI,
-                seg.stiffness.GJ,
-                seg.mass_start,
-                seg.mass_end,
-                seg.line_density,
-                z_known,
-                float(free),
-                float(m.free_length_offset),
-            ]
-        )
-    return rows
+        s.EA, s.EI, s.GJ = seg.stiffness.EA, seg.stiffness.EI, seg.stiffness.GJ
+        s.mass_start, s.mass_end = seg.mass_start, seg.mass_end
+        s.line_density = seg.line_density
+        free = m.free_length_joint
+        s.free_q = -1 if free is None else mech.q_index(free)
+        s.free_offset = float(m.free_length_offset)
+        specs.append(s)
+    return specs
 
 
 def _with_members(k, mech, n_stations: int):
     """The kernel with the mechanism's members set for ``n_stations``."""
     if not k.has_members or k.n_stations != n_stations:
-        k.set_members(_member_rows(mech), int(n_stations))
+        k.set_members(_member_specs(mech), int(n_stations))
     return k
 
 
@@ -222,7 +120,7 @@ def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stati
     from ski_pin.engine.kinematics import KinematicState, _independent_rows
     from ski_pin.engine.reactions import JointReaction
 
-    module, _ = _load()
+    module = compiled_module()
     k = chain_kernel(mech, terms)
     if compliant:
         k = _with_members(k, mech, n_stations)
@@ -238,12 +136,12 @@ def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stati
         compliant=bool(compliant),
     )
     nc = mech.n_closure_rows
-    Jc = out["closure_jacobians"]
+    Jc = out.closure_jacobians
     rows = None
     if nc:
         rows = _independent_rows(mech, Jc[0], nc + 6)[:-6]
     act_v = mech.actuated_v
-    v, a = out["v"], out["a"]
+    v, a = out.v, out.a
     state = KinematicState(
         q,
         v,
@@ -251,34 +149,32 @@ def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stati
         q[:, mech.actuated_q],
         v[:, act_v],
         a[:, act_v],
-        out["closure_position_error"],
-        out["closure_velocity_error"],
-        out["closure_acceleration_error"],
+        out.closure_position_error,
+        out.closure_velocity_error,
+        out.closure_acceleration_error,
         times,
         Jc,
         rows,
     )
     names = list(mech.joint_names) + [cl.name for cl in mech.closures]
     reactions = {
-        name: JointReaction(
-            name, out["reactions_joint"][:, i], out["reactions_world"][:, i]
-        )
+        name: JointReaction(name, out.reactions_joint[:, i], out.reactions_world[:, i])
         for i, name in enumerate(names)
     }
     result = InverseDynamicsResult(
-        out["u"],
+        out.u,
         mech.actuator_names,
         reactions,
-        out["lam"],
+        out.lam,
         "min_norm",
-        out["residual"],
+        out.residual,
         state.closure_velocity_error,
         state.closure_acceleration_error,
         times,
         terms,
         state,
-        tree_wrenches=out["f0"],
-        joint_placements=out["placements"],
+        tree_wrenches=out.f0,
+        joint_placements=out.placements,
         actuator_units=mech.actuator_units,
     )
     if not compliant:
@@ -293,25 +189,25 @@ def _compliant_result(mech, names, rigid, out):
 
     reactions = {
         name: JointReaction(
-            name, out["reactions_joint_c"][:, i], out["reactions_world_c"][:, i]
+            name, out.reactions_joint_c[:, i], out.reactions_world_c[:, i]
         )
         for i, name in enumerate(names)
     }
     members = {
         m.name: MemberResult(
             m.name,
-            out["member_stations"][0, i].copy(),
-            out["member_forces"][:, i],
-            out["member_end"][:, i],
+            out.member_stations[0, i].copy(),
+            out.member_forces[:, i],
+            out.member_end[:, i],
         )
         for i, m in enumerate(mech.members)
     }
     return replace(
         rigid,
         reactions=reactions,
-        multipliers=out["lam_c"],
+        multipliers=out.lam_c,
         reaction_split="compliant",
         members=members,
-        end_effector_deflection=out["deflection"],
-        split_coefficients=out["coefficients"],
+        end_effector_deflection=out.deflection,
+        split_coefficients=out.coefficients,
     )

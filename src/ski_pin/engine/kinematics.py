@@ -392,11 +392,11 @@ def _independent_rows(
 
     ``Jc0 (nc, nv)`` is the first sample's closure Jacobian; ``n_rows`` the
     closure rows plus the end-effector rows. The redundancy of the closures is
-    structural, so the selection is made once per mechanism and reused;
+    structural, so the selection is made once per data and reused;
     :func:`_solve_rows` checks every sample and falls back to the
     pseudo-inverse where it does not hold.
     """
-    cached = mech.__dict__.get("_independent_rows")
+    cached = mech.chain_data.independent_rows
     if cached is not None and cached[-1] == n_rows - 1:
         return cached
     from scipy.linalg import qr
@@ -406,7 +406,7 @@ def _independent_rows(
     d = np.abs(np.diag(R))
     rank = int(np.sum(d > 1e-9 * d[0]))
     rows = np.concatenate([np.sort(piv[:rank]), np.arange(nc, n_rows)])
-    mech.__dict__["_independent_rows"] = rows
+    mech.chain_data.independent_rows = rows
     return rows
 
 

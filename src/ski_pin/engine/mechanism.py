@@ -47,7 +47,12 @@ __all__ = ["Mechanism", "read_description", "read_sidecar"]
 
 
 class Mechanism(ClosedChain):
-    """A closed chain with its queries (constructor: see :class:`ClosedChain`)."""
+    """A closed chain with its queries (constructor: see :class:`ClosedChain`).
+
+    It implements every hook of :class:`~ski_pin.engine.hooks.MachineHooks`
+    with the generic default (numeric IK and FK, no transmission angles); a
+    machine subclass overrides what it knows better.
+    """
 
     # ------------------------------------------------------------ construction
     @classmethod
@@ -205,7 +210,7 @@ class Mechanism(ClosedChain):
         -------
         KinematicState with ``J v = 0`` and ``J a + Jdot v = 0``.
         """
-        traj = self._as_trajectory(pose, twist, accel)
+        traj = _as_trajectory(pose, twist, accel)
         times = traj.time if isinstance(pose, Trajectory) else None
         q = np.atleast_2d(self.closed_configuration(traj.pose, times))
         vel, acc = end_effector_targets(traj.pose, traj.twist, traj.accel)
@@ -263,7 +268,7 @@ class Mechanism(ClosedChain):
         its rigid part runs on the compiled kernel where available.
         """
         _check_split(self, reaction_split, geometric_correction)
-        traj = self._as_trajectory(trajectory, twist, accel)
+        traj = _as_trajectory(trajectory, twist, accel)
         times = traj.time if isinstance(trajectory, Trajectory) else None
         compliant = reaction_split == "compliant"
         _, rigid, comp = _solve(self, traj, times, load, terms, compliant)
@@ -337,13 +342,14 @@ class Mechanism(ClosedChain):
         """
         return None
 
-    @staticmethod
-    def _as_trajectory(pose, twist, accel) -> Trajectory:
-        if isinstance(pose, Trajectory):
-            if twist is not None or accel is not None:
-                raise InputError("pass either a Trajectory or pose/twist/accel arrays")
-            return pose
-        return as_trajectory(pose, twist, accel)
+
+def _as_trajectory(pose, twist, accel) -> Trajectory:
+    """A Trajectory as given, or one of pose/twist/accel arrays (not both)."""
+    if isinstance(pose, Trajectory):
+        if twist is not None or accel is not None:
+            raise InputError("pass either a Trajectory or pose/twist/accel arrays")
+        return pose
+    return as_trajectory(pose, twist, accel)
 
 
 def _solve(mech: Mechanism, traj: Trajectory, times, load, terms, compliant: bool):
@@ -355,7 +361,7 @@ def _solve(mech: Mechanism, traj: Trajectory, times, load, terms, compliant: boo
     from ski_pin.engine import kernel
 
     q = np.atleast_2d(mech.closed_configuration(traj.pose, times))
-    if kernel.available():
+    if mech.chain_data.compiled:
         return kernel.inverse_dynamics(mech, q, traj, load, terms, times, compliant)
     vel, acc = end_effector_targets(traj.pose, traj.twist, traj.accel)
     state = solve_state(mech, q, mech.end_effector_frame, vel, acc, times)

@@ -23,15 +23,23 @@ wrench that the parent side exerts on the child side, at c1, in c1 axes.
 
 from __future__ import annotations
 
+import copy
 import json
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.engine.description import CLOSURE_KINDS, SIDECAR_FORMAT, MemberSpec
+from ski_pin.engine.closures import LOCAL, WORLD_ALIGNED, ClosureEquations
+from ski_pin.engine.data import ChainData
+from ski_pin.engine.description import (
+    CLOSURE_KINDS,
+    MemberSpec,
+    check_members,
+    check_sidecar,
+)
 from ski_pin.exceptions import (
     ClosureFileError,
     InputError,
@@ -42,7 +50,6 @@ from ski_pin.exceptions import (
 __all__ = [
     "ClosedChain",
     "Closure",
-    "DERIVED_CACHES",
     "LOCAL",
     "ParallelModule",
     "WORLD_ALIGNED",
@@ -50,9 +57,6 @@ __all__ = [
     "placement_from_pose",
     "pose_from_placement",
 ]
-
-LOCAL = pin.ReferenceFrame.LOCAL
-WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @dataclass(frozen=True)
@@ -107,8 +111,25 @@ class ParallelModule:
     locked_joints: tuple[str, ...]
 
 
-class ClosedChain:
+class _BuiltOnce(type):
+    """Freezes an instance once its (outermost) constructor has returned."""
+
+    def __call__(cls, *args: Any, **kwargs: Any) -> Any:
+        obj = super().__call__(*args, **kwargs)
+        object.__setattr__(obj, "_frozen", True)
+        return obj
+
+
+class ClosedChain(ClosureEquations, metaclass=_BuiltOnce):
     """A Pinocchio tree closed by welds or point closures, with named actuators.
+
+    The description never changes after construction (a machine subclass
+    finishes its own constructor first): setting an attribute afterwards
+    raises :class:`~ski_pin.exceptions.InputError`, and :meth:`replace` makes
+    a new chain with another end-effector frame, starting guess or backend.
+    Every cache lives in the chain's data (:attr:`chain_data`, a
+    :class:`~ski_pin.engine.data.ChainData`); :meth:`create_data` makes more,
+    one per thread.
 
     Parameters
     ----------
@@ -120,7 +141,24 @@ class ClosedChain:
         Gravity along -z [m/s^2].
     source
         Where the description came from, for error messages.
+    backend
+        ``"compiled"``, ``"reference"`` or ``None`` (the default backend) for
+        the chain's data.
     """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if getattr(self, "_frozen", False):
+            key = name.lstrip("_")
+            how = (
+                f"make a new one with .replace({key}=...)"
+                if key in ("end_effector_frame", "q_guess", "backend")
+                else "build a new one"
+            )
+            raise InputError(
+                f"{self.source}: a chain's description does not change after it "
+                f"is built (setting {name!r}); {how}"
+            )
+        object.__setattr__(self, name, value)
 
     def __init__(
         self,
@@ -128,14 +166,14 @@ class ClosedChain:
         sidecar: Mapping[str, Any],
         gravity: float = 9.81,
         source: str = "<urdf>",
+        backend: str | None = None,
     ) -> None:
         self.source = source
         #: The URDF text of the spanning tree (for converters such as MuJoCo's).
         self.urdf_text = urdf_text
         self.model: pin.Model = pin.buildModelFromXML(urdf_text)
         self.model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity]), np.zeros(3))
-        self.data: pin.Data = self.model.createData()
-        _check_sidecar(self, sidecar)
+        check_sidecar(sidecar, source)
         #: The sidecar it was built from (a copy; variants are new chains).
         self.sidecar: dict[str, Any] = json.loads(json.dumps(sidecar))
         self.closures: tuple[Closure, ...] = tuple(
@@ -153,6 +191,12 @@ class ClosedChain:
         self.end_effector_frames: tuple[str, ...] = tuple(
             sidecar.get("end_effector_frames", ())
         )
+        for name in self.end_effector_frames:
+            self.frame_id(name)
+        #: The end-effector frame poses prescribe (the sidecar's first).
+        self._end_effector_frame: str | None = (
+            self.end_effector_frames[0] if self.end_effector_frames else None
+        )
         #: Bodies of the end-effector subsystem (the term ablation's switch b).
         self.end_effector_bodies: tuple[str, ...] = tuple(
             sidecar.get("end_effector_bodies", ())
@@ -163,7 +207,7 @@ class ClosedChain:
         self.members: tuple[MemberSpec, ...] = tuple(
             MemberSpec.from_json(m, self.source) for m in sidecar.get("members", ())
         )
-        _check_members(self)
+        check_members(self.model, self.members, self.source)
         #: The chain's name in error messages (the ski machine's ``"left leg"``).
         self.label: str | None = None
         #: Length that makes rotations commensurate with translations in the
@@ -206,6 +250,64 @@ class ClosedChain:
         #: Actuator bounds ``(n_act,)`` [m, rad]: the URDF limits of the joints.
         self.actuator_lower = self.model.lowerPositionLimit[self.actuated_q].copy()
         self.actuator_upper = self.model.upperPositionLimit[self.actuated_q].copy()
+        self.joint_names: tuple[str, ...] = tuple(list(self.model.names)[1:])
+        for array in (
+            self.actuated_v, self.actuated_q, self.passive_v, self.passive_q,
+            self.selection, self.actuator_lower, self.actuator_upper,
+        ):  # fmt: skip
+            array.flags.writeable = False
+        self._chain_data = ChainData(self, backend)
+
+    # ------------------------------------------------------------ model/data
+    def create_data(self, backend: str | None = None) -> ChainData:
+        """New data for this chain (one per thread), on ``backend``."""
+        return ChainData(self, backend)
+
+    @property
+    def chain_data(self) -> ChainData:
+        """The data the chain's own queries use (its caches and workspaces)."""
+        return self._chain_data
+
+    @property
+    def data(self) -> pin.Data:
+        """Pinocchio's ``Data`` of :attr:`chain_data` (the queries' scratch)."""
+        return self._chain_data.pin
+
+    @property
+    def backend(self) -> str:
+        """``"compiled"`` or ``"reference"``: where this chain's queries run."""
+        return self._chain_data.backend
+
+    def replace(
+        self,
+        end_effector_frame: str | None = None,
+        q_guess: ArrayLike | None = None,
+        backend: str | None = None,
+    ) -> "ClosedChain":
+        """A new chain with the same description but for what is named.
+
+        ``end_effector_frame``: the frame poses prescribe (an unknown one is
+        named now); ``q_guess``: the starting configuration of the numeric
+        IK ``(nq,)``; ``backend``: of the new chain's data (default: this
+        chain's). The new chain shares the immutable description and gets
+        fresh data, so nothing computed for this one carries over.
+        """
+        new = copy.copy(self)
+        if end_effector_frame is not None:
+            self.frame_id(end_effector_frame)
+            object.__setattr__(new, "_end_effector_frame", end_effector_frame)
+        if q_guess is not None:
+            q = np.array(q_guess, dtype=float)
+            if q.shape != (self.model.nq,):
+                raise InputError(
+                    f"{self.source}: q_guess has shape {q.shape}, expected "
+                    f"({self.model.nq},)"
+                )
+            q.flags.writeable = False
+            object.__setattr__(new, "q_guess", q)
+        data = ChainData(new, backend or self.backend)
+        object.__setattr__(new, "_chain_data", data)
+        return new
 
     # ------------------------------------------------------------------ naming
     def frame(self, name: str) -> pin.Frame:
@@ -237,14 +339,6 @@ class ClosedChain:
         return int(self.model.idx_vs[self.joint_id(name)])
 
     @property
-    def joint_names(self) -> tuple[str, ...]:
-        """All joint names, in model order (universe excluded)."""
-        names = self.__dict__.get("_joint_names")
-        if names is None:
-            names = self.__dict__["_joint_names"] = tuple(list(self.model.names)[1:])
-        return names
-
-    @property
     def n_closure_rows(self) -> int:
         """Number of closure equations (6 per weld, 3 per point)."""
         return sum(c.rows for c in self.closures)
@@ -258,119 +352,16 @@ class ClosedChain:
             start += c.rows
         return out  # a fresh list: callers may keep or change it
 
-    # ----------------------------------------------------------------- closure
-    def _closure_pass(self, q: NDArray[np.float64], jacobian: bool = True):
-        """Closure placements (and Jacobian) in one forward-kinematics pass.
-
-        Returns ``(J or None, [c1Mc2 per closure])``.
-        """
-        model, data = self.model, self.data
-        if jacobian:
-            pin.computeJointJacobians(model, data, q)
-        else:
-            pin.forwardKinematics(model, data, q)
-        blocks, rel = [], []
-        for c in self.closures:
-            o1 = pin.updateFramePlacement(model, data, c.parent_frame_id)
-            o2 = pin.updateFramePlacement(model, data, c.child_frame_id)
-            c1Mc2 = o1.actInv(o2)
-            rel.append(c1Mc2)
-            if jacobian:
-                J1 = pin.getFrameJacobian(model, data, c.parent_frame_id, LOCAL)
-                J2 = pin.getFrameJacobian(model, data, c.child_frame_id, LOCAL)
-                blocks.append(c1Mc2.toActionMatrix() @ J2 - J1)
-        self._last_full_blocks = blocks
-        if jacobian and not blocks:
-            return np.zeros((0, model.nv)), rel
-        if not jacobian:
-            return None, rel
-        # A point closure keeps the linear rows (the relative velocity of the
-        # point, valid where the points coincide).
-        return np.vstack([b[: c.rows] for b, c in zip(blocks, self.closures)]), rel
-
-    def _residual(self, rel: list[pin.SE3]) -> NDArray[np.float64]:
-        """Stacked residuals: ``log6`` for welds, ``c1 -> c2`` offset for points."""
-        if not rel:
-            return np.zeros(0)
-        return np.concatenate(
-            [
-                pin.log6(M).vector if c.rows == 6 else M.translation
-                for M, c in zip(rel, self.closures)
-            ]
-        )
-
-    def _residual_jacobian(self, rel: list[pin.SE3]) -> NDArray[np.float64]:
-        """Jacobian of :meth:`_residual` (needs the last :meth:`_closure_pass`)."""
-        out = []
-        for M, c, J6 in zip(rel, self.closures, self._last_full_blocks):
-            xi = M.toActionMatrixInverse() @ J6  # relative twist in c2 axes
-            out.append(pin.Jlog6(M) @ xi if c.rows == 6 else M.rotation @ xi[:3])
-        if not out:
-            return np.zeros((0, self.model.nv))
-        return np.vstack(out)
-
-    def closure_residual(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Stacked ``log6(c1Mc2)`` of every weld ``(6 n_closures,)`` [m, rad]."""
-        return self._residual(self._closure_pass(q, False)[1])
-
-    def closure_jacobian(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Velocity Jacobian of the relative twists ``(6 n_closures, nv)``.
-
-        Row block k is ``c1Xc2 J_c2 - J_c1`` (LOCAL frame Jacobians): the twist
-        of c2 relative to c1 in c1 axes. Computes forward kinematics.
-        """
-        return self._closure_pass(q)[0]
-
-    def closure_drift(
-        self, q: NDArray[np.float64], v: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """The term ``Jdot v`` of the closure acceleration ``J a + Jdot v``.
-
-        Computed from Pinocchio's spatial accelerations at zero joint
-        acceleration, so ``J a + closure_drift(q, v)`` is the time derivative
-        of the relative twist ``J v`` (valid at any configuration).
-        """
-        pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.model.nv))
-        return self._drift_from_data()
-
-    def _drift_from_data(self) -> NDArray[np.float64]:
-        # Needs forwardKinematics(q, v, 0) in self.data.
-        model, data = self.model, self.data
-        out = []
-        for c in self.closures:
-            o1 = pin.updateFramePlacement(model, data, c.parent_frame_id)
-            o2 = pin.updateFramePlacement(model, data, c.child_frame_id)
-            v1 = pin.getFrameVelocity(model, data, c.parent_frame_id, LOCAL)
-            v2 = pin.getFrameVelocity(model, data, c.child_frame_id, LOCAL)
-            a1 = pin.getFrameAcceleration(model, data, c.parent_frame_id, LOCAL)
-            a2 = pin.getFrameAcceleration(model, data, c.child_frame_id, LOCAL)
-            c1Mc2 = o1.actInv(o2)
-            # d/dt (c1Xc2 v2 - v1) = c1Xc2 (a2 + v_rel_c2 x v2) - a1,
-            # with v_rel_c2 = v2 - c2Xc1 v1; v_rel_c2 x v2 = -(c2Xc1 v1) x v2.
-            term = a2 - c1Mc2.actInv(v1).cross(v2)
-            drift = (c1Mc2.act(term) - a1).vector
-            if c.rows == 3:
-                # The point's acceleration: linear part plus w_rel x v_rel.
-                rel = (c1Mc2.act(v2) - v1).vector
-                drift = drift[:3] + np.cross(rel[3:], rel[:3])
-            out.append(drift)
-        return np.concatenate(out) if out else np.zeros(0)
-
     @property
     def end_effector_frame(self) -> str:
-        """The end-effector frame whose pose trajectories prescribe."""
-        frame = self.__dict__.get("_plate_frame")
-        if frame is not None:
-            return frame
-        if not self.end_effector_frames:
-            raise InputError(f"{self.source}: no end-effector frame in the sidecar")
-        return self.end_effector_frames[0]
+        """The end-effector frame whose pose trajectories prescribe.
 
-    @end_effector_frame.setter
-    def end_effector_frame(self, name: str) -> None:
-        self.frame_id(name)  # an unknown frame is named now, not at first use
-        self.__dict__["_plate_frame"] = name
-        _drop_derived_caches(self)
+        The sidecar's first end-effector frame, or the one given to
+        :meth:`replace`.
+        """
+        if self._end_effector_frame is None:
+            raise InputError(f"{self.source}: no end-effector frame in the sidecar")
+        return self._end_effector_frame
 
     def end_effector_pose(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-effector pose ``(6,)`` of the tree configuration ``q``."""
@@ -410,37 +401,6 @@ class ClosedChain:
 
 
 # ------------------------------------------------------- reading the sidecar
-#: The caches other modules keep on a chain; a change of end effector drops
-#: them (the model/data split of the structure issue will retire them).
-DERIVED_CACHES = (
-    "_kernels",
-    "_tree_batch",
-    "_dynamics_variants",
-    "_independent_rows",
-    "_subtree_masks",
-)
-
-
-def _drop_derived_caches(chain: ClosedChain) -> None:
-    """Forget what was computed for the old end effector.
-
-    The compiled kernels hold its frame id; the next query rebuilds them.
-    """
-    for key in DERIVED_CACHES:
-        chain.__dict__.pop(key, None)
-
-
-def _check_sidecar(chain: ClosedChain, sidecar: Mapping[str, Any]) -> None:
-    if sidecar.get("format") != SIDECAR_FORMAT:
-        raise ClosureFileError(
-            f"{chain.source}: sidecar format {sidecar.get('format')!r}, "
-            f"expected {SIDECAR_FORMAT!r}"
-        )
-    for key in ("closures", "actuated_joints"):
-        if key not in sidecar:
-            raise ClosureFileError(f"{chain.source}: sidecar has no {key!r}")
-
-
 def _closure(chain: ClosedChain, entry: Mapping[str, Any]) -> Closure:
     if entry.get("type") not in CLOSURE_KINDS:
         raise ClosureFileError(
@@ -460,41 +420,6 @@ def _closure(chain: ClosedChain, entry: Mapping[str, Any]) -> Closure:
         chain.frame_id(entry["child_frame"]),
         entry["type"],
     )
-
-
-def _check_members(chain: ClosedChain) -> None:
-    for m in chain.members:
-        where = f"{chain.source}: member {m.name!r}"
-        for key in ("joint", "known_joint", "free_length_joint"):
-            name = m.joint if key == "joint" else getattr(m, key)
-            if name is not None and not chain.model.existJointName(name):
-                raise ClosureFileError(f"{where}: {key} {name!r} is not a joint")
-        jid = chain.model.getJointId(m.joint)
-        if m.known_end == "end":
-            kid = chain.model.getJointId(m.loaded_by)
-            if chain.model.parents[kid] != jid:
-                raise ClosureFileError(
-                    f"{where}: known_joint {m.loaded_by!r} must be a child "
-                    f"joint of {m.joint!r} when known_end is 'end'"
-                )
-            xyz = chain.model.jointPlacements[kid].translation
-            if abs(xyz[0]) > 1e-12 or abs(xyz[1]) > 1e-12:
-                raise ClosureFileError(
-                    f"{where}: known_joint {m.loaded_by!r} origin {xyz} is "
-                    f"off the member's axis (z of {m.joint!r})"
-                )
-        elif m.loaded_by != m.joint:
-            raise ClosureFileError(
-                f"{where}: with known_end 'start' the known joint is the "
-                f"member's own joint {m.joint!r}, got {m.loaded_by!r}"
-            )
-        if m.free_length_joint is not None:
-            fid = chain.model.getJointId(m.free_length_joint)
-            if chain.model.joints[fid].nq != 1:
-                raise ClosureFileError(
-                    f"{where}: free_length joint {m.free_length_joint!r} "
-                    "must be a 1-DOF joint"
-                )
 
 
 def check_strokes(

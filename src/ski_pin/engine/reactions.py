@@ -149,7 +149,7 @@ def closure_wrenches(
 
 def _subtree_masks(mech: ClosedChain) -> NDArray[np.bool_]:
     """``(nj, n_closures, 2)``: is the closure's child / parent joint in subtree(j)."""
-    cache = mech.__dict__.get("_subtree_masks")
+    cache = mech.chain_data.subtree_masks
     if cache is None:
         model = mech.model
         nj = model.njoints - 1
@@ -158,7 +158,7 @@ def _subtree_masks(mech: ClosedChain) -> NDArray[np.bool_]:
             members = set(model.subtrees[j])
             for k, c in enumerate(mech.closures):
                 cache[j - 1, k] = (c.child_joint in members, c.parent_joint in members)
-        mech.__dict__["_subtree_masks"] = cache
+        mech.chain_data.subtree_masks = cache
     return cache
 
 

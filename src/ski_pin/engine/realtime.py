@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ski_pin.engine import kernel
+from ski_pin.engine.backend import compiled_module
 from ski_pin.engine.dynamics import FULL, Terms
 from ski_pin.engine.trajectory import Load
 from ski_pin.exceptions import InputError
@@ -192,32 +193,29 @@ class NumpyRealTime:
         return self._react[0] if self._squeeze else self._react
 
 
-_COMPILED: type | None = None
-
-
 def _compiled_class() -> type:
-    """The Python face of the C++ RealTime (made once the kernel loads)."""
-    global _COMPILED
-    if _COMPILED is None:
-        module, _ = kernel._load()
+    """The Python face of the C++ RealTime."""
+    module = compiled_module()
 
-        class CompiledRealTime(module.RealTime):  # type: ignore[misc, name-defined]
-            """The real-time interface on the compiled kernel."""
+    class CompiledRealTime(module.RealTime):  # type: ignore[misc, name-defined]
+        """The real-time interface on the compiled kernel."""
 
-            route = "compiled"
+        route = "compiled"
 
-            def set_load(self, force, moment=None):
-                """End-effector loads held for the next calls [N, N m] (world, at E)."""
-                self._set_loads(load_rows(force, moment, len(self)))
+        def set_load(self, force, moment=None):
+            """End-effector loads held for the next calls [N, N m] (world)."""
+            self._set_loads(load_rows(force, moment, len(self)))
 
-        _COMPILED = CompiledRealTime
-    return _COMPILED
+    return CompiledRealTime
 
 
 def realtime(mechs: Sequence[Any], squeeze: bool = True, terms: Terms = FULL):
-    """The real-time object of one or more chains (compiled when available)."""
+    """The real-time object of one or more chains, on their data's backend.
+
+    Compiled when every chain's data is; the numpy reference otherwise.
+    """
     mechs = list(mechs)
-    if not kernel.available():
+    if not all(m.chain_data.compiled for m in mechs):
         return NumpyRealTime(mechs, squeeze, terms)
     chains = [kernel.chain_kernel(m, terms) for m in mechs]
 

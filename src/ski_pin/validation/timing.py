@@ -40,7 +40,7 @@ def realtime_rate(legs) -> dict:
     Walks 500 samples of the 1 kHz ``paper`` s = 0.01 motion, as a control
     loop would (best of 3; a timing of this run, not a benchmark).
     """
-    from ski_pin.engine.kernel import kernel_info
+    from ski_pin.engine.backend import kernel_info
     from ski_pin.engine.realtime import realtime
     from ski_pin.machines.ski.motions import paper
 

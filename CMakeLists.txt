@@ -40,18 +40,20 @@ if(NOT EXISTS "${CMEEL_PREFIX}/include/eigen3/Eigen/Core")
   message(FATAL_ERROR "Eigen headers not found under ${CMEEL_PREFIX}/include/eigen3 (cmeel-eigen)")
 endif()
 
-# Three units that share only src/cpp/kernel.hpp (Eigen's core): the chain
-# kernel, the simulation (Pinocchio's constraintDynamics, the heaviest
-# template) and the bindings. Each unit of Pinocchio's templates peaks near
-# 2 GB in the compiler, so by default they compile one at a time
-# (SKI_PIN_BUILD_JOBS=2 compiles two at once: faster, twice the memory).
-set(SKI_PIN_BUILD_JOBS 1)
+# Six units that share only src/cpp/kernel.hpp (Eigen's core) and
+# pin_model.hpp (Pinocchio's multibody types): the chain's state
+# (chain.cpp) and dynamics (chain_dynamics.cpp), the compliant split, the
+# simulation (constraintDynamics), the bindings, and pin_extract.cpp, the
+# only one that parses boost.python. Each unit peaks at about 1.3-1.5 GB in
+# the compiler, so two compile at once by default (SKI_PIN_BUILD_JOBS=1
+# compiles one at a time: half the memory, about twice the time).
+set(SKI_PIN_BUILD_JOBS 2)
 if(DEFINED ENV{SKI_PIN_BUILD_JOBS})
   set(SKI_PIN_BUILD_JOBS "$ENV{SKI_PIN_BUILD_JOBS}")
 endif()
 set_property(GLOBAL APPEND PROPERTY JOB_POOLS ski_pin_compile=${SKI_PIN_BUILD_JOBS})
 nanobind_add_module(_kernel NOMINSIZE src/cpp/module.cpp src/cpp/chain.cpp
-  src/cpp/compliant.cpp src/cpp/sim.cpp)
+  src/cpp/chain_dynamics.cpp src/cpp/compliant.cpp src/cpp/sim.cpp src/cpp/pin_extract.cpp)
 set_property(TARGET _kernel PROPERTY JOB_POOL_COMPILE ski_pin_compile)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC collects its garbage sooner: about 10 % less peak memory for the

@@ -145,7 +145,11 @@ def test_ctrl_c_during_a_two_worker_study_prints_one_line_and_keeps_the_results(
 ):
     # The terminal sends SIGINT to the whole process group, Dask's workers
     # included: the run must still end with ski-pin's one line, exit 130, and
-    # a results file that a rerun resumes.
+    # a results file that a rerun resumes. The run starts with SIGINT at its
+    # default, as from a terminal: a process started with SIGINT ignored (a
+    # background job of a script, nohup) keeps it ignored, and Python then
+    # installs no KeyboardInterrupt; this test once failed for that alone
+    # when the suite itself ran as such a job.
     import os
     import signal
     import subprocess
@@ -167,6 +171,7 @@ def test_ctrl_c_during_a_two_worker_study_prints_one_line_and_keeps_the_results(
          "--workers", "2", "--out", str(out), "--no-progress"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
     deadline = time.time() + 120
     while not out.exists() and time.time() < deadline:  # some designs done

@@ -1,24 +1,17 @@
-// The Python pin.Model (and other pin objects) as C++ references, through
-// boost.python: the kernel links the pin wheel's own boost.python, whose
-// converter registry the pin module filled.
+// The Python pin.Model (and the constraint models) as C++ references. The
+// extraction goes through boost.python, the pin wheel's own converter
+// registry; it lives in pin_extract.cpp alone, so that no other unit parses
+// boost.python's headers (about 0.5 GB and 2 s of the compiler per unit).
 #pragma once
 
-#include <boost/python.hpp>
-
+#include <pinocchio/algorithm/fwd.hpp>
 #include <pinocchio/multibody.hpp>
 
 #include "kernel.hpp"
 
 namespace pin = pinocchio;
 
-template <class T>
-const T &extract_pin(PyObject *obj, const char *what) {
-  boost::python::extract<const T &> ex(obj);
-  if (!ex.check())
-    type_error(std::string("expected a ") + what + " (the pin wheel the kernel was built on)");
-  return ex();
-}
-
-inline const pin::Model &extract_model(PyObject *obj) {
-  return extract_pin<pin::Model>(obj, "pinocchio.Model");
-}
+// The pinocchio.Model behind a Python object (TypeError when it is none).
+const pin::Model &extract_model(PyObject *obj);
+// The pinocchio.RigidConstraintModel behind a Python object.
+const pin::RigidConstraintModel &extract_constraint(PyObject *obj);

@@ -1,4 +1,4 @@
-"""ski_pin's compiled kernel on Pinocchio (see ski_pin.engine.kernel)"""
+"""ski_pin's compiled kernel on Pinocchio (see ski_pin.engine.kernel)."""
 
 from collections.abc import Sequence
 from typing import Annotated, overload

@@ -359,9 +359,7 @@ def thread_rows(module, sim, traj, n: int, repeat: int) -> dict:
     legs = [sim.left.replace(), sim.left.replace()]  # one data each
     q = np.atleast_2d(sim.left.closed_configuration(traj.pose[:n]))
     rest = [np.ascontiguousarray(a[:n]) for a in (traj.pose, traj.twist, traj.accel)]
-    calls = [
-        (kernel.chain_kernel(leg), q, *rest, np.zeros((0, 6))) for leg in legs
-    ]
+    calls = [(kernel.chain_kernel(leg), q, *rest, np.zeros((0, 6))) for leg in legs]
 
     def serial():
         for c in calls:

@@ -126,3 +126,20 @@ def test_every_machine_implements_the_engine_hooks_and_the_generic_chain_too():
     assert Leg.transmission is not Mechanism.transmission
     assert generic.transmission(generic.neutral(), generic.neutral()) is None
     assert Leg("left").label == "left leg" and generic.label is None
+
+
+def test_the_engine_keeps_no_state_outside_a_chains_data():
+    # The structure issue's rule, read from the source: no cache hung on an
+    # object's __dict__, no module globals rebound, no memoised functions.
+    import re
+    from pathlib import Path
+
+    engine = Path(__file__).resolve().parents[2] / "src" / "ski_pin" / "engine"
+    banned = re.compile(r"__dict__|^\s*global\s|lru_cache|functools\.cache\b")
+    found = [
+        f"{path.name}:{n}: {line.strip()}"
+        for path in sorted(engine.glob("*.py"))
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        if banned.search(line)
+    ]
+    assert found == []

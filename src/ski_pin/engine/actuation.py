@@ -6,8 +6,6 @@ not where closure rows are redundant, and the minimum-norm ones are returned.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -85,15 +83,8 @@ def solve_actuation(
 
 
 def _complement(n: int, idx: NDArray[np.intp]) -> NDArray[np.intp]:
-    """Sorted indices in ``range(n)`` not in ``idx`` (cached: structural sets)."""
-    return _complement_cached(n, tuple(int(i) for i in idx))
-
-
-@functools.lru_cache(maxsize=64)
-def _complement_cached(n: int, idx: tuple[int, ...]) -> NDArray[np.intp]:
-    out = np.setdiff1d(np.arange(n), np.array(idx, dtype=np.intp))
-    out.flags.writeable = False
-    return out
+    """Sorted indices in ``range(n)`` not in ``idx`` (once per call, not per sample)."""
+    return np.setdiff1d(np.arange(n), np.asarray(idx, dtype=np.intp))
 
 
 def _min_norm_multipliers(

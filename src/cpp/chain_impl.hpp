@@ -139,7 +139,7 @@ struct ChainKernel::Impl {
   // count, and as many actuators as end-effector coordinates.
   void choose_rows();
 
-  // v and a. With the passive split (kinematics._PassiveSplit): P = J_sp^-1,
+  // v and a. With the passive split (state_solve.PassiveSplit): P = J_sp^-1,
   // K = -P J_sa, (J_Ea + J_Ep K) v_a = v_E, v_p = K v_a; one 9x9 and one 6x6
   // factorisation, and P serves the multipliers. Else a QR of A.
   void rates();

@@ -3,7 +3,7 @@
 :func:`close_loops` holds the actuators and solves the passive joints
 (forward kinematics); :func:`solve_pose` solves every joint for a prescribed
 end-effector pose (numeric inverse kinematics). Both are damped Newton
-iterations on the closure residuals of :class:`ski_pin.engine.model.ClosedChain`.
+iterations on the closure residuals of :class:`ski_pin.engine.model.ChainModel`.
 """
 
 from __future__ import annotations
@@ -12,14 +12,14 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.engine.model import LOCAL, ClosedChain, placement_from_pose
+from ski_pin.engine.model import LOCAL, ChainModel, placement_from_pose
 from ski_pin.exceptions import ConvergenceError, InputError, SingularConfigurationError
 
 __all__ = ["close_loops", "solve_pose"]
 
 
 def close_loops(
-    chain: ClosedChain,
+    chain: ChainModel,
     q_guess: NDArray[np.float64],
     actuators: NDArray[np.float64] | None = None,
     *,
@@ -91,7 +91,7 @@ def close_loops(
 
 
 def _check_singular(
-    chain: ClosedChain,
+    chain: ChainModel,
     J_passive: NDArray[np.float64],
     tol: float,
     q: NDArray[np.float64],
@@ -106,7 +106,7 @@ def _check_singular(
 
 
 def solve_pose(
-    chain: ClosedChain,
+    chain: ChainModel,
     pose: ArrayLike,
     q_guess: NDArray[np.float64] | None = None,
     tol: float = 1e-12,

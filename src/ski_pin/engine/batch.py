@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.model import ChainModel
 from ski_pin.exceptions import InputError
 
 __all__ = [
@@ -67,12 +67,12 @@ def chunks(n: int, size: int | None = None) -> list[slice]:
     return [slice(s, min(s + size, n)) for s in range(0, n, size)]
 
 
-def use_batch(mech: ClosedChain, n_samples: int) -> bool:
+def use_batch(mech: ChainModel, n_samples: int) -> bool:
     """Whether ``n_samples`` of ``mech`` go through the batch route."""
     return n_samples >= BATCH_MIN_SAMPLES and supports_batch(mech)
 
 
-def supports_batch(mech: ClosedChain) -> bool:
+def supports_batch(mech: ChainModel) -> bool:
     """True when every joint of the tree has one coordinate and one velocity."""
     model = mech.model
     return model.nq == model.nv and all(
@@ -189,7 +189,7 @@ class TreeBatch:
     the support and subtree masks and the scratch ``Data``.
     """
 
-    def __init__(self, mech: ClosedChain) -> None:
+    def __init__(self, mech: ChainModel) -> None:
         model = mech.model
         self.model = model
         self.data = model.createData()
@@ -286,7 +286,7 @@ class TreeBatch:
     def closure_jacobian(
         self, tree: TreeSamples, closures
     ) -> tuple[NDArray[np.float64], list[tuple[NDArray[np.float64], ...]]]:
-        """Stacked closure Jacobians ``(N, n_rows, nv)``, as :class:`ClosedChain`'s.
+        """Stacked closure Jacobians ``(N, n_rows, nv)``, as :class:`ChainModel`'s.
 
         Row block k is the twist of c2 relative to c1 in c1 axes (linear rows
         only for a point closure). Also returns, per closure, the c1 frame
@@ -474,7 +474,7 @@ class TreeBatch:
         return np.sum(tree.jacobian * world_wrenches[..., self.column_joint], axis=0)
 
 
-def tree_batch(mech: ClosedChain) -> TreeBatch:
+def tree_batch(mech: ChainModel) -> TreeBatch:
     """The mechanism's :class:`TreeBatch`, built on first use."""
     data = mech.chain_data
     if data.tree_batch is None:

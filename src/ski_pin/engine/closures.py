@@ -1,7 +1,7 @@
 """The closure equations of a chain: residual, velocity Jacobian and drift.
 
 :class:`ClosureEquations` is the part of
-:class:`~ski_pin.engine.model.ClosedChain` that evaluates its loop closures
+:class:`~ski_pin.engine.model.ChainModel` that evaluates its loop closures
 at a configuration (the convention is in :mod:`ski_pin.engine.model`); it
 reads the chain's ``model``, ``closures`` and its data's Pinocchio scratch.
 """

@@ -31,7 +31,7 @@ that declares its elastic bars gets the compatible split.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,7 +56,7 @@ from ski_pin.engine.dynamics import (
     variant,
 )
 from ski_pin.engine.kinematics import KinematicState
-from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.model import ChainModel
 from ski_pin.engine.reactions import closure_wrenches, reactions_from
 from ski_pin.engine.trajectory import Load, Trajectory
 from ski_pin.exceptions import ConvergenceError, InputError, SingularConfigurationError
@@ -135,7 +135,7 @@ def member_segment(member: MemberSpec) -> Segment:
 
 
 def member_extents(
-    mech: ClosedChain, member: MemberSpec, q: NDArray[np.float64]
+    mech: ChainModel, member: MemberSpec, q: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """Per-sample extent ``(z0 (N,), z1 (N,))`` of a member of varying length.
 
@@ -222,8 +222,31 @@ def _known_wrenches(mech, member, W_all, col, R):
     return W, float(mech.model.jointPlacements[kid].translation[2])
 
 
+@dataclass(frozen=True)
+class _MemberField:
+    """One member's load cases at its Gauss stations (the split's workspace).
+
+    ``forces (N, K, S, 6)`` internal forces of every case (the rigid split,
+    the null moves, the unit end-effector wrenches), ``known (N, K, 6)`` the
+    wrench at its known end, ``load0``/``load1`` its distributed load, the
+    Gauss stations ``z_gauss`` and weights ``w_gauss``, ``weights`` those
+    times the section's compliance.
+    """
+
+    segment: Any
+    extent: Any
+    forces: NDArray[np.float64]
+    known: NDArray[np.float64]
+    z_known: float
+    load0: Any
+    load1: Any
+    z_gauss: NDArray[np.float64]
+    w_gauss: NDArray[np.float64]
+    weights: NDArray[np.float64]
+
+
 def compliant_inverse_dynamics(
-    mech: ClosedChain,
+    mech: ChainModel,
     state: KinematicState,
     end_effector_poses: NDArray[np.float64],
     load: Load | None = None,
@@ -259,7 +282,7 @@ def compliant_inverse_dynamics(
     tree = state.tree
     if tree is None or tree.jacobian_rate is None:
         tree = batch.with_rates(batch.samples(state.q), state.q, state.v)
-    plate_joint = mech.frame(mech.end_effector_frame).parentJoint
+    ee_joint = mech.frame(mech.end_effector_frame).parentJoint
     v_dyn, a_dyn = terms.dynamic_rates(state.v, state.a)
     J = state.closure_jacobians
     if J is None:
@@ -280,7 +303,7 @@ def compliant_inverse_dynamics(
         ]
     )  # (6, N, 6)
     unit_tree, unit_tau = zip(
-        *(batch.external_wrenches(tree, plate_joint, unit_local[k]) for k in range(6))
+        *(batch.external_wrenches(tree, ee_joint, unit_local[k]) for k in range(6))
     )
     unit_lam = solve_actuation(
         mech.selection,
@@ -331,7 +354,9 @@ def compliant_inverse_dynamics(
         D = F[:, 1 : 1 + k_null]
         H += np.einsum("nisc,njsc->nij", D * wc[:, None], D)
         grad += np.einsum("nisc,nsc->ni", D * wc[:, None], F[:, 0])
-        fields.append((seg, extent, F, W, z_known, load0, load1, z_g, w_g, wc))
+        fields.append(
+            _MemberField(seg, extent, F, W, z_known, load0, load1, z_g, w_g, wc)
+        )
     if k_null:
         c = -np.einsum("nij,nj->ni", np.linalg.pinv(H, rcond=1e-12), grad)
     else:
@@ -339,7 +364,9 @@ def compliant_inverse_dynamics(
     lam = rigid.multipliers + np.einsum("nrk,nk->nr", null, c)
     deflection = np.zeros((n, 6))
     results = {}
-    for seg, extent, F, W, z_known, load0, load1, z_g, w_g, wc in fields:
+    for f in fields:
+        seg, extent, F, W, z_known = f.segment, f.extent, f.forces, f.known, f.z_known
+        load0, load1, z_g, w_g, wc = f.load0, f.load1, f.z_gauss, f.w_gauss, f.weights
         D = F[:, 1 : 1 + k_null]
         true = F[:, 0] + np.einsum("nk,nksc->nsc", c, D)
         deflection += np.einsum("nksc,nsc->nk", F[:, 1 + k_null :] * wc[:, None], true)

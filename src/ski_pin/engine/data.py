@@ -1,6 +1,6 @@
 """The data of a chain: every cache, workspace and the compiled kernel.
 
-As in Pinocchio, a model (:class:`ski_pin.engine.model.ClosedChain`)
+As in Pinocchio, a model (:class:`ski_pin.engine.model.ChainModel`)
 describes the machine and never changes after it is built, and a
 :class:`ChainData` made from it (``model.create_data()``, one per thread)
 holds what the queries compute and keep: Pinocchio's ``Data`` scratch, the
@@ -38,7 +38,7 @@ class ChainData:
     Parameters
     ----------
     model
-        The :class:`~ski_pin.engine.model.ClosedChain` it is made for
+        The :class:`~ski_pin.engine.model.ChainModel` it is made for
         (``model.create_data()`` is the usual way).
     backend
         ``"compiled"``, ``"reference"``, or ``None`` for the default (compiled

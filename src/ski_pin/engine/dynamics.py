@@ -43,7 +43,7 @@ from ski_pin.engine.batch import (
     use_batch,
 )
 from ski_pin.engine.kinematics import KinematicState
-from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.model import ChainModel
 from ski_pin.engine.reactions import JointReaction, reactions_from
 from ski_pin.engine.trajectory import Load
 from ski_pin.exceptions import UnknownNameError
@@ -241,7 +241,7 @@ class InverseDynamicsResult:
 class _Variant:
     """A model (possibly with some rotational inertias zeroed) and its data."""
 
-    def __init__(self, mech: ClosedChain, terms: Terms) -> None:
+    def __init__(self, mech: ChainModel, terms: Terms) -> None:
         self.model = mech.model
         if not terms.end_effector_rotational_inertia:
             self.model = mech.model.copy()
@@ -252,7 +252,7 @@ class _Variant:
         self.data = self.model.createData()
 
 
-def variant(mech: ClosedChain, terms: Terms) -> _Variant:
+def variant(mech: ChainModel, terms: Terms) -> _Variant:
     """The model of ``mech`` with ``terms``' inertias, and its data (kept)."""
     cache = mech.chain_data.variants
     if terms not in cache:
@@ -261,7 +261,7 @@ def variant(mech: ClosedChain, terms: Terms) -> _Variant:
 
 
 def end_effector_load(
-    mech: ClosedChain,
+    mech: ChainModel,
     end_effector_frame: str,
     poses: NDArray[np.float64],
     load: Load | None,
@@ -282,7 +282,7 @@ def end_effector_load(
 
 
 def inverse_dynamics(
-    mech: ClosedChain,
+    mech: ChainModel,
     state: KinematicState,
     end_effector_frame: str,
     end_effector_poses: NDArray[np.float64],
@@ -307,86 +307,101 @@ def inverse_dynamics(
         Terms of the model to keep.
     """
     var = variant(mech, terms)
-    model, data = var.model, var.data
-    n, nv = state.q.shape[0], model.nv
-    plate_joint = mech.frame(end_effector_frame).parentJoint
+    n = state.q.shape[0]
+    ee_joint = mech.frame(end_effector_frame).parentJoint
     f_load = end_effector_load(mech, end_effector_frame, end_effector_poses, load)
     v_dyn, a_dyn = terms.dynamic_rates(state.v, state.a)
-    rnea_check = None
-    if use_batch(mech, n):
-        # Batch route, chunk by chunk: Pinocchio's RNEA of each chunk in one
-        # call, the joint wrenches from the subtree Newton-Euler sums.
-        parts = [
-            _batch_chunk(
-                mech,
-                model,
-                state.take(sl),
-                v_dyn[sl],
-                a_dyn[sl],
-                plate_joint,
-                None if f_load is None else f_load[sl],
-            )
-            for sl in chunks(n)
-        ]
-        u = np.concatenate([p[0] for p in parts])
-        lam = np.concatenate([p[1] for p in parts])
-        residual = np.concatenate([p[2] for p in parts])
-        f0 = np.concatenate([p[3] for p in parts])
-        placements = np.concatenate([p[4] for p in parts])
-        rnea_check = np.concatenate([p[5] for p in parts])
-        reactions = {
-            name: JointReaction(
-                name,
-                np.concatenate([p[6][name].joint for p in parts]),
-                np.concatenate([p[6][name].world for p in parts]),
-            )
-            for name in parts[0][6]
-        }
-        return _rigid_result(
-            mech,
-            state,
-            terms,
-            u,
-            lam,
-            residual,
-            reactions,
-            f0,
-            placements,
-            rnea_check,
+    # One algorithm, batch over samples; the tree's quantities come from the
+    # vectorised tree (chunk by chunk) or from Pinocchio sample by sample
+    # (few samples, or joints the vectorised tree does not cover).
+    vectorised = use_batch(mech, n)
+    tree_of = _vectorised_tree if vectorised else _pinocchio_tree
+    parts = []
+    for sl in chunks(n) if vectorised else [slice(0, n)]:
+        part = state.take(sl)
+        tree = tree_of(mech, var, part, v_dyn[sl], a_dyn[sl], ee_joint,
+                       None if f_load is None else f_load[sl])  # fmt: skip
+        J = part.closure_jacobians
+        if J is None:
+            J = np.array([mech.closure_jacobian(q) for q in part.q])
+        u, lam, residual = solve_actuation(
+            mech.selection, J, tree.tau, part.independent_rows, part.passive_inverse
         )
+        reactions = reactions_from(mech, tree.f0, tree.placements, lam, tree.frames)
+        parts.append((u, lam, residual, tree, reactions))
+    joined = _join([p[3] for p in parts])
+    reactions = {
+        name: JointReaction(
+            name,
+            np.concatenate([p[4][name].joint for p in parts]),
+            np.concatenate([p[4][name].world for p in parts]),
+        )
+        for name in parts[0][4]
+    }
+    u, lam, residual = (np.concatenate([p[k] for p in parts]) for k in range(3))
+    return _rigid_result(
+        mech, state, terms, u, lam, residual, reactions, joined.f0,
+        joined.placements, joined.rnea_check,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Tree:
+    """What the tree gives the inverse dynamics of some samples.
+
+    ``tau (N, nv)`` from RNEA with the load, ``f0 (N, nj, 6)`` the joint
+    wrenches without the closures, ``placements (N, nj, 4, 4)``, the
+    vectorised route's Newton-Euler check (else ``None``) and its joint
+    frames for the reactions (else ``None``: the reactions read them from
+    ``placements``).
+    """
+
+    tau: NDArray[np.float64]
+    f0: NDArray[np.float64]
+    placements: NDArray[np.float64]
+    rnea_check: NDArray[np.float64] | None = None
+    frames: Any = None
+
+
+def _join(trees: list[_Tree]) -> _Tree:
+    """The trees of consecutive chunks as one."""
+    if len(trees) == 1:
+        return trees[0]
+    checks = [t.rnea_check for t in trees if t.rnea_check is not None]
+    return _Tree(
+        np.concatenate([t.tau for t in trees]),
+        np.concatenate([t.f0 for t in trees]),
+        np.concatenate([t.placements for t in trees]),
+        np.concatenate(checks) if len(checks) == len(trees) else None,
+    )
+
+
+def _pinocchio_tree(mech, var, state, v_dyn, a_dyn, ee_joint, f_load) -> _Tree:
+    """RNEA, joint wrenches and placements, sample by sample (any joint)."""
+    model, data = var.model, var.data
     fext = pin.StdVec_Force()
     for _ in range(model.njoints):
         fext.append(pin.Force.Zero())
-    tau = np.zeros((n, nv))
-    nj = model.njoints - 1
-    f0 = np.zeros((n, nj, 6))
-    placements = np.zeros((n, nj, 4, 4))
+    n, nj = state.q.shape[0], model.njoints - 1
+    tau = np.zeros((n, model.nv))
+    f0, placements = np.zeros((n, nj, 6)), np.zeros((n, nj, 4, 4))
     for i in range(n):
         if f_load is not None:
-            fext[plate_joint] = pin.Force(f_load[i])
+            fext[ee_joint] = pin.Force(f_load[i])
         tau[i] = pin.rnea(model, data, state.q[i], v_dyn[i], a_dyn[i], fext)
         pin.updateGlobalPlacements(model, data)  # rnea fills liMi, not oMi
-        # Joint wrenches of the tree without the closures, and placements.
         f0[i] = [f.vector for f in data.f[1:]]
         placements[i] = [M.homogeneous for M in data.oMi[1:]]
-    J = state.closure_jacobians
-    if J is None:
-        J = np.array([mech.closure_jacobian(q) for q in state.q])
-    u, lam, residual = solve_actuation(
-        mech.selection, J, tau, state.independent_rows, state.passive_inverse
-    )
-    reactions = reactions_from(mech, f0, placements, lam)
-    return _rigid_result(
-        mech, state, terms, u, lam, residual, reactions, f0, placements, rnea_check
-    )
+    return _Tree(tau, f0, placements)
 
 
-def _batch_chunk(mech, model, state, v_dyn, a_dyn, plate_joint, f_load):
-    """The batch route on one chunk of samples.
+def _vectorised_tree(mech, var, state, v_dyn, a_dyn, ee_joint, f_load) -> _Tree:
+    """The same from the vectorised tree.
 
-    Returns ``(u, lambda, residual, tree wrenches, placements, RNEA check,
-    reactions)``.
+    Pinocchio's RNEA of the chunk in one call, the joint wrenches from the
+    subtree Newton-Euler sums (and their check against RNEA).
     """
+    model = var.model
     batch = tree_batch(mech)
     tree = state.tree
     if tree is None or tree.jacobian_rate is None:
@@ -395,33 +410,24 @@ def _batch_chunk(mech, model, state, v_dyn, a_dyn, plate_joint, f_load):
         tree = TreeSamples(
             tree.jacobian, tree.rotation, tree.position, np.zeros_like(tree.jacobian)
         )
-    external = None if f_load is None else {plate_joint: f_load}
+    external = None if f_load is None else {ee_joint: f_load}
     f0, world = batch.joint_wrenches(model, tree, v_dyn, a_dyn, external)
     tau = batch.rnea(model, state.q, v_dyn, a_dyn)
     if f_load is not None:
         # RNEA's -J^T fext: the load's world wrench on the end effector's supports.
-        Rj = tree.rotation[..., plate_joint - 1]
-        pj = tree.position[..., plate_joint - 1]
+        Rj = tree.rotation[..., ee_joint - 1]
+        pj = tree.position[..., ee_joint - 1]
         fw = rotate(Rj, f_load[:, :3].T)
         w_load = np.concatenate([fw, rotate(Rj, f_load[:, 3:].T) + cross(pj, fw)])
-        J_plate = tree.jacobian * batch.support[plate_joint - 1]
-        tau -= np.sum(J_plate * w_load[..., None], axis=0)
+        J_ee = tree.jacobian * batch.support[ee_joint - 1]
+        tau -= np.sum(J_ee * w_load[..., None], axis=0)
     rnea_check = np.max(np.abs(batch.joint_torques(tree, world) - tau), axis=1)
-    J = state.closure_jacobians
-    if J is None:
-        J = np.array([mech.closure_jacobian(q) for q in state.q])
-    u, lam, residual = solve_actuation(
-        mech.selection, J, tau, state.independent_rows, state.passive_inverse
-    )
-    placements = tree.placements()
-    reactions = reactions_from(
-        mech, f0, placements, lam, (tree.rotation, tree.position)
-    )
-    return u, lam, residual, f0, placements, rnea_check, reactions
+    frames = (tree.rotation, tree.position)
+    return _Tree(tau, f0, tree.placements(), rnea_check, frames)
 
 
 def _rigid_result(
-    mech: ClosedChain,
+    mech: ChainModel,
     state: KinematicState,
     terms: Terms,
     u: NDArray[np.float64],

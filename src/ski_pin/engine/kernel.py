@@ -117,8 +117,9 @@ def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stati
     ``None``.
     """
     from ski_pin.engine.dynamics import InverseDynamicsResult
-    from ski_pin.engine.kinematics import KinematicState, _independent_rows
+    from ski_pin.engine.kinematics import KinematicState
     from ski_pin.engine.reactions import JointReaction
+    from ski_pin.engine.state_solve import independent_rows
 
     module = compiled_module()
     k = chain_kernel(mech, terms)
@@ -139,7 +140,7 @@ def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stati
     Jc = out.closure_jacobians
     rows = None
     if nc:
-        rows = _independent_rows(mech, Jc[0], nc + 6)[:-6]
+        rows = independent_rows(mech, Jc[0], nc + 6)[:-6]
     act_v = mech.actuated_v
     v, a = out.v, out.a
     state = KinematicState(

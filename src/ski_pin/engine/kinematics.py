@@ -30,7 +30,8 @@ from ski_pin.engine.batch import (
     tree_batch,
     use_batch,
 )
-from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.model import ChainModel
+from ski_pin.engine.state_solve import PassiveSplit, independent_rows, solve_rows
 
 __all__ = [
     "BodyKinematics",
@@ -156,7 +157,7 @@ class KinematicState:
 
 
 def solve_state(
-    mech: ClosedChain,
+    mech: ChainModel,
     q: NDArray[np.float64],
     end_effector_frame: str,
     frame_velocity: NDArray[np.float64],
@@ -177,50 +178,131 @@ def solve_state(
         ``(N, 6)`` world [linear; angular] velocity and classical acceleration.
     """
     n = q.shape[0]
-    if mech.closures and use_batch(mech, n):
-        parts = [
-            _solve_state_batch(
-                mech,
-                q[sl],
-                end_effector_frame,
-                frame_velocity[sl],
-                frame_acceleration[sl],
-                None if time is None else time[sl],
+    vectorised = bool(mech.closures) and use_batch(mech, n)
+    parts = [
+        _solve_state(
+            mech,
+            (_TreeSamplesOf if vectorised else _PinocchioSamplesOf)(
+                mech, q[sl], end_effector_frame
+            ),
+            frame_velocity[sl],
+            frame_acceleration[sl],
+            None if time is None else time[sl],
+        )
+        for sl in (chunks(n) if vectorised else [slice(0, n)])
+    ]
+    return parts[0] if len(parts) == 1 else KinematicState.concatenate(parts)
+
+
+def _solve_state(
+    mech: ChainModel,
+    tree: "_PinocchioSamplesOf | _TreeSamplesOf",
+    frame_velocity: NDArray[np.float64],
+    frame_acceleration: NDArray[np.float64],
+    time: NDArray[np.float64] | None,
+) -> KinematicState:
+    """The one algorithm of :func:`solve_state`, batch over samples.
+
+    ``[J_closures; J_E] v = [0; v_E]`` and ``[J_closures; J_E] a = [-drift;
+    a_E - bias]`` on the independent rows, through the passive split where
+    the actuators fix the passive joints; ``tree`` gives the tree quantities
+    (vectorised, or sample by sample from Pinocchio for any joint type).
+    """
+    q = tree.q
+    n, nc = q.shape[0], mech.n_closure_rows
+    Jc, JE, pos_err = tree.jacobians()
+    A = np.concatenate([Jc, JE], axis=1)
+    rows = independent_rows(mech, A[0, :nc], nc + 6)
+    rhs = np.zeros((n, nc + 6))
+    rhs[:, nc:] = frame_velocity
+    split = PassiveSplit.of(mech, Jc, JE, rows[:-6]) if nc else None
+    v = solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, None)
+    drift, bias = tree.rates(v)
+    rhs[:, :nc] = -drift
+    rhs[:, nc:] = frame_acceleration - bias
+    a = solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, drift)
+    P = None if split is None else split.passive_inverse
+    return _state(mech, q, v, a, pos_err, Jc, drift, rows[:-6], time, tree.tree, P)
+
+
+class _PinocchioSamplesOf:
+    """Tree quantities of ``q (N, nq)`` sample by sample from Pinocchio.
+
+    Any joint type; the route for few samples and for trees the vectorised
+    :class:`~ski_pin.engine.batch.TreeBatch` does not cover.
+    """
+
+    tree: TreeSamples | None = None
+
+    def __init__(self, mech: ChainModel, q: NDArray[np.float64], frame: str):
+        self.mech, self.q, self.fid = mech, q, mech.frame_id(frame)
+
+    def jacobians(self):
+        """Closure Jacobians ``(N, nc, nv)``, E's ``(N, 6, nv)``, residuals."""
+        mech, q = self.mech, self.q
+        model, data = mech.model, mech.data
+        n, nc = q.shape[0], mech.n_closure_rows
+        Jc, JE, pos_err = (
+            np.zeros((n, nc, model.nv)),
+            np.zeros((n, 6, model.nv)),
+            np.zeros(n),
+        )
+        for i in range(n):
+            Jc[i], rel = mech._closure_pass(q[i])  # joint Jacobians are now in data
+            JE[i] = pin.getFrameJacobian(model, data, self.fid, WORLD_ALIGNED)
+            r = mech._residual(rel)
+            pos_err[i] = float(np.max(np.abs(r))) if r.size else 0.0
+        return Jc, JE, pos_err
+
+    def rates(self, v: NDArray[np.float64]):
+        """Closure drift ``(N, nc)`` and E's classical bias ``(N, 6)`` at ``v``."""
+        mech, q = self.mech, self.q
+        model, data = mech.model, mech.data
+        drift, bias = (
+            np.zeros((q.shape[0], mech.n_closure_rows)),
+            np.zeros((q.shape[0], 6)),
+        )
+        zero = np.zeros(model.nv)
+        for i in range(q.shape[0]):
+            pin.forwardKinematics(model, data, q[i], v[i], zero)
+            drift[i] = mech._drift_from_data()
+            acc = pin.getFrameClassicalAcceleration(
+                model, data, self.fid, WORLD_ALIGNED
             )
-            for sl in chunks(n)
-        ]
-        return parts[0] if len(parts) == 1 else KinematicState.concatenate(parts)
-    model, data = mech.model, mech.data
-    fid = mech.frame_id(end_effector_frame)
-    n, nv = q.shape[0], model.nv
-    nc = mech.n_closure_rows
-    A = np.zeros((n, nc + 6, nv))
-    pos_err = np.zeros(n)
-    for i in range(n):
-        Jc, rel = mech._closure_pass(q[i])  # joint Jacobians are now in data
-        A[i, :nc] = Jc
-        A[i, nc:] = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
-        r = mech._residual(rel)
-        pos_err[i] = float(np.max(np.abs(r))) if r.size else 0.0
-    rows = _independent_rows(mech, A[0, :nc], nc + 6)
-    rhs_v = np.zeros((n, nc + 6))
-    rhs_v[:, nc:] = frame_velocity
-    v = _solve_rows(A, rhs_v, rows)
-    rhs_a = np.zeros((n, nc + 6))
-    drift = np.zeros((n, nc))
-    zero = np.zeros(nv)
-    for i in range(n):
-        pin.forwardKinematics(model, data, q[i], v[i], zero)
-        drift[i] = mech._drift_from_data()
-        bias = pin.getFrameClassicalAcceleration(model, data, fid, WORLD_ALIGNED)
-        rhs_a[i, nc:] = frame_acceleration[i] - bias.vector
-    rhs_a[:, :nc] = -drift
-    a = _solve_rows(A, rhs_a, rows)
-    return _state(mech, q, v, a, pos_err, A[:, :nc], drift, rows[:-6], time)
+            bias[i] = acc.vector
+        return drift, bias
+
+
+class _TreeSamplesOf:
+    """The same quantities from the vectorised tree (two Pinocchio calls)."""
+
+    def __init__(self, mech: ChainModel, q: NDArray[np.float64], frame: str):
+        self.mech, self.q = mech, q
+        self.batch = tree_batch(mech)
+        self.frame = mech.frame(frame)
+        self.tree: TreeSamples = self.batch.samples(q)
+
+    def jacobians(self):
+        """Closure Jacobians, E's Jacobian and the closure residuals."""
+        tree = self.tree
+        self.Jc_frames = self.batch.closure_jacobian(tree, self.mech.closures)
+        JE, self.pE = self.batch.frame_jacobian(
+            tree, self.frame.parentJoint, self.frame.placement
+        )
+        rel = relative_placements(self.mech, tree)
+        return self.Jc_frames[0], JE, np.max(np.abs(rel), axis=1)
+
+    def rates(self, v: NDArray[np.float64]):
+        """Closure drift and E's classical bias at ``v`` (the tree gains rates)."""
+        self.tree = tree = self.batch.with_rates(self.tree, self.q, v)
+        frames = self.Jc_frames[1]
+        drift = self.batch.closure_drift(tree, self.mech.closures, frames, v)
+        bias = self.batch.frame_classical_bias(tree, self.frame.parentJoint, self.pE, v)
+        return drift, bias
 
 
 def _state(
-    mech: ClosedChain,
+    mech: ChainModel,
     q: NDArray[np.float64],
     v: NDArray[np.float64],
     a: NDArray[np.float64],
@@ -256,103 +338,7 @@ def _state(
     )
 
 
-def _solve_state_batch(
-    mech: ClosedChain,
-    q: NDArray[np.float64],
-    end_effector_frame: str,
-    frame_velocity: NDArray[np.float64],
-    frame_acceleration: NDArray[np.float64],
-    time: NDArray[np.float64] | None,
-) -> KinematicState:
-    """:func:`solve_state` with two Pinocchio calls per sample (batch route)."""
-    batch = tree_batch(mech)
-    frame = mech.frame(end_effector_frame)
-    n, nc = q.shape[0], mech.n_closure_rows
-    tree = batch.samples(q)
-    Jc, frames = batch.closure_jacobian(tree, mech.closures)
-    JE, pE = batch.frame_jacobian(tree, frame.parentJoint, frame.placement)
-    A = np.concatenate([Jc, JE], axis=1)
-    rel = relative_placements(mech, tree)
-    pos_err = np.max(np.abs(rel), axis=1)
-    rows = _independent_rows(mech, A[0, :nc], nc + 6)
-    rhs = np.zeros((n, nc + 6))
-    rhs[:, nc:] = frame_velocity
-    split = _PassiveSplit.of(mech, Jc, JE, rows[:-6])
-    v = _solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, None)
-    tree = batch.with_rates(tree, q, v)
-    drift = batch.closure_drift(tree, mech.closures, frames, v)
-    bias = batch.frame_classical_bias(tree, frame.parentJoint, pE, v)
-    rhs[:, :nc] = -drift
-    rhs[:, nc:] = frame_acceleration - bias
-    a = _solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, drift)
-    P = None if split is None else split.passive_inverse
-    return _state(mech, q, v, a, pos_err, Jc, drift, rows[:-6], time, tree, P)
-
-
-@dataclass(frozen=True)
-class _PassiveSplit:
-    """The pose-driven solve through the passive block of the closure rows.
-
-    With ``J_s = [J_sa, J_sp]`` the independent closure rows split into
-    actuated and passive columns (``J_sp`` square when the actuators fix the
-    passive joints) and ``J_E = [J_Ea, J_Ep]``:
-    ``v_p = K v_a - P d`` with ``P = J_sp^-1``, ``K = -P J_sa``, and
-    ``(J_Ea + J_Ep K) v_a = b_E + J_Ep P d`` (``d`` the closure rows'
-    right-hand side moved over). One 9x9 inverse and two 6x6 solves per
-    sample replace two 15x15 solves, and ``P`` serves the multipliers too.
-    """
-
-    act: NDArray[np.intp]
-    passive: NDArray[np.intp]
-    passive_inverse: NDArray[np.float64]
-    K: NDArray[np.float64]
-    end_effector_matrix: NDArray[np.float64]
-    JEp: NDArray[np.float64]
-
-    @classmethod
-    def of(cls, mech, Jc, JE, rows) -> "_PassiveSplit | None":
-        nv = Jc.shape[2]
-        act = np.asarray(mech.actuated_v)
-        passive = np.setdiff1d(np.arange(nv), act)
-        if len(rows) != passive.size or act.size != JE.shape[1]:
-            return None
-        Js = Jc[:, rows]
-        try:
-            P = np.linalg.inv(Js[:, :, passive])
-        except np.linalg.LinAlgError:
-            return None
-        K = -P @ Js[:, :, act]
-        JEp = JE[:, :, passive]
-        return cls(act, passive, P, K, JE[:, :, act] + JEp @ K, JEp)
-
-    def solve(self, A, rhs, rows, drift):
-        """``A x = rhs`` (closure rows ``-drift`` or zero, then end-effector rows)."""
-        n, nv = A.shape[0], A.shape[2]
-        b_E = rhs[:, -6:]
-        x = np.zeros((n, nv))
-        if drift is None:
-            xa = np.linalg.solve(self.end_effector_matrix, b_E[..., None])[..., 0]
-            xp = np.einsum("npa,na->np", self.K, xa)
-        else:
-            y = np.einsum("npr,nr->np", self.passive_inverse, drift[:, rows[:-6]])
-            xa = np.linalg.solve(
-                self.end_effector_matrix,
-                (b_E + np.einsum("nep,np->ne", self.JEp, y))[..., None],
-            )[..., 0]
-            xp = np.einsum("npa,na->np", self.K, xa) - y
-        x[:, self.act], x[:, self.passive] = xa, xp
-        # The closures are redundant but consistent: check the whole system and
-        # redo any sample that fails by minimum-norm least squares.
-        res = np.max(np.abs(np.einsum("nij,nj->ni", A, x) - rhs), axis=1)
-        bad = res > 1e-9 * (1.0 + np.max(np.abs(rhs), axis=1))
-        if np.any(bad):
-            x[bad] = np.einsum(
-                "nij,nj->ni", np.linalg.pinv(A[bad], rcond=1e-10), rhs[bad]
-            )
-        return x
-
-
-def relative_placements(mech: ClosedChain, tree: TreeSamples) -> NDArray[np.float64]:
+def relative_placements(mech: ChainModel, tree: TreeSamples) -> NDArray[np.float64]:
     """Closure residuals ``(N, n_rows)`` from the batched placements.
 
     A weld's residual is ``log6(c1Mc2)``: near the identity (every closed
@@ -385,58 +371,6 @@ def relative_placements(mech: ClosedChain, tree: TreeSamples) -> NDArray[np.floa
     return np.concatenate(out, axis=1)
 
 
-def _independent_rows(
-    mech: ClosedChain, Jc0: NDArray[np.float64], n_rows: int
-) -> NDArray[np.intp]:
-    """Closure rows independent at the first sample, plus the end-effector rows.
-
-    ``Jc0 (nc, nv)`` is the first sample's closure Jacobian; ``n_rows`` the
-    closure rows plus the end-effector rows. The redundancy of the closures is
-    structural, so the selection is made once per data and reused;
-    :func:`_solve_rows` checks every sample and falls back to the
-    pseudo-inverse where it does not hold.
-    """
-    cached = mech.chain_data.independent_rows
-    if cached is not None and cached[-1] == n_rows - 1:
-        return cached
-    from scipy.linalg import qr
-
-    nc = Jc0.shape[0]
-    _, R, piv = qr(Jc0.T, pivoting=True, mode="economic")
-    d = np.abs(np.diag(R))
-    rank = int(np.sum(d > 1e-9 * d[0]))
-    rows = np.concatenate([np.sort(piv[:rank]), np.arange(nc, n_rows)])
-    mech.chain_data.independent_rows = rows
-    return rows
-
-
-def _solve_rows(
-    A: NDArray[np.float64], b: NDArray[np.float64], rows: NDArray[np.intp]
-) -> NDArray[np.float64]:
-    """Solve the consistent, over-determined systems ``A x = b`` per sample.
-
-    Uses the square system of the independent ``rows``; any sample where it is
-    ill-conditioned or leaves a residual on the full system is solved again
-    by minimum-norm least squares.
-    """
-    n = A.shape[0]
-    As, bs = A[:, rows], b[:, rows]
-    x = np.zeros((n, A.shape[2]))
-    ok = np.zeros(n, dtype=bool)
-    if As.shape[1] == As.shape[2]:
-        try:  # a singular sample fails the whole batch: then all go to pinv
-            x = np.linalg.solve(As, bs[..., None])[..., 0].astype(np.float64)
-            ok[:] = True
-        except np.linalg.LinAlgError:
-            pass
-        res = np.max(np.abs(np.einsum("nij,nj->ni", A, x) - b), axis=1)
-        ok &= res <= 1e-9 * (1.0 + np.max(np.abs(b), axis=1))
-    redo = ~ok
-    if np.any(redo):
-        x[redo] = np.einsum("nij,nj->ni", np.linalg.pinv(A[redo], rcond=1e-10), b[redo])
-    return x
-
-
 @dataclass(frozen=True)
 class BodyKinematics:
     """World-frame motion of one body's centre of mass along samples.
@@ -456,7 +390,7 @@ class BodyKinematics:
     angular_acceleration: NDArray[np.float64]
 
 
-def body_joints(mech: ClosedChain) -> dict[str, int]:
+def body_joints(mech: ChainModel) -> dict[str, int]:
     """Body (link) name -> id of the joint that moves it, for every moving body."""
     model = mech.model
     out = {}
@@ -473,7 +407,7 @@ def body_joints(mech: ClosedChain) -> dict[str, int]:
 
 
 def body_kinematics(
-    mech: ClosedChain, state: KinematicState
+    mech: ChainModel, state: KinematicState
 ) -> dict[str, BodyKinematics]:
     """CoM velocities and accelerations of every body (seed eqs. 12-19, general)."""
     model, data = mech.model, mech.data
@@ -499,7 +433,7 @@ def body_kinematics(
 
 
 def joint_state(
-    mech: ClosedChain, q: ArrayLike, v: ArrayLike, a: ArrayLike
+    mech: ChainModel, q: ArrayLike, v: ArrayLike, a: ArrayLike
 ) -> KinematicState:
     """A kinematic state from joint trajectories ``(N, nq)``, ``(N, nv)`` as given.
 
@@ -521,7 +455,7 @@ def joint_state(
 
 
 def actuated_state(
-    mech: ClosedChain,
+    mech: ChainModel,
     actuators: NDArray[np.float64],
     rates: NDArray[np.float64],
     accels: NDArray[np.float64],

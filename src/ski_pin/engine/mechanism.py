@@ -27,7 +27,7 @@ from ski_pin.engine.kinematics import (
     body_kinematics,
     solve_state,
 )
-from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.model import ChainModel
 from ski_pin.engine.simulation import (
     ActuatorInput,
     SimulationResult,
@@ -46,8 +46,8 @@ from ski_pin.exceptions import ClosureFileError, InputError, StrokeLimitError
 __all__ = ["Mechanism", "read_description", "read_sidecar"]
 
 
-class Mechanism(ClosedChain):
-    """A closed chain with its queries (constructor: see :class:`ClosedChain`).
+class Mechanism(ChainModel):
+    """A closed chain with its queries (constructor: see :class:`ChainModel`).
 
     It implements every hook of :class:`~ski_pin.engine.hooks.MachineHooks`
     with the generic default (numeric IK and FK, no transmission angles); a

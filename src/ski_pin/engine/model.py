@@ -1,6 +1,6 @@
 """A closed chain: a Pinocchio tree, its loop closures, actuators and members.
 
-:class:`ClosedChain` holds what describes the machine (``model``, the closure
+:class:`ChainModel` holds what describes the machine (``model``, the closure
 frames, the actuated joints and their bounds, the end-effector frames and
 bodies, the elastic members), built once from a URDF and its sidecar, and a
 private ``pin.Data`` scratch for its own queries. It gives the closure
@@ -48,7 +48,7 @@ from ski_pin.exceptions import (
 )
 
 __all__ = [
-    "ClosedChain",
+    "ChainModel",
     "Closure",
     "LOCAL",
     "ParallelModule",
@@ -120,7 +120,7 @@ class _BuiltOnce(type):
         return obj
 
 
-class ClosedChain(ClosureEquations, metaclass=_BuiltOnce):
+class ChainModel(ClosureEquations, metaclass=_BuiltOnce):
     """A Pinocchio tree closed by welds or point closures, with named actuators.
 
     The description never changes after construction (a machine subclass
@@ -283,7 +283,7 @@ class ClosedChain(ClosureEquations, metaclass=_BuiltOnce):
         end_effector_frame: str | None = None,
         q_guess: ArrayLike | None = None,
         backend: str | None = None,
-    ) -> "ClosedChain":
+    ) -> "ChainModel":
         """A new chain with the same description but for what is named.
 
         ``end_effector_frame``: the frame poses prescribe (an unknown one is
@@ -401,7 +401,7 @@ class ClosedChain(ClosureEquations, metaclass=_BuiltOnce):
 
 
 # ------------------------------------------------------- reading the sidecar
-def _closure(chain: ClosedChain, entry: Mapping[str, Any]) -> Closure:
+def _closure(chain: ChainModel, entry: Mapping[str, Any]) -> Closure:
     if entry.get("type") not in CLOSURE_KINDS:
         raise ClosureFileError(
             f"{chain.source}: closure {entry.get('name')!r} has type "

@@ -16,7 +16,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ski_pin.engine.batch import cross, rotate, rotate_back
-from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.model import ChainModel
 
 __all__ = [
     "JointReaction",
@@ -68,7 +68,7 @@ def joint_frames(placements: NDArray[np.float64]) -> Frames:
 
 
 def reactions_from(
-    mech: ClosedChain,
+    mech: ChainModel,
     tree_wrenches: NDArray[np.float64],
     placements: NDArray[np.float64],
     lam: NDArray[np.float64],
@@ -114,7 +114,7 @@ def _closure_frame(
 
 
 def closure_wrenches(
-    mech: ClosedChain,
+    mech: ChainModel,
     tree_wrenches: NDArray[np.float64],
     placements: NDArray[np.float64],
     lam: NDArray[np.float64],
@@ -147,7 +147,7 @@ def closure_wrenches(
     return tree_wrenches + np.moveaxis(np.concatenate([f_loc, m_loc]), 0, 2)
 
 
-def _subtree_masks(mech: ClosedChain) -> NDArray[np.bool_]:
+def _subtree_masks(mech: ChainModel) -> NDArray[np.bool_]:
     """``(nj, n_closures, 2)``: is the closure's child / parent joint in subtree(j)."""
     cache = mech.chain_data.subtree_masks
     if cache is None:
@@ -163,7 +163,7 @@ def _subtree_masks(mech: ClosedChain) -> NDArray[np.bool_]:
 
 
 def closure_forces(
-    mech: ClosedChain, data: pin.Data, lam: NDArray[np.float64]
+    mech: ChainModel, data: pin.Data, lam: NDArray[np.float64]
 ) -> list[tuple[int, pin.Force, int, pin.Force]]:
     """Closure multipliers as joint-local forces on the child and parent joints.
 

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from ski_pin.engine.kinematics import solve_state
 from ski_pin.engine.mechanism import Mechanism
-from ski_pin.engine.model import WORLD_ALIGNED, ClosedChain
+from ski_pin.engine.model import WORLD_ALIGNED, ChainModel
 from ski_pin.engine.trajectory import euler_rate_matrix
 from ski_pin.exceptions import SkiPinError
 
@@ -100,7 +100,7 @@ def _null_space(J: NDArray[np.float64], rank_tol: float) -> NDArray[np.float64]:
 
 
 def free_twists(
-    mech: ClosedChain,
+    mech: ChainModel,
     q: NDArray[np.float64],
     moving_frame: str,
     locked_joints: Sequence[str],
@@ -148,14 +148,14 @@ def free_twists(
 
 
 def mobility(
-    mech: ClosedChain,
+    mech: ChainModel,
     q: NDArray[np.float64],
     rank_tol: float = RANK_TOL,
     platform: bool = True,
 ) -> MobilityResult:
     """Mobility of ``mech`` at the closed configuration ``q``.
 
-    When the mechanism declares a :attr:`~ClosedChain.parallel_module` (and
+    When the mechanism declares a :attr:`~ChainModel.parallel_module` (and
     ``platform=True``) the result also holds the free twists of that
     module's moving frame relative to its reference frame with the module's
     locked joints held: for the ski leg, the platform relative to the

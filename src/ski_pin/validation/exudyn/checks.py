@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.model import ChainModel
 from ski_pin.exceptions import InputError
 from ski_pin.validation.exudyn.model import (
     _FORCE_SCALE,
@@ -49,7 +49,7 @@ def _configuration(mech: Any, pose: ArrayLike) -> NDArray[np.float64]:
 
 
 def plate_compliance(
-    mech: ClosedChain,
+    mech: ChainModel,
     pose: ArrayLike,
     elements: int = 16,
     shear: str = "euler_bernoulli",
@@ -76,7 +76,7 @@ def plate_compliance(
 
 
 def static_solution(
-    mech: ClosedChain,
+    mech: ChainModel,
     pose: ArrayLike,
     wrench: ArrayLike | None = None,
     gravity: bool = True,
@@ -121,7 +121,7 @@ class MeshStudy:
 
 
 def mesh_study(
-    mech: ClosedChain, pose: ArrayLike, elements: tuple[int, ...] = MESHES
+    mech: ChainModel, pose: ArrayLike, elements: tuple[int, ...] = MESHES
 ) -> MeshStudy:
     """The plate compliance on refined meshes (doubling), with Richardson's estimate."""
     if len(elements) < 3 or any(b != 2 * a for a, b in zip(elements, elements[1:])):
@@ -163,7 +163,7 @@ def side_poses(poses: NDArray[np.float64], side: str) -> NDArray[np.float64]:
     return out * MIRROR if side == "right" else out
 
 
-def load_scale(mech: ClosedChain, wrench: NDArray[np.float64]) -> float:
+def load_scale(mech: ChainModel, wrench: NDArray[np.float64]) -> float:
     """The scale of a load case [N]: the applied force plus the machine's weight."""
     weight = sum(float(Y.mass) for Y in mech.model.inertias) * float(
         np.linalg.norm(mech.model.gravity.linear)
@@ -172,7 +172,7 @@ def load_scale(mech: ClosedChain, wrench: NDArray[np.float64]) -> float:
 
 
 def reaction_errors(
-    mech: ClosedChain, ours: dict, theirs: dict[str, NDArray[np.float64]], scale: float
+    mech: ChainModel, ours: dict, theirs: dict[str, NDArray[np.float64]], scale: float
 ) -> dict[str, float]:
     """Name -> worst difference of a joint's wrench, relative to the load scale.
 

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ski_pin.engine.compliance import member_extents
 from ski_pin.engine.description import MemberSpec
-from ski_pin.engine.model import ClosedChain
+from ski_pin.engine.model import ChainModel
 from ski_pin.exceptions import ConvergenceError, InputError, MissingExtraError
 
 __all__ = [
@@ -193,7 +193,7 @@ class ElasticModel:
 
     def __init__(
         self,
-        mech: ClosedChain,
+        mech: ChainModel,
         q: ArrayLike,
         elements: int = 16,
         shear: str = "euler_bernoulli",

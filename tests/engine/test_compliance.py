@@ -325,14 +325,14 @@ def test_cli_dynamics_with_the_compliant_split(tmp_path):
         capture_output=True,
     )
     header = out.read_text().splitlines()[0].split(",")
-    assert "left_plate_deflection_y[m]" in header
+    assert "left_end_effector_deflection_y[m]" in header
     assert "left_pru_front_rod_N_station0[N]" in header
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     traj = carving(20.0)
     ref = problems.leg("left").inverse_dynamics(
         traj, load=carving_skier(traj), reaction_split="compliant"
     )
-    col = header.index("left_plate_deflection_y[m]")
+    col = header.index("left_end_effector_deflection_y[m]")
     np.testing.assert_allclose(
         data[:, col], ref.end_effector_deflection[:, 1], rtol=1e-9, atol=1e-15
     )

@@ -150,3 +150,61 @@ def test_fourbar_against_mujoco(fourbar):
     assert (
         peak_normalised_error(ours.actuator_forces, theirs.actuator_forces).max() < 1e-6
     )
+
+
+# The same four-bar with the rocker free to spin about its own axis (x) after
+# its hinge: the tip's point closure sits on that axis, so the spin moves no
+# actuator and no other body, an idle freedom (a rod between two spherical
+# joints has one).
+SPIN_URDF = URDF.replace(
+    _hinge("rocker_joint", "coupler", "rocker", B),
+    _hinge("rocker_joint", "coupler", "rocker_hub", B)
+    + '<joint name="rocker_spin" type="revolute"><parent link="rocker_hub"/>'
+    '<child link="rocker"/><origin xyz="0 0 0"/><axis xyz="1 0 0"/>'
+    '<limit lower="-6.3" upper="6.3" effort="1" velocity="1"/></joint>',
+).replace(
+    '<link name="rocker_tip"/>', '<link name="rocker_tip"/><link name="rocker_hub"/>'
+)
+
+
+def _spin_fourbar(actuated, end_effector=None):
+    mech = Mechanism.from_urdf(
+        SPIN_URDF, SIDECAR, actuated=actuated, end_effector=end_effector
+    )
+    q = np.zeros(mech.model.nq)
+    q[[mech.q_index(j) for j in ("crank_joint", "coupler_joint", "rocker_joint")]] = (
+        Mechanism.from_urdf(URDF, SIDECAR).close_loops(
+            np.array([-0.6, 0.2, 1.6]), np.array([-0.6])
+        )
+    )
+    q[mech.q_index("rocker_spin")] = 0.7  # any spin: the loop stays closed
+    assert np.max(np.abs(mech.closure_residual(q))) < 1e-12
+    return mech, q
+
+
+def test_the_freedoms_are_classified_actuated_idle_and_passive(fourbar):
+    mech, q = fourbar
+    plain = mech.mobility(q)
+    assert (plain.dof, plain.actuated, plain.idle, plain.underactuated) == (1, 1, 0, 0)
+    spin, q_spin = _spin_fourbar(["crank_joint"])
+    r = spin.mobility(q_spin)
+    # One more joint, the same closure: 2 DOF, the crank's and the spin.
+    assert (r.dof, r.redundant, r.actuated, r.idle, r.underactuated) == (2, 1, 1, 1, 0)
+    # The idle motion is the spin alone, by hand: every other rate zero.
+    e = np.zeros(spin.model.nv)
+    e[spin.v_index("rocker_spin")] = 1.0
+    assert abs(abs(float(r.idle_basis[:, 0] @ e)) - 1.0) < 1e-12
+    # Held at its actuator, the four-bar with the coupler as end effector has
+    # no passive motion; without actuators the crank's motion is passive
+    # (it moves the coupler) and the spin stays idle.
+    free, q_free = _spin_fourbar([], end_effector="coupler")
+    f = free.mobility(q_free)
+    assert (f.dof, f.actuated, f.idle, f.underactuated) == (2, 0, 1, 1)
+    # The passive motion moves the coupler; the idle one does not.
+    data = free.model.createData()
+    pin.computeJointJacobians(free.model, data, q_free)
+    JE = pin.getFrameJacobian(
+        free.model, data, free.frame_id("coupler"), pin.LOCAL_WORLD_ALIGNED
+    )
+    assert np.linalg.norm(JE @ f.underactuated_basis[:, 0]) > 0.1
+    assert np.linalg.norm(JE @ f.idle_basis[:, 0]) < 1e-12

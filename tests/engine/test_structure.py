@@ -56,3 +56,16 @@ def test_numerical_rank_threshold_on_a_known_matrix():
     rank, sv = numerical_rank(U @ s @ V.T)
     assert rank == 9
     assert sv[9] == pytest.approx(1e-11, rel=1e-3)
+
+
+def test_the_leg_and_the_stewart_platform_have_no_idle_or_passive_freedom():
+    import problems
+    from ski_pin import StewartPlatform
+
+    leg = problems.leg("left")
+    r = leg.mobility(leg.closed_configuration(problems.poses("left", 1, seed=3)[0]))
+    assert (r.dof, r.actuated, r.idle, r.underactuated) == (6, 6, 0, 0)
+    assert r.idle_basis.shape == (leg.model.nv, 0)
+    plat = StewartPlatform()
+    s = plat.mobility(plat.closed_configuration(plat.stewart.neutral_pose))
+    assert (s.dof, s.actuated, s.idle, s.underactuated) == (6, 6, 0, 0)

@@ -206,7 +206,7 @@ class InverseDynamicsResult:
         if self.end_effector_deflection is not None:
             blocks.append(self.end_effector_deflection)
             columns += [
-                f"{prefix}plate_deflection_{c}"
+                f"{prefix}end_effector_deflection_{c}"
                 for c in ("x[m]", "y[m]", "z[m]", "rx[rad]", "ry[rad]", "rz[rad]")
             ]
             for mname, mres in (self.members or {}).items():

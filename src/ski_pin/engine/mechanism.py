@@ -17,7 +17,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.engine import assembly
+from ski_pin.engine import assembly, freedoms
 from ski_pin.engine import kinematics as kin
 from ski_pin.engine.compliance import compliant_inverse_dynamics, geometric_iteration
 from ski_pin.engine.dynamics import FULL, InverseDynamicsResult, Terms, inverse_dynamics
@@ -105,6 +105,8 @@ class Mechanism(ChainModel):
     close_loops = assembly.close_loops
     #: Numeric inverse kinematics of one pose (:func:`assembly.solve_pose`).
     solve_pose = assembly.solve_pose
+    #: Mobility and its idle and passive freedoms at ``q`` (:func:`freedoms.mobility`).
+    mobility = freedoms.mobility
 
     def closed_configuration(
         self, poses: ArrayLike, times=None, check_limits: bool = True

@@ -231,10 +231,18 @@ class ChainModel(ClosureEquations, metaclass=_BuiltOnce):
         ]
         for cm, c in zip(self.constraint_models, self.closures):
             cm.name = c.name
-        self.actuated_v = np.array([self.v_index(j) for j in self.actuated_joints])
-        self.actuated_q = np.array([self.q_index(j) for j in self.actuated_joints])
-        self.passive_v = np.array([self.v_index(j) for j in self.passive_joints])
-        self.passive_q = np.array([self.q_index(j) for j in self.passive_joints])
+        self.actuated_v = np.array(
+            [self.v_index(j) for j in self.actuated_joints], dtype=np.intp
+        )
+        self.actuated_q = np.array(
+            [self.q_index(j) for j in self.actuated_joints], dtype=np.intp
+        )
+        self.passive_v = np.array(
+            [self.v_index(j) for j in self.passive_joints], dtype=np.intp
+        )
+        self.passive_q = np.array(
+            [self.q_index(j) for j in self.passive_joints], dtype=np.intp
+        )
         #: Starting configuration of the numeric inverse kinematics.
         self.q_guess: NDArray[np.float64] | None = None
         #: Selection matrix S (nv, n_actuators): tau = S u.

@@ -208,3 +208,46 @@ def test_the_freedoms_are_classified_actuated_idle_and_passive(fourbar):
     )
     assert np.linalg.norm(JE @ f.underactuated_basis[:, 0]) > 0.1
     assert np.linalg.norm(JE @ f.idle_basis[:, 0]) < 1e-12
+
+
+def test_assembly_from_anywhere_closes_idle_freedoms_and_reports_what_cannot():
+    from ski_pin.exceptions import ConvergenceError, SingularConfigurationError
+
+    spin, q_ref = _spin_fourbar(["crank_joint"])
+    crank = q_ref[[spin.v_index("crank_joint")]]
+    # Newton with the actuator held calls the idle spin singular ...
+    with pytest.raises(SingularConfigurationError):
+        spin.close_loops(q_ref, crank)
+    # ... damped least squares closes it from the neutral configuration.
+    a = spin.assemble(actuators=crank)
+    assert a.residual < 1e-10 and a.start == "neutral"
+    assert np.max(np.abs(spin.closure_residual(a.q))) < 1e-10
+    assert a.q[spin.q_index("crank_joint")] == crank[0]  # held exactly
+    assert a.tried[-1] == (a.start, a.residual)
+    # A ground pivot out of reach (3 m away, the links reach A + B + C = 2.1 m):
+    # every start fails (the neutral one and eight random), and the error names
+    # the best residual, the stretched chain's gap of 0.9 m.
+    out_of_reach = URDF.replace(
+        _fixed("ground_pivot_mount", "ground", "ground_pivot", D),
+        _fixed("ground_pivot_mount", "ground", "ground_pivot", 3.0),
+    )
+    far = Mechanism.from_urdf(out_of_reach, SIDECAR)
+    with pytest.raises(ConvergenceError, match=r"9 starts.*residual 9\.000e-01"):
+        far.assemble(seeds=8)
+
+
+def test_assembly_of_the_generic_leg_from_a_far_start():
+    import problems
+    from ski_pin.machines.catalog import default_urdf_dir
+
+    leg = problems.leg("left")
+    pose = np.array([0.05, 0.35, 0.9, 0.1, 0.05, -0.1])
+    q_true = leg.closed_configuration(pose)
+    generic = Mechanism.from_files(default_urdf_dir() / "left_leg.urdf")
+    act = q_true[generic.actuated_q]
+    far = q_true + np.random.default_rng(4).uniform(-0.6, 0.6, q_true.shape)
+    a = generic.assemble(far, act)
+    assert a.residual < 1e-10
+    np.testing.assert_array_equal(a.q[generic.actuated_q], act)
+    # The same actuators close the same leg (its assembly mode, near the start).
+    np.testing.assert_allclose(generic.end_effector_pose(a.q), pose, atol=1e-8)

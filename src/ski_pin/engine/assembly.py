@@ -2,11 +2,14 @@
 
 :func:`close_loops` holds the actuators and solves the passive joints
 (forward kinematics); :func:`solve_pose` solves every joint for a prescribed
-end-effector pose (numeric inverse kinematics). Both are damped Newton
-iterations on the closure residuals of :class:`ski_pin.engine.model.ChainModel`.
+end-effector pose (numeric inverse kinematics); :func:`assemble` closes the
+loops from anywhere (damped least squares, a line search, several starts).
+All iterate on the closure residuals of :class:`ski_pin.engine.model.ChainModel`.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -15,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from ski_pin.engine.model import LOCAL, ChainModel, placement_from_pose
 from ski_pin.exceptions import ConvergenceError, InputError, SingularConfigurationError
 
-__all__ = ["close_loops", "solve_pose"]
+__all__ = ["Assembly", "assemble", "close_loops", "solve_pose"]
 
 
 def close_loops(
@@ -140,3 +143,119 @@ def solve_pose(
             dq *= 0.2 / step
         q = pin.integrate(model, q, dq)
     raise ConvergenceError("numeric inverse kinematics", max_iter, residual, tol)
+
+
+@dataclass(frozen=True)
+class Assembly:
+    """A closed configuration found by :func:`assemble`, and how.
+
+    Attributes
+    ----------
+    q
+        ``(nq,)`` configuration with the loops closed [m, rad].
+    residual
+        Largest closure residual at ``q`` [m, rad].
+    iterations
+        Damped least-squares iterations of the successful start.
+    start
+        Which start closed: ``"guess"``, ``"neutral"`` or ``"random k"``.
+    tried
+        ``(start, final residual)`` of every start tried, in order.
+    """
+
+    q: NDArray[np.float64]
+    residual: float
+    iterations: int
+    start: str
+    tried: tuple[tuple[str, float], ...]
+
+
+def assemble(
+    chain: ChainModel,
+    q_guess: ArrayLike | None = None,
+    actuators: ArrayLike | None = None,
+    seeds: int = 8,
+    tol: float = 1e-10,
+    max_iter: int = 200,
+    rng: np.random.Generator | None = None,
+) -> Assembly:
+    """Close the loops from anywhere: damped least squares with a line search.
+
+    Levenberg-Marquardt on the closure residuals over the passive joints
+    (every joint when ``actuators`` is ``None`` and no guess holds them),
+    with a backtracking line search on the residual's norm, from
+    ``q_guess``, then from the neutral configuration, then from ``seeds``
+    random configurations inside the joint limits (clipped to +-pi). A rank
+    deficient Jacobian (an idle or a singular freedom) is damped, not
+    refused. Raises :class:`ConvergenceError` naming the best residual when
+    no start closes to ``tol``.
+    """
+    model = chain.model
+    held = None if actuators is None else np.asarray(actuators, dtype=float)
+    if held is not None and held.shape != (len(chain.actuated_joints),):
+        raise InputError(
+            f"actuators must have shape ({len(chain.actuated_joints)},), got "
+            f"{held.shape}"
+        )
+    rng = np.random.default_rng(0) if rng is None else rng
+    lower = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
+    upper = np.clip(model.upperPositionLimit, -np.pi, np.pi)
+    starts: list[tuple[str, NDArray[np.float64]]] = []
+    if q_guess is not None:
+        starts.append(("guess", np.array(q_guess, dtype=float)))
+    starts.append(("neutral", chain.neutral()))
+    for k in range(seeds):
+        starts.append((f"random {k}", lower + (upper - lower) * rng.random(model.nq)))
+    free = chain.passive_v if held is not None else np.arange(model.nv)
+    tried = []
+    for name, q0 in starts:
+        if q0.shape != (model.nq,) or not np.all(np.isfinite(q0)):
+            raise InputError(f"q_guess must be finite, shape ({model.nq},)")
+        if held is not None:
+            q0[chain.actuated_q] = held
+        q, r, it = _levenberg_marquardt(chain, q0, free, tol, max_iter)
+        tried.append((name, r))
+        if r <= tol:
+            return Assembly(q, r, it, name, tuple(tried))
+    best = min(r for _, r in tried)
+    raise ConvergenceError(
+        f"{chain.source}: loop closure from {len(starts)} starts", max_iter, best, tol
+    )
+
+
+def _levenberg_marquardt(chain, q, free, tol, max_iter):
+    """Damped least squares with a backtracking line search; (q, residual, its)."""
+    model = chain.model
+
+    def evaluate(q):
+        _, rel = chain._closure_pass(q)
+        r = chain._residual(rel)
+        return r, chain._residual_jacobian(rel)
+
+    r, J = evaluate(q)
+    cost = float(r @ r)
+    damping = 1e-3
+    for it in range(max_iter):
+        if not r.size or np.max(np.abs(r)) <= tol:
+            return q, float(np.max(np.abs(r), initial=0.0)), it
+        Jf = J[:, free]
+        H = Jf.T @ Jf
+        g = Jf.T @ r
+        step = -np.linalg.solve(H + damping * (np.trace(H) / len(free) + 1e-12)
+                                * np.eye(len(free)), g)  # fmt: skip
+        t = 1.0
+        while t > 1e-4:
+            dv = np.zeros(model.nv)
+            dv[free] = t * step
+            q_new = pin.integrate(model, q, dv)
+            r_new, J_new = evaluate(q_new)
+            if float(r_new @ r_new) < cost:
+                q, r, J, cost = q_new, r_new, J_new, float(r_new @ r_new)
+                damping = max(damping / 3.0, 1e-9)
+                break
+            t *= 0.5
+        else:
+            damping *= 10.0
+            if damping > 1e8:
+                break
+    return q, float(np.max(np.abs(r), initial=0.0)), max_iter

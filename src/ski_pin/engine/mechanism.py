@@ -107,6 +107,8 @@ class Mechanism(ChainModel):
     solve_pose = assembly.solve_pose
     #: Mobility and its idle and passive freedoms at ``q`` (:func:`freedoms.mobility`).
     mobility = freedoms.mobility
+    #: Close the loops from anywhere, several starts (:func:`assembly.assemble`).
+    assemble = assembly.assemble
 
     def closed_configuration(
         self, poses: ArrayLike, times=None, check_limits: bool = True

@@ -251,3 +251,41 @@ def test_assembly_of_the_generic_leg_from_a_far_start():
     np.testing.assert_array_equal(a.q[generic.actuated_q], act)
     # The same actuators close the same leg (its assembly mode, near the start).
     np.testing.assert_allclose(generic.end_effector_pose(a.q), pose, atol=1e-8)
+
+
+def test_an_idle_spin_is_resolved_by_the_minimum_norm_rule_and_changes_no_force(
+    fourbar,
+):
+    # The four-bar with the spinning rocker driven by its crank: the spin moves
+    # nothing, so the crank torque must be the plain four-bar's (a different
+    # model of the same machine: one joint more, the same physics). The rule:
+    # the rates have no component along the idle motion (here: spin rate 0).
+    import problems
+    from ski_pin import SingularConfigurationError
+
+    plain, q0 = fourbar
+    spin, q_spin = _spin_fourbar(["crank_joint"])
+    t = np.linspace(0.0, 1.0, 101)
+    w = 2 * np.pi
+    drive = (
+        (-0.6 + 0.3 * np.sin(w * t))[:, None],
+        (0.3 * w * np.cos(w * t))[:, None],
+        (-0.3 * w * w * np.sin(w * t))[:, None],
+    )
+    ref = plain.state_inverse_dynamics(plain.actuated_state(*drive, q0, t))
+    state = spin.actuated_state(*drive, q_spin, t)
+    assert state.max_closure_error < 1e-10
+    assert np.abs(state.v[:, spin.v_index("rocker_spin")]).max() < 1e-12
+    assert np.abs(state.a[:, spin.v_index("rocker_spin")]).max() < 1e-12
+    res = spin.state_inverse_dynamics(state)
+    peak = np.abs(ref.actuator_forces).max()
+    assert np.abs(res.actuator_forces - ref.actuator_forces).max() < 1e-9 * peak
+    assert res.equation_residual.max() < 1e-9 * peak
+    # A genuine singularity is still one: the leg's rods exactly vertical.
+    leg = problems.leg("left")
+    q_vert = leg.neutral()
+    b = leg.params.geometry.platform_half_size
+    q_vert[[leg.q_index(n) for n in ("L1", "L3", "L2", "pulley")]] = [b, -b, 1.0, 0.3]
+    act = q_vert[leg.actuated_q][None]
+    with pytest.raises(SingularConfigurationError, match="singular configuration"):
+        leg.actuated_state(act, np.zeros((1, 6)), np.zeros((1, 6)), q_vert)

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.engine.assembly import close_loops
+from ski_pin.engine.assembly import assemble, close_loops
 from ski_pin.engine.batch import (
     TreeSamples,
     chunks,
@@ -30,8 +30,10 @@ from ski_pin.engine.batch import (
     tree_batch,
     use_batch,
 )
+from ski_pin.engine.freedoms import classify, numerical_rank
 from ski_pin.engine.model import ChainModel
 from ski_pin.engine.state_solve import PassiveSplit, independent_rows, solve_rows
+from ski_pin.exceptions import SingularConfigurationError
 
 __all__ = [
     "BodyKinematics",
@@ -466,7 +468,12 @@ def actuated_state(
 
     Each sample closes the loops with the actuators held (Newton, warm-started
     from the previous sample, the first from ``q_guess``); ``v`` and ``a``
-    solve the closure rows stacked with the actuator rows.
+    solve the closure rows stacked with the actuator rows, in the minimum-norm
+    sense. Idle freedoms (motions that move neither an actuator nor the end
+    effector, :func:`ski_pin.engine.freedoms.classify`) are resolved by that
+    rule: the rates have no component along them, and the loops close by
+    damped least squares (:func:`ski_pin.engine.assembly.assemble`) where
+    Newton calls the configuration singular because of them.
 
     Parameters
     ----------
@@ -487,7 +494,7 @@ def actuated_state(
     guess = np.asarray(q_guess, dtype=float)
     pos_err = np.zeros(n)
     for i in range(n):
-        q[i] = guess = close_loops(mech, guess, act[i])
+        q[i] = guess = _closed(mech, guess, act[i])
         Jc, rel = mech._closure_pass(q[i])
         A[i, :nc] = Jc
         r = mech._residual(rel)
@@ -502,3 +509,23 @@ def actuated_state(
     rhs[:, nc:] = accels
     a = np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), rhs)
     return _state(mech, q, v, a, pos_err, A[:, :nc], drift, None, time)
+
+
+def _closed(mech: ChainModel, guess, actuators) -> NDArray[np.float64]:
+    """The loops closed with the actuators held; idle freedoms are no singularity.
+
+    Newton first. Where it reports the passive Jacobian singular, damped
+    least squares from the same guess; the result stands when the passive
+    Jacobian's rank deficiency is exactly the chain's idle freedoms there.
+    Any other deficiency is a genuine singularity, raised as Newton raised it.
+    """
+    try:
+        return close_loops(mech, guess, actuators)
+    except SingularConfigurationError:
+        found = assemble(mech, guess, actuators, seeds=0)
+        _, idle, _ = classify(mech, found.q)
+        Jp = mech.closure_jacobian(found.q)[:, mech.passive_v]
+        deficiency = Jp.shape[1] - numerical_rank(Jp)[0]
+        if idle.shape[1] == 0 or deficiency != idle.shape[1]:
+            raise
+        return found.q

@@ -316,7 +316,7 @@ def inverse_dynamics(
     # (few samples, or joints the vectorised tree does not cover).
     vectorised = use_batch(mech, n)
     tree_of = _vectorised_tree if vectorised else _pinocchio_tree
-    parts = []
+    us, lams, residuals, trees, splits = [], [], [], [], []
     for sl in chunks(n) if vectorised else [slice(0, n)]:
         part = state.take(sl)
         tree = tree_of(mech, var, part, v_dyn[sl], a_dyn[sl], ee_joint,
@@ -327,21 +327,24 @@ def inverse_dynamics(
         u, lam, residual = solve_actuation(
             mech.selection, J, tree.tau, part.independent_rows, part.passive_inverse
         )
-        reactions = reactions_from(mech, tree.f0, tree.placements, lam, tree.frames)
-        parts.append((u, lam, residual, tree, reactions))
-    joined = _join([p[3] for p in parts])
+        us.append(u)
+        lams.append(lam)
+        residuals.append(residual)
+        trees.append(tree)
+        splits.append(reactions_from(mech, tree.f0, tree.placements, lam, tree.frames))
+    joined = _join(trees)
     reactions = {
         name: JointReaction(
             name,
-            np.concatenate([p[4][name].joint for p in parts]),
-            np.concatenate([p[4][name].world for p in parts]),
+            np.concatenate([r[name].joint for r in splits]),
+            np.concatenate([r[name].world for r in splits]),
         )
-        for name in parts[0][4]
+        for name in splits[0]
     }
-    u, lam, residual = (np.concatenate([p[k] for p in parts]) for k in range(3))
     return _rigid_result(
-        mech, state, terms, u, lam, residual, reactions, joined.f0,
-        joined.placements, joined.rnea_check,
+        mech, state, terms, np.concatenate(us), np.concatenate(lams),
+        np.concatenate(residuals), reactions, joined.f0, joined.placements,
+        joined.rnea_check,
     )  # fmt: skip
 
 

@@ -493,8 +493,16 @@ def actuated_state(
     q = np.zeros((n, model.nq))
     guess = np.asarray(q_guess, dtype=float)
     pos_err = np.zeros(n)
+    newton = True  # until Newton calls an idle freedom singular
     for i in range(n):
-        q[i] = guess = _closed(mech, guess, act[i])
+        if newton:
+            try:
+                guess = close_loops(mech, guess, act[i])
+            except SingularConfigurationError:
+                newton = False
+        if not newton:
+            guess = _closed_with_idle_freedoms(mech, guess, act[i])
+        q[i] = guess
         Jc, rel = mech._closure_pass(q[i])
         A[i, :nc] = Jc
         r = mech._residual(rel)
@@ -511,21 +519,25 @@ def actuated_state(
     return _state(mech, q, v, a, pos_err, A[:, :nc], drift, None, time)
 
 
-def _closed(mech: ChainModel, guess, actuators) -> NDArray[np.float64]:
-    """The loops closed with the actuators held; idle freedoms are no singularity.
+def _closed_with_idle_freedoms(
+    mech: ChainModel, guess: NDArray[np.float64], actuators: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """The loops closed by damped least squares, where Newton saw a singularity.
 
-    Newton first. Where it reports the passive Jacobian singular, damped
-    least squares from the same guess; the result stands when the passive
-    Jacobian's rank deficiency is exactly the chain's idle freedoms there.
-    Any other deficiency is a genuine singularity, raised as Newton raised it.
+    The result stands when the passive Jacobian's rank deficiency is exactly
+    the chain's idle freedoms there; any other deficiency is a genuine
+    singularity, raised as :class:`SingularConfigurationError`.
     """
-    try:
-        return close_loops(mech, guess, actuators)
-    except SingularConfigurationError:
-        found = assemble(mech, guess, actuators, seeds=0)
-        _, idle, _ = classify(mech, found.q)
-        Jp = mech.closure_jacobian(found.q)[:, mech.passive_v]
-        deficiency = Jp.shape[1] - numerical_rank(Jp)[0]
-        if idle.shape[1] == 0 or deficiency != idle.shape[1]:
-            raise
-        return found.q
+    q = assemble(mech, guess, actuators, seeds=0).q
+    J = mech.closure_jacobian(q)
+    _, idle, _ = classify(mech, q, J)
+    Jp = J[:, mech.passive_v]
+    deficiency = Jp.shape[1] - numerical_rank(Jp)[0]
+    if idle.shape[1] == 0 or deficiency != idle.shape[1]:
+        where = np.array2string(q, precision=4)
+        raise SingularConfigurationError(
+            f"{mech.source}: singular configuration, the passive closure Jacobian "
+            f"lacks {deficiency} of rank {Jp.shape[1]} and the chain has "
+            f"{idle.shape[1]} idle freedoms there (q = {where})"
+        )
+    return q

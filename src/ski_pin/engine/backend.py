@@ -52,13 +52,20 @@ def _probe() -> tuple[Any, dict[str, Any]]:
     return module, info
 
 
-def kernel_info() -> dict[str, Any]:
-    """Which backend new data runs on, and why.
+def kernel_info(chain: Any = None) -> dict[str, Any]:
+    """Which backend new data runs on, and why; or a chain's data, with ``chain``.
 
     ``{"route": "compiled" | "numpy", "reason": str, "pin_built": str | None,
-    "pin_runtime": str}``.
+    "pin_runtime": str}``. With a chain, ``route`` and ``reason`` are its
+    data's: a chain whose open freedoms the kernel does not resolve runs on
+    numpy after its first query, and the reason says so.
     """
-    return _probe()[1]
+    info = _probe()[1]
+    if chain is not None:
+        data = chain.chain_data
+        info["route"] = "compiled" if data.compiled else "numpy"
+        info["reason"] = data.reason
+    return info
 
 
 def available(warn: bool = True) -> bool:

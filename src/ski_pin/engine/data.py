@@ -82,6 +82,26 @@ class ChainData:
         self.subtree_masks: NDArray[np.bool_] | None = None
         #: The last closure pass's full 6D blocks (scratch of the residual).
         self.closure_blocks: list[NDArray[np.float64]] = []
+        #: Why this data runs on its backend (see :meth:`fall_back`).
+        self.reason: str = (
+            kernel.kernel_info()["reason"] if backend == "compiled" else
+            "the reference backend was asked for, or the kernel does not run"
+        )  # fmt: skip
+        #: Whether the chain's freedoms were checked against the compiled
+        #: route at a closed configuration (:func:`ski_pin.engine.idle.check_route`).
+        self.route_checked: bool = backend != "compiled"
+
+    def fall_back(self, reason: str) -> None:
+        """Run every later query on the reference backend, for ``reason``.
+
+        The compiled kernel solves through the passive block of the closure
+        rows, which open freedoms (an idle rod spin) make singular; the data
+        of such a chain moves to the reference route the first time a query
+        sees them, and keeps the reason for :func:`kernel_info`.
+        """
+        self.backend = "reference"
+        self.reason = reason
+        self.kernels.clear()
 
     @property
     def compiled(self) -> bool:

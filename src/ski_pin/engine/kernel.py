@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ski_pin.engine.backend import compiled_module
+from ski_pin.exceptions import SingularConfigurationError
 
 __all__ = ["chain_kernel", "inverse_dynamics"]
 
@@ -136,6 +137,14 @@ def inverse_dynamics(mech, q, traj, load, terms, times, compliant=False, n_stati
         _load_rows(load, n),
         compliant=bool(compliant),
     )
+    if not np.all(np.isfinite(out.u)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(out.u), axis=1))[0])
+        raise SingularConfigurationError(
+            f"{mech.source}: the compiled inverse dynamics found no finite "
+            f"actuator forces at sample {bad}"
+            + ("" if times is None else f" (t = {float(times[bad]):.6g} s)")
+            + ": a singular configuration, or freedoms the kernel does not resolve"
+        )
     nc = mech.n_closure_rows
     Jc = out.closure_jacobians
     rows = None

@@ -31,6 +31,7 @@ from ski_pin.engine.batch import (
     use_batch,
 )
 from ski_pin.engine.freedoms import classify, numerical_rank
+from ski_pin.engine.idle import OpenFreedoms, has_open_freedoms
 from ski_pin.engine.model import ChainModel
 from ski_pin.engine.state_solve import PassiveSplit, independent_rows, solve_rows
 from ski_pin.exceptions import SingularConfigurationError
@@ -217,6 +218,14 @@ def _solve_state(
     rows = independent_rows(mech, A[0, :nc], nc + 6)
     rhs = np.zeros((n, nc + 6))
     rhs[:, nc:] = frame_velocity
+    if has_open_freedoms(A[0]):  # idle freedoms: the rule of ski_pin.engine.idle
+        free = OpenFreedoms.of(mech, q, A, pose_driven=True, time=time)
+        v = free.rates(rhs)
+        drift, bias = tree.rates(v)
+        rhs[:, :nc] = -drift
+        rhs[:, nc:] = frame_acceleration - bias
+        a = free.accelerations(rhs, v)
+        return _state(mech, q, v, a, pos_err, Jc, drift, rows[:-6], time, tree.tree)
     split = PassiveSplit.of(mech, Jc, JE, rows[:-6]) if nc else None
     v = solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, None)
     drift, bias = tree.rates(v)
@@ -468,12 +477,13 @@ def actuated_state(
 
     Each sample closes the loops with the actuators held (Newton, warm-started
     from the previous sample, the first from ``q_guess``); ``v`` and ``a``
-    solve the closure rows stacked with the actuator rows, in the minimum-norm
-    sense. Idle freedoms (motions that move neither an actuator nor the end
-    effector, :func:`ski_pin.engine.freedoms.classify`) are resolved by that
-    rule: the rates have no component along them, and the loops close by
-    damped least squares (:func:`ski_pin.engine.assembly.assemble`) where
-    Newton calls the configuration singular because of them.
+    solve the closure rows stacked with the actuator rows. The freedoms the
+    actuators leave open (idle ones, :func:`ski_pin.engine.freedoms.classify`,
+    and underactuated ones) follow the rule of :mod:`ski_pin.engine.idle`:
+    least kinetic energy for the rates, no generalised force along them for
+    the accelerations. The loops close by damped least squares
+    (:func:`ski_pin.engine.assembly.assemble`) where Newton calls the
+    configuration singular because of an idle freedom.
 
     Parameters
     ----------
@@ -509,13 +519,14 @@ def actuated_state(
         pos_err[i] = float(np.max(np.abs(r))) if r.size else 0.0
     rhs = np.zeros((n, nc + na))
     rhs[:, nc:] = rates
-    v = np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), rhs)
+    free = OpenFreedoms.of(mech, q, A, pose_driven=False, time=time)
+    v = free.rates(rhs)
     drift = np.zeros((n, nc))
     for i in range(n):
         drift[i] = mech.closure_drift(q[i], v[i])
     rhs[:, :nc] = -drift
     rhs[:, nc:] = accels
-    a = np.einsum("nij,nj->ni", np.linalg.pinv(A, rcond=1e-10), rhs)
+    a = free.accelerations(rhs, v)
     return _state(mech, q, v, a, pos_err, A[:, :nc], drift, None, time)
 
 

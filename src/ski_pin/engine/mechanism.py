@@ -21,6 +21,7 @@ from ski_pin.engine import assembly, freedoms
 from ski_pin.engine import kinematics as kin
 from ski_pin.engine.compliance import compliant_inverse_dynamics, geometric_iteration
 from ski_pin.engine.dynamics import FULL, InverseDynamicsResult, Terms, inverse_dynamics
+from ski_pin.engine.idle import check_route
 from ski_pin.engine.kinematics import (
     BodyKinematics,
     KinematicState,
@@ -318,6 +319,7 @@ class Mechanism(ChainModel):
         state0 = self.kinematic_state(
             trajectory.pose[0], trajectory.twist[0], trajectory.accel[0]
         )
+        check_route(self, state0.q[0])
         if actuator_input is None:
             actuator_input = self.inverse_dynamics(
                 trajectory, load=load
@@ -365,6 +367,7 @@ def _solve(mech: Mechanism, traj: Trajectory, times, load, terms, compliant: boo
     from ski_pin.engine import kernel
 
     q = np.atleast_2d(mech.closed_configuration(traj.pose, times))
+    check_route(mech, q[0])
     if mech.chain_data.compiled:
         return kernel.inverse_dynamics(mech, q, traj, load, terms, times, compliant)
     vel, acc = end_effector_targets(traj.pose, traj.twist, traj.accel)

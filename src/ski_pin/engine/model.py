@@ -184,7 +184,13 @@ class ChainModel(ClosureEquations, metaclass=_BuiltOnce):
             sidecar.get("actuator_names", sidecar["actuated_joints"])
         )
         for j in self.actuated_joints:
-            self.joint_id(j)
+            joint = self.model.joints[self.joint_id(j)]
+            if joint.nv != 1:
+                raise ClosureFileError(
+                    f"{self.source}: actuated joint {j!r} is a {joint.shortname()} "
+                    f"with {joint.nv} velocities; an actuator drives a joint of "
+                    "one (revolute or prismatic)"
+                )
         self.passive_joints: tuple[str, ...] = tuple(
             n for n in list(self.model.names)[1:] if n not in self.actuated_joints
         )
@@ -237,12 +243,10 @@ class ChainModel(ClosureEquations, metaclass=_BuiltOnce):
         self.actuated_q = np.array(
             [self.q_index(j) for j in self.actuated_joints], dtype=np.intp
         )
-        self.passive_v = np.array(
-            [self.v_index(j) for j in self.passive_joints], dtype=np.intp
-        )
-        self.passive_q = np.array(
-            [self.q_index(j) for j in self.passive_joints], dtype=np.intp
-        )
+        # Every coordinate of the passive joints (a floating or spherical
+        # joint has several).
+        self.passive_v = np.setdiff1d(np.arange(self.model.nv), self.actuated_v)
+        self.passive_q = np.setdiff1d(np.arange(self.model.nq), self.actuated_q)
         #: Starting configuration of the numeric inverse kinematics.
         self.q_guess: NDArray[np.float64] | None = None
         #: Selection matrix S (nv, n_actuators): tau = S u.

@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from ski_pin.engine import kernel
 from ski_pin.engine.backend import compiled_module
 from ski_pin.engine.dynamics import FULL, Terms
+from ski_pin.engine.idle import check_route_anywhere
 from ski_pin.engine.trajectory import Load
 from ski_pin.exceptions import InputError
 
@@ -215,6 +216,8 @@ def realtime(mechs: Sequence[Any], squeeze: bool = True, terms: Terms = FULL):
     Compiled when every chain's data is; the numpy reference otherwise.
     """
     mechs = list(mechs)
+    for m in mechs:
+        check_route_anywhere(m)
     if not all(m.chain_data.compiled for m in mechs):
         return NumpyRealTime(mechs, squeeze, terms)
     chains = [kernel.chain_kernel(m, terms) for m in mechs]

@@ -10,8 +10,8 @@ run forward with those torques, and the route the data takes.
 import numpy as np
 import pinocchio as pin
 import pytest
-import rss6
 
+import rss6
 from ski_pin import Mechanism
 from ski_pin.engine.backend import kernel_info, numpy_route
 

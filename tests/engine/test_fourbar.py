@@ -92,7 +92,7 @@ def test_power_balance_along_a_crank_motion(fourbar):
     t = np.linspace(0.0, 1.0, 1001)
     w = 2 * np.pi
     th = -0.6 + 0.3 * np.sin(w * t)
-    state = mech.actuated_state(
+    state = mech.state_from_actuators(
         th[:, None],
         (0.3 * w * np.cos(w * t))[:, None],
         (-0.3 * w * w * np.sin(w * t))[:, None],
@@ -128,7 +128,7 @@ def test_fourbar_against_mujoco(fourbar):
     mech, q0 = fourbar
     t = np.linspace(0.0, 1.0, 201)
     w = 2 * np.pi
-    state = mech.actuated_state(
+    state = mech.state_from_actuators(
         (-0.6 + 0.3 * np.sin(w * t))[:, None],
         (0.3 * w * np.cos(w * t))[:, None],
         (-0.3 * w * w * np.sin(w * t))[:, None],
@@ -272,8 +272,8 @@ def test_an_idle_spin_is_resolved_by_the_minimum_norm_rule_and_changes_no_force(
         (0.3 * w * np.cos(w * t))[:, None],
         (-0.3 * w * w * np.sin(w * t))[:, None],
     )
-    ref = plain.state_inverse_dynamics(plain.actuated_state(*drive, q0, t))
-    state = spin.actuated_state(*drive, q_spin, t)
+    ref = plain.state_inverse_dynamics(plain.state_from_actuators(*drive, q0, t))
+    state = spin.state_from_actuators(*drive, q_spin, t)
     assert state.max_closure_error < 1e-10
     assert np.abs(state.v[:, spin.v_index("rocker_spin")]).max() < 1e-12
     assert np.abs(state.a[:, spin.v_index("rocker_spin")]).max() < 1e-12
@@ -288,4 +288,4 @@ def test_an_idle_spin_is_resolved_by_the_minimum_norm_rule_and_changes_no_force(
     q_vert[[leg.q_index(n) for n in ("L1", "L3", "L2", "pulley")]] = [b, -b, 1.0, 0.3]
     act = q_vert[leg.actuated_q][None]
     with pytest.raises(SingularConfigurationError, match="singular configuration"):
-        leg.actuated_state(act, np.zeros((1, 6)), np.zeros((1, 6)), q_vert)
+        leg.state_from_actuators(act, np.zeros((1, 6)), np.zeros((1, 6)), q_vert)

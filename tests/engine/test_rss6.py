@@ -149,7 +149,7 @@ def test_driven_by_its_cranks_it_follows_the_same_motion(rss):
     t = np.linspace(0.0, 0.5, 6)
     res = rss.inverse_dynamics(*motion(t))
     s = res.state
-    back = rss.actuated_state(
+    back = rss.state_from_actuators(
         s.actuators, s.actuator_velocities, s.actuator_accelerations, s.q[0], t
     )
     for q, pose in zip(back.q, motion(t)[0]):
@@ -157,3 +157,16 @@ def test_driven_by_its_cranks_it_follows_the_same_motion(rss):
     again = rss.state_inverse_dynamics(back)
     peak = np.abs(res.actuator_forces).max()
     assert np.abs(again.actuator_forces - res.actuator_forces).max() < 1e-8 * peak
+
+
+def test_the_simulation_driven_by_those_torques_follows_the_trajectory(rss):
+    # Open loop, RK4 at 2 ms over 0.3 s: the spins follow the forward
+    # dynamics, which is the rule the inverse dynamics used.
+    from ski_pin.engine.trajectory import Trajectory
+
+    t = np.arange(0.0, 0.3 + 1e-12, 2e-3)
+    run = rss.simulate(Trajectory(t, *motion(t)))
+    poses = np.array([rss.end_effector_pose(q) for q in run.q])
+    # Measured 2.6e-6 (yaw), 8e-7 (pitch), 5e-7 m (x).
+    assert np.abs(poses - motion(t)[0]).max() < 1e-5
+    assert run.closure_error.max() < 1e-8

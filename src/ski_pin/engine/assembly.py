@@ -10,15 +10,23 @@ All iterate on the closure residuals of :class:`ski_pin.engine.model.ChainModel`
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.engine.model import LOCAL, ChainModel, placement_from_pose
+from ski_pin.engine.model import (
+    LOCAL,
+    WORLD_ALIGNED,
+    ChainModel,
+    placement_from_pose,
+    pose_from_placement,
+)
+from ski_pin.engine.task import Task
 from ski_pin.exceptions import ConvergenceError, InputError, SingularConfigurationError
 
-__all__ = ["Assembly", "assemble", "close_loops", "solve_pose"]
+__all__ = ["Assembly", "assemble", "close_loops", "held_coordinates", "solve_pose"]
 
 
 def close_loops(
@@ -29,6 +37,7 @@ def close_loops(
     tol: float = 1e-12,
     max_iter: int = 50,
     singular_tol: float = 1e-7,
+    held_joints: Sequence[str] | None = None,
 ) -> NDArray[np.float64]:
     """Close the loops by damped Newton on the passive joints.
 
@@ -47,6 +56,9 @@ def close_loops(
         Smallest singular value (relative to the largest) of the passive
         block of the closure Jacobian below which the configuration is
         reported singular.
+    held_joints
+        The joints held (1-DOF each), in the order of ``actuators``; default
+        the actuated joints.
 
     Returns
     -------
@@ -56,20 +68,19 @@ def close_loops(
     q = np.array(q_guess, dtype=float).copy()
     if q.shape != (model.nq,) or not np.all(np.isfinite(q)):
         raise InputError(f"q_guess must be a finite array of shape ({model.nq},)")
+    held_q, _, passive_v = held_coordinates(chain, held_joints)
     if actuators is not None:
         act = np.asarray(actuators, dtype=float)
-        if act.shape != (len(chain.actuated_joints),) or not np.all(np.isfinite(act)):
-            raise InputError(
-                f"actuators must be finite, shape ({len(chain.actuated_joints)},)"
-            )
-        q[chain.actuated_q] = act
+        if act.shape != (len(held_q),) or not np.all(np.isfinite(act)):
+            raise InputError(f"actuators must be finite, shape ({len(held_q)},)")
+        q[held_q] = act
     residual = np.inf
     worst_conditioning = np.inf
     for it in range(max_iter + 1):
         _, rel = chain._closure_pass(q)
         r = chain._residual(rel)
         residual = float(np.max(np.abs(r)))
-        Jr = chain._residual_jacobian(rel)[:, chain.passive_v]
+        Jr = chain._residual_jacobian(rel)[:, passive_v]
         if residual <= tol:
             _check_singular(chain, Jr, singular_tol, q)
             return q
@@ -82,7 +93,7 @@ def close_loops(
         if step > 0.2:
             dq_p *= 0.2 / step
         dv = np.zeros(model.nv)
-        dv[chain.passive_v] = dq_p
+        dv[passive_v] = dq_p
         q = pin.integrate(model, q, dv)
     if worst_conditioning < singular_tol:
         raise SingularConfigurationError(
@@ -91,6 +102,32 @@ def close_loops(
             f"sigma_min/sigma_max = {worst_conditioning:.2e} < {singular_tol:.1e}"
         )
     raise ConvergenceError("loop closure", max_iter, residual, tol)
+
+
+def held_coordinates(
+    chain: ChainModel, joints: Sequence[str] | None
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
+    """Indices of the held joints (q, then v, in their order) and of the rest (v).
+
+    ``joints`` default to the actuated ones; each must have one coordinate.
+    """
+    if joints is None:
+        return chain.actuated_q, chain.actuated_v, chain.passive_v
+    model = chain.model
+    q_idx, v_idx = [], []
+    for name in joints:
+        joint = model.joints[chain.joint_id(name)]
+        if joint.nv != 1 or joint.nq != 1:
+            raise InputError(
+                f"{chain.source}: joint {name!r} is a {joint.shortname()}; a "
+                "driving joint must have one coordinate (revolute or prismatic)"
+            )
+        q_idx.append(joint.idx_q)
+        v_idx.append(joint.idx_v)
+    if len(set(q_idx)) != len(q_idx):
+        raise InputError(f"{chain.source}: a driving joint is named twice: {joints}")
+    free = np.setdiff1d(np.arange(model.nv), v_idx)
+    return np.array(q_idx, dtype=np.intp), np.array(v_idx, dtype=np.intp), free
 
 
 def _check_singular(
@@ -114,14 +151,19 @@ def solve_pose(
     q_guess: NDArray[np.float64] | None = None,
     tol: float = 1e-12,
     max_iter: int = 50,
+    task: Task | None = None,
 ) -> NDArray[np.float64]:
     """Numeric inverse kinematics: the closed configuration with E at ``pose``.
 
     Newton (least squares) on the closure residuals stacked with
-    ``log6(M_target^-1 M_E)``, over every joint.
+    ``log6(M_target^-1 M_E)``, over every joint. With a ``task`` (not the
+    whole pose) ``pose`` holds the task's components, and their errors
+    replace the ``log6`` rows (:mod:`ski_pin.engine.task`).
     """
     model, data = chain.model, chain.data
-    target = placement_from_pose(np.asarray(pose, dtype=float))
+    partial = task is not None and not task.full
+    goal = np.asarray(pose, dtype=float)
+    target = None if partial else placement_from_pose(goal)
     q = chain.neutral() if q_guess is None else np.array(q_guess, dtype=float)
     fid = chain.frame_id(chain.end_effector_frame)
     residual = np.inf
@@ -130,9 +172,15 @@ def solve_pose(
         rows = [chain._residual(rel)]
         blocks = [chain._residual_jacobian(rel)]
         ME = pin.updateFramePlacement(model, data, fid)
-        err = target.actInv(ME)
-        rows.append(pin.log6(err).vector)
-        blocks.append(pin.Jlog6(err) @ pin.getFrameJacobian(model, data, fid, LOCAL))
+        if task is not None and partial:
+            rows.append(_task_error(task, ME, goal))
+            J = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
+            blocks.append(J[list(task.rows)])
+        else:
+            err = target.actInv(ME)  # type: ignore[union-attr]
+            rows.append(pin.log6(err).vector)
+            J = pin.getFrameJacobian(model, data, fid, LOCAL)
+            blocks.append(pin.Jlog6(err) @ J)
         r = np.concatenate(rows)
         residual = float(np.max(np.abs(r)))
         if residual <= tol:
@@ -143,6 +191,15 @@ def solve_pose(
             dq *= 0.2 / step
         q = pin.integrate(model, q, dq)
     raise ConvergenceError("numeric inverse kinematics", max_iter, residual, tol)
+
+
+def _task_error(task: Task, M: pin.SE3, goal: NDArray[np.float64]):
+    """The task's components of ``M`` less their targets (angles wrapped)."""
+    here = pose_from_placement(M)
+    err = here[list(task.rows)] - goal
+    ang = np.array(task.rows) >= 3
+    err[ang] = (err[ang] + np.pi) % (2 * np.pi) - np.pi
+    return err
 
 
 @dataclass(frozen=True)
@@ -178,6 +235,7 @@ def assemble(
     tol: float = 1e-10,
     max_iter: int = 200,
     rng: np.random.Generator | None = None,
+    held_joints: Sequence[str] | None = None,
 ) -> Assembly:
     """Close the loops from anywhere: damped least squares with a line search.
 
@@ -188,14 +246,15 @@ def assemble(
     random configurations inside the joint limits (clipped to +-pi). A rank
     deficient Jacobian (an idle or a singular freedom) is damped, not
     refused. Raises :class:`ConvergenceError` naming the best residual when
-    no start closes to ``tol``.
+    no start closes to ``tol``. ``held_joints`` names the joints
+    ``actuators`` holds (default the actuated ones).
     """
     model = chain.model
+    held_q, _, passive_v = held_coordinates(chain, held_joints)
     held = None if actuators is None else np.asarray(actuators, dtype=float)
-    if held is not None and held.shape != (len(chain.actuated_joints),):
+    if held is not None and held.shape != (len(held_q),):
         raise InputError(
-            f"actuators must have shape ({len(chain.actuated_joints)},), got "
-            f"{held.shape}"
+            f"actuators must have shape ({len(held_q)},), got {held.shape}"
         )
     rng = np.random.default_rng(0) if rng is None else rng
     lower = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
@@ -206,13 +265,13 @@ def assemble(
     starts.append(("neutral", chain.neutral()))
     for k in range(seeds):
         starts.append((f"random {k}", lower + (upper - lower) * rng.random(model.nq)))
-    free = chain.passive_v if held is not None else np.arange(model.nv)
+    free = passive_v if held is not None else np.arange(model.nv)
     tried = []
     for name, q0 in starts:
         if q0.shape != (model.nq,) or not np.all(np.isfinite(q0)):
             raise InputError(f"q_guess must be finite, shape ({model.nq},)")
         if held is not None:
-            q0[chain.actuated_q] = held
+            q0[held_q] = held
         q, r, it = _levenberg_marquardt(chain, q0, free, tol, max_iter)
         tried.append((name, r))
         if r <= tol:

@@ -17,12 +17,13 @@ solution is exact; the residuals are returned.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.engine.assembly import assemble, close_loops
+from ski_pin.engine.assembly import assemble, close_loops, held_coordinates
 from ski_pin.engine.batch import (
     TreeSamples,
     chunks,
@@ -40,7 +41,7 @@ __all__ = [
     "BodyKinematics",
     "KinematicState",
     "WORLD_ALIGNED",
-    "actuated_state",
+    "driven_state",
     "body_joints",
     "body_kinematics",
     "joint_state",
@@ -166,6 +167,7 @@ def solve_state(
     frame_velocity: NDArray[np.float64],
     frame_acceleration: NDArray[np.float64],
     time: NDArray[np.float64] | None = None,
+    task_rows: tuple[int, ...] | None = None,
 ) -> KinematicState:
     """Velocities and accelerations of a closed chain from its end-effector motion.
 
@@ -178,7 +180,8 @@ def solve_state(
     end_effector_frame
         The end-effector frame whose motion is prescribed.
     frame_velocity, frame_acceleration
-        ``(N, 6)`` world [linear; angular] velocity and classical acceleration.
+        ``(N, 6)`` world [linear; angular] velocity and classical acceleration,
+        or ``(N, k)``: their rows ``task_rows`` (a task, :mod:`ski_pin.engine.task`).
     """
     n = q.shape[0]
     vectorised = bool(mech.closures) and use_batch(mech, n)
@@ -191,6 +194,7 @@ def solve_state(
             frame_velocity[sl],
             frame_acceleration[sl],
             None if time is None else time[sl],
+            tuple(range(6)) if task_rows is None else task_rows,
         )
         for sl in (chunks(n) if vectorised else [slice(0, n)])
     ]
@@ -203,6 +207,7 @@ def _solve_state(
     frame_velocity: NDArray[np.float64],
     frame_acceleration: NDArray[np.float64],
     time: NDArray[np.float64] | None,
+    task_rows: tuple[int, ...],
 ) -> KinematicState:
     """The one algorithm of :func:`solve_state`, batch over samples.
 
@@ -212,28 +217,31 @@ def _solve_state(
     (vectorised, or sample by sample from Pinocchio for any joint type).
     """
     q = tree.q
-    n, nc = q.shape[0], mech.n_closure_rows
+    n, nc, k = q.shape[0], mech.n_closure_rows, len(task_rows)
+    task = list(task_rows)
     Jc, JE, pos_err = tree.jacobians()
+    JE = JE[:, task]
     A = np.concatenate([Jc, JE], axis=1)
-    rows = independent_rows(mech, A[0, :nc], nc + 6)
-    rhs = np.zeros((n, nc + 6))
+    rows = independent_rows(mech, A[0, :nc], nc + k)
+    closure_rows = rows[: len(rows) - k]
+    rhs = np.zeros((n, nc + k))
     rhs[:, nc:] = frame_velocity
     if has_open_freedoms(A[0]):  # idle freedoms: the rule of ski_pin.engine.idle
         free = OpenFreedoms.of(mech, q, A, pose_driven=True, time=time)
         v = free.rates(rhs)
         drift, bias = tree.rates(v)
         rhs[:, :nc] = -drift
-        rhs[:, nc:] = frame_acceleration - bias
+        rhs[:, nc:] = frame_acceleration - bias[:, task]
         a = free.accelerations(rhs, v)
-        return _state(mech, q, v, a, pos_err, Jc, drift, rows[:-6], time, tree.tree)
-    split = PassiveSplit.of(mech, Jc, JE, rows[:-6]) if nc else None
+        return _state(mech, q, v, a, pos_err, Jc, drift, closure_rows, time, tree.tree)
+    split = PassiveSplit.of(mech, Jc, JE, closure_rows) if nc else None
     v = solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, None)
     drift, bias = tree.rates(v)
     rhs[:, :nc] = -drift
-    rhs[:, nc:] = frame_acceleration - bias
+    rhs[:, nc:] = frame_acceleration - bias[:, task]
     a = solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, drift)
     P = None if split is None else split.passive_inverse
-    return _state(mech, q, v, a, pos_err, Jc, drift, rows[:-6], time, tree.tree, P)
+    return _state(mech, q, v, a, pos_err, Jc, drift, closure_rows, time, tree.tree, P)
 
 
 class _PinocchioSamplesOf:
@@ -465,53 +473,61 @@ def joint_state(
     return _state(mech, Q, V, A, pos_err, J, drift, None, None)
 
 
-def actuated_state(
+def driven_state(
     mech: ChainModel,
-    actuators: NDArray[np.float64],
+    positions: NDArray[np.float64],
     rates: NDArray[np.float64],
     accels: NDArray[np.float64],
     q_guess: NDArray[np.float64],
     time: NDArray[np.float64] | None = None,
+    joints: Sequence[str] | None = None,
 ) -> KinematicState:
-    """Closed-loop state from actuator trajectories (any mechanism).
+    """Closed-loop state from trajectories of driving joints (any mechanism).
 
-    Each sample closes the loops with the actuators held (Newton, warm-started
-    from the previous sample, the first from ``q_guess``); ``v`` and ``a``
-    solve the closure rows stacked with the actuator rows. The freedoms the
-    actuators leave open (idle ones, :func:`ski_pin.engine.freedoms.classify`,
-    and underactuated ones) follow the rule of :mod:`ski_pin.engine.idle`:
-    least kinetic energy for the rates, no generalised force along them for
-    the accelerations. The loops close by damped least squares
-    (:func:`ski_pin.engine.assembly.assemble`) where Newton calls the
-    configuration singular because of an idle freedom.
+    Each sample closes the loops with the driving joints held (Newton,
+    warm-started from the previous sample, the first from ``q_guess``); ``v``
+    and ``a`` solve the closure rows stacked with the driving joints' rows.
+    The freedoms they leave open (idle ones,
+    :func:`ski_pin.engine.freedoms.classify`, and underactuated ones) follow
+    the rule of :mod:`ski_pin.engine.idle`: least kinetic energy for the
+    rates, no generalised force along them for the accelerations. The loops
+    close by damped least squares (:func:`ski_pin.engine.assembly.assemble`)
+    where Newton calls the configuration singular because of an open
+    freedom.
 
     Parameters
     ----------
-    actuators, rates, accels
-        ``(N, n_act)`` actuator positions and their time derivatives.
+    positions, rates, accels
+        ``(N, n)`` the driving joints' positions and their time derivatives.
     q_guess
         A configuration near the first sample's assembly.
+    joints
+        The driving joints (1-DOF each), default the actuated ones. Driven by
+        the actuators, a singular passive Jacobian is accepted only where its
+        deficiency is the chain's idle freedoms; driven by other joints, the
+        freedoms they leave open are resolved whatever their kind.
     """
     model = mech.model
-    act = np.atleast_2d(np.asarray(actuators, dtype=float))
+    held_q, held_v, _ = held_coordinates(mech, joints)
+    pos = np.atleast_2d(np.asarray(positions, dtype=float))
     rates = np.atleast_2d(np.asarray(rates, dtype=float))
     accels = np.atleast_2d(np.asarray(accels, dtype=float))
-    n, nv, na = act.shape[0], model.nv, len(mech.actuated_joints)
+    n, nv, na = pos.shape[0], model.nv, len(held_q)
     nc = mech.n_closure_rows
     A = np.zeros((n, nc + na, nv))
-    A[:, nc:, :] = mech.selection.T
+    A[:, np.arange(nc, nc + na), held_v] = 1.0
     q = np.zeros((n, model.nq))
     guess = np.asarray(q_guess, dtype=float)
     pos_err = np.zeros(n)
-    newton = True  # until Newton calls an idle freedom singular
+    newton = True  # until Newton calls an open freedom singular
     for i in range(n):
         if newton:
             try:
-                guess = close_loops(mech, guess, act[i])
+                guess = close_loops(mech, guess, pos[i], held_joints=joints)
             except SingularConfigurationError:
                 newton = False
         if not newton:
-            guess = _closed_with_idle_freedoms(mech, guess, act[i])
+            guess = _closed_with_open_freedoms(mech, guess, pos[i], joints)
         q[i] = guess
         Jc, rel = mech._closure_pass(q[i])
         A[i, :nc] = Jc
@@ -530,16 +546,22 @@ def actuated_state(
     return _state(mech, q, v, a, pos_err, A[:, :nc], drift, None, time)
 
 
-def _closed_with_idle_freedoms(
-    mech: ChainModel, guess: NDArray[np.float64], actuators: NDArray[np.float64]
+def _closed_with_open_freedoms(
+    mech: ChainModel,
+    guess: NDArray[np.float64],
+    positions: NDArray[np.float64],
+    joints: Sequence[str] | None,
 ) -> NDArray[np.float64]:
     """The loops closed by damped least squares, where Newton saw a singularity.
 
-    The result stands when the passive Jacobian's rank deficiency is exactly
-    the chain's idle freedoms there; any other deficiency is a genuine
-    singularity, raised as :class:`SingularConfigurationError`.
+    Driven by the actuators, the result stands when the passive Jacobian's
+    rank deficiency is exactly the chain's idle freedoms there; any other
+    deficiency is a genuine singularity, raised as
+    :class:`SingularConfigurationError`.
     """
-    q = assemble(mech, guess, actuators, seeds=0).q
+    q = assemble(mech, guess, positions, seeds=0, held_joints=joints).q
+    if joints is not None:
+        return q
     J = mech.closure_jacobian(q)
     _, idle, _ = classify(mech, q, J)
     Jp = J[:, mech.passive_v]

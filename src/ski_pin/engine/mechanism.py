@@ -17,7 +17,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.engine import assembly, freedoms
+from ski_pin.engine import assembly, driving, freedoms
 from ski_pin.engine import kinematics as kin
 from ski_pin.engine.compliance import compliant_inverse_dynamics, geometric_iteration
 from ski_pin.engine.dynamics import FULL, InverseDynamicsResult, Terms, inverse_dynamics
@@ -29,6 +29,7 @@ from ski_pin.engine.kinematics import (
     solve_state,
 )
 from ski_pin.engine.model import ChainModel
+from ski_pin.engine.robot_yaml import read_robot_yaml, rewrite_joints
 from ski_pin.engine.simulation import (
     ActuatorInput,
     SimulationResult,
@@ -36,13 +37,13 @@ from ski_pin.engine.simulation import (
     held_load,
     simulate,
 )
+from ski_pin.engine.task import as_task
 from ski_pin.engine.trajectory import (
     Load,
     Trajectory,
-    as_trajectory,
     end_effector_targets,
 )
-from ski_pin.exceptions import ClosureFileError, InputError, StrokeLimitError
+from ski_pin.exceptions import ClosureFileError, InputError
 
 __all__ = ["Mechanism", "read_description", "read_sidecar"]
 
@@ -90,7 +91,8 @@ class Mechanism(ChainModel):
         urdf
             URDF file or XML text.
         closures
-            The sidecar (file or parsed mapping; format in ``docs/formats.md``).
+            The sidecar (file or parsed mapping; format in ``docs/formats.md``),
+            or a ``robot.yaml`` of the example-parallel-robots convention.
         actuated
             Actuated joints, overriding the sidecar's.
         end_effector
@@ -120,17 +122,10 @@ class Mechanism(ChainModel):
         :attr:`q_guess` (set it to an assembled configuration near the first
         pose; default: the neutral configuration). Returns ``(nq,)`` for a
         pose, ``(N, nq)`` for a batch. ``check_limits`` checks the actuated
-        joints against the model's position limits.
+        joints against the model's position limits. A task's positions:
+        :func:`ski_pin.engine.driving.closed_configuration`.
         """
-        P = np.atleast_2d(np.asarray(poses, dtype=float))
-        out = np.zeros((P.shape[0], self.model.nq))
-        q = self.q_guess
-        for i, pose in enumerate(P):
-            q = self.solve_pose(pose, q)
-            out[i] = q
-        if check_limits:
-            _check_assembled_strokes(self, out[:, self.actuated_q], times)
-        return out[0] if np.ndim(poses) == 1 else out
+        return driving.closed_configuration(self, poses, times, check_limits)
 
     def inverse_kinematics(
         self, poses: ArrayLike, times=None, check_limits: bool = True
@@ -153,35 +148,16 @@ class Mechanism(ChainModel):
         q = self.close_loops(q0, np.asarray(actuators, dtype=float))
         return self.end_effector_pose(q)
 
-    def actuated_state(
-        self,
-        actuators: ArrayLike,
-        rates: ArrayLike,
-        accels: ArrayLike,
-        q_guess: ArrayLike | None = None,
-        time=None,
-    ) -> KinematicState:
-        """Closed-loop q, v, a from actuator trajectories ``(N, n_act)``."""
-        guess = self.q_guess if q_guess is None else np.asarray(q_guess, dtype=float)
-        if guess is None:
-            guess = self.neutral()
-        return kin.actuated_state(
-            self,
-            np.asarray(actuators, dtype=float),
-            np.asarray(rates, dtype=float),
-            np.asarray(accels, dtype=float),
-            guess,
-            time,
-        )
+    #: Closed-loop state from actuator trajectories (``driving.state_from_actuators``).
+    state_from_actuators = driving.state_from_actuators
+    #: Closed-loop state driven by named joints (:func:`driving.state_from_joints`).
+    state_from_joints = driving.state_from_joints
 
     def state_inverse_dynamics(
         self, state: KinematicState, terms: Terms = FULL
     ) -> InverseDynamicsResult:
         """Inverse dynamics at a given kinematic state (no external load)."""
-        frame = self.end_effector_frames[0] if self.end_effector_frames else "universe"
-        return inverse_dynamics(
-            self, state, frame, np.zeros((state.q.shape[0], 6)), None, terms
-        )
+        return _from_state(self, state, None, terms, False)
 
     def joint_inverse_dynamics(
         self, q: ArrayLike, v: ArrayLike, a: ArrayLike, terms: Terms = FULL
@@ -199,6 +175,7 @@ class Mechanism(ChainModel):
         pose: ArrayLike | Trajectory,
         twist: ArrayLike | None = None,
         accel: ArrayLike | None = None,
+        task: str | None = None,
     ) -> KinematicState:
         """Joint positions, velocities and accelerations of the whole tree.
 
@@ -206,20 +183,21 @@ class Mechanism(ChainModel):
         ----------
         pose
             ``(6,)`` or ``(N, 6)`` end-effector pose, or a :class:`Trajectory`
-            (then ``twist`` and ``accel`` come from it).
+            (then ``twist`` and ``accel`` come from it); with a ``task``,
+            ``(N, k)`` of its k components.
         twist, accel
             First and second time derivatives of the pose vector
-            [m/s, rad/s; m/s^2, rad/s^2]; zero if omitted.
+            [m/s, rad/s; m/s^2, rad/s^2] (or of the task's components); zero
+            if omitted.
+        task
+            ``None`` for the whole pose, or the prescribed components
+            (``"xy"``, ``"xyz"``, ``"xyz+yaw"``: :mod:`ski_pin.engine.task`).
 
         Returns
         -------
         KinematicState with ``J v = 0`` and ``J a + Jdot v = 0``.
         """
-        traj = _as_trajectory(pose, twist, accel)
-        times = traj.time if isinstance(pose, Trajectory) else None
-        q = np.atleast_2d(self.closed_configuration(traj.pose, times))
-        vel, acc = end_effector_targets(traj.pose, traj.twist, traj.accel)
-        return solve_state(self, q, self.end_effector_frame, vel, acc, times)
+        return driving.kinematic_state(self, pose, twist, accel, task)
 
     def body_kinematics(
         self,
@@ -248,14 +226,17 @@ class Mechanism(ChainModel):
         terms: Terms = FULL,
         reaction_split: str = "min_norm",
         geometric_correction: bool = False,
+        task: str | None = None,
     ) -> InverseDynamicsResult:
         """Actuator forces and every joint's reaction wrench.
 
         Parameters
         ----------
         trajectory
-            A :class:`Trajectory`, or a pose ``(6,)``/``(N, 6)`` with
-            ``twist`` and ``accel`` (zero if omitted).
+            A :class:`Trajectory`; a pose ``(6,)``/``(N, 6)`` with ``twist``
+            and ``accel`` (zero if omitted); a task's components ``(N, k)``
+            with their derivatives (``task``); or a :class:`KinematicState`
+            (from :meth:`state_from_actuators`, :meth:`state_from_joints` ...).
         load
             External load on the end-effector frame, or ``None``.
         terms
@@ -268,14 +249,31 @@ class Mechanism(ChainModel):
         geometric_correction
             With ``"compliant"``: re-solve at the deflected end-effector pose until
             the forces change by less than 1e-9 (the seed's Fig. 10).
+        task
+            The prescribed components of the end effector's motion (``"xy"``,
+            ``"xyz+yaw"``: :mod:`ski_pin.engine.task`), ``None`` for the pose.
 
         Returns an InverseDynamicsResult (forces [N, N m], reactions by name);
         its rigid part runs on the compiled kernel where available.
         """
         _check_split(self, reaction_split, geometric_correction)
-        traj = _as_trajectory(trajectory, twist, accel)
-        times = traj.time if isinstance(trajectory, Trajectory) else None
         compliant = reaction_split == "compliant"
+        partial = task is not None and not as_task(task).full
+        if isinstance(trajectory, KinematicState) or partial:
+            if geometric_correction:
+                raise InputError(
+                    "geometric_correction re-solves at deflected poses, so it "
+                    "needs a whole-pose trajectory, not a state or a task"
+                )
+            if isinstance(trajectory, KinematicState):
+                if twist is not None or accel is not None:
+                    raise InputError("pass either a KinematicState or pose arrays")
+                state = trajectory
+            else:
+                state = self.kinematic_state(trajectory, twist, accel, task)
+            return _from_state(self, state, load, terms, compliant)
+        traj = driving.as_trajectory(trajectory, twist, accel)
+        times = traj.time if isinstance(trajectory, Trajectory) else None
         _, rigid, comp = _solve(self, traj, times, load, terms, compliant)
         if not compliant:
             return rigid
@@ -349,13 +347,24 @@ class Mechanism(ChainModel):
         return None
 
 
-def _as_trajectory(pose, twist, accel) -> Trajectory:
-    """A Trajectory as given, or one of pose/twist/accel arrays (not both)."""
-    if isinstance(pose, Trajectory):
-        if twist is not None or accel is not None:
-            raise InputError("pass either a Trajectory or pose/twist/accel arrays")
-        return pose
-    return as_trajectory(pose, twist, accel)
+def _from_state(
+    mech: Mechanism, state: KinematicState, load, terms, compliant: bool
+) -> InverseDynamicsResult:
+    """Inverse dynamics at a state (numpy route), rigid or compliant split."""
+    if mech.end_effector_frames:
+        frame = mech.end_effector_frame
+        poses = np.array([mech.end_effector_pose(q) for q in state.q])
+    elif load is not None:
+        raise InputError(
+            f"{mech.source}: a load needs an end-effector frame, and the "
+            "description names none"
+        )
+    else:
+        frame, poses = "universe", np.zeros((state.q.shape[0], 6))
+    rigid = inverse_dynamics(mech, state, frame, poses, load, terms)
+    if not compliant:
+        return rigid
+    return compliant_inverse_dynamics(mech, state, poses, load, terms, rigid=rigid)
 
 
 def _solve(mech: Mechanism, traj: Trajectory, times, load, terms, compliant: bool):
@@ -406,14 +415,32 @@ def read_description(
     actuated: Sequence[str] | None = None,
     end_effector: str | None = None,
 ) -> tuple[str, dict[str, Any], str]:
-    """URDF text, sidecar and source name of a description (see ``from_urdf``)."""
+    """URDF text, sidecar and source name of a description (see ``from_urdf``).
+
+    ``closures`` is a sidecar mapping, a ``.closures.json`` file, or a
+    ``robot.yaml`` of the example-parallel-robots convention
+    (:mod:`ski_pin.engine.robot_yaml`; its joint types rewrite the URDF). A
+    relative file name not found from the working directory is looked for
+    beside the URDF file.
+    """
     text = str(urdf)
     source = "<urdf text>"
     if not text.lstrip().startswith("<"):
         source = text
-        text = Path(urdf).read_text()
+        try:
+            text = Path(urdf).read_text()
+        except OSError as exc:
+            raise ClosureFileError(f"{urdf}: cannot be read: {exc}") from exc
     if not isinstance(closures, Mapping):
-        closures = read_sidecar(closures)
+        path = Path(closures)
+        if not path.exists() and not path.is_absolute() and source != "<urdf text>":
+            beside = Path(source).parent / path
+            path = beside if beside.exists() else path
+        if path.suffix in (".yaml", ".yml"):
+            closures, changes = read_robot_yaml(path)
+            text = rewrite_joints(text, changes, str(path))
+        else:
+            closures = read_sidecar(path)
     sidecar = dict(closures)  # type: ignore[arg-type]
     if actuated is not None:
         sidecar["actuated_joints"] = list(actuated)
@@ -434,18 +461,3 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
         raise ClosureFileError(
             f"{path}, line {exc.lineno}, column {exc.colno}: not JSON: {exc.msg}"
         ) from exc
-
-
-def _check_assembled_strokes(mech, act, times) -> None:
-    """Strokes of numeric-IK configurations; the remedy when it began at neutral."""
-    try:
-        mech.check_strokes(act, times)
-    except StrokeLimitError as exc:
-        if mech.q_guess is not None:
-            raise
-        # From the neutral configuration the IK may find another assembly
-        # mode than the one meant.
-        raise exc.with_hint(
-            "the numeric IK started from the neutral configuration; set q_guess "
-            "to an assembled configuration near the pose to pick its assembly mode"
-        ) from None

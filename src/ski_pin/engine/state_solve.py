@@ -64,13 +64,14 @@ class PassiveSplit:
     def solve(self, A, rhs, rows, drift):
         """``A x = rhs`` (closure rows ``-drift`` or zero, then end-effector rows)."""
         n, nv = A.shape[0], A.shape[2]
-        b_E = rhs[:, -6:]
+        k = self.end_effector_matrix.shape[1]
+        b_E = rhs[:, -k:]
         x = np.zeros((n, nv))
         if drift is None:
             xa = np.linalg.solve(self.end_effector_matrix, b_E[..., None])[..., 0]
             xp = np.einsum("npa,na->np", self.K, xa)
         else:
-            y = np.einsum("npr,nr->np", self.passive_inverse, drift[:, rows[:-6]])
+            y = np.einsum("npr,nr->np", self.passive_inverse, drift[:, rows[:-k]])
             xa = np.linalg.solve(
                 self.end_effector_matrix,
                 (b_E + np.einsum("nep,np->ne", self.JEp, y))[..., None],

@@ -18,7 +18,14 @@ from ski_pin.validation.mujoco import (
     mujoco_module,
 )
 
-__all__ = ["mujoco_model_from_mechanism"]
+__all__ = ["BOUND_INERTIA", "BOUND_MASS", "mujoco_model_from_mechanism"]
+
+#: MuJoCo refuses moving bodies without mass (the links between the three
+#: revolutes of a spherical joint written in URDF): it gets at least this
+#: mass [kg] and rotational inertia [kg m^2], which bodies with any real
+#: mass already exceed. Their effect on the forces is of this order.
+BOUND_MASS = 1e-9
+BOUND_INERTIA = 1e-12
 
 
 def mujoco_model_from_mechanism(
@@ -32,7 +39,8 @@ def mujoco_model_from_mechanism(
     MuJoCo reads the URDF tree itself (static links kept, not fused); sites
     are added at every closure frame and at the end effector, and the
     closures become ``weld`` (6D) or ``connect`` (3D point) equalities.
-    Joint names are kept.
+    Joint names are kept. Massless moving bodies get :data:`BOUND_MASS` and
+    :data:`BOUND_INERTIA` (MuJoCo's ``boundmass`` and ``boundinertia``).
     """
     import pinocchio as pin
 
@@ -45,7 +53,8 @@ def mujoco_model_from_mechanism(
         el.getparent().remove(el)
     root.append(
         etree.fromstring(
-            '<mujoco><compiler fusestatic="false" discardvisual="true"/></mujoco>'
+            '<mujoco><compiler fusestatic="false" discardvisual="true" '
+            f'boundmass="{BOUND_MASS}" boundinertia="{BOUND_INERTIA}"/></mujoco>'
         )
     )
     urdf = etree.tostring(root).decode()

@@ -101,7 +101,7 @@ def urdf() -> str:
     """The URDF text of the spanning tree."""
     L = rod_lengths()
     top = upper_points() + np.array([0.0, 0.0, HEIGHT])
-    links = ['<link name="base"/>']
+    links = ['<link name="world"/>']
     joints = []
     crank_inertia = CRANK_MASS * np.diag([0.02**2, CRANK**2 / 12, CRANK**2 / 12])
     for i in range(6):
@@ -113,7 +113,7 @@ def urdf() -> str:
             + "</link>"
         )
         joints.append(
-            _joint(f"crank_{k}_joint", "revolute", "base", f"crank_{k}",
+            _joint(f"crank_{k}_joint", "revolute", "world", f"crank_{k}",
                    pivots()[i], (0, 0, phi), "0 1 0")
         )  # fmt: skip
         # The rod's nominal axis in the crank frame (x radial, y tangent, z up).
@@ -156,7 +156,7 @@ def urdf() -> str:
         + "</link>"
     )
     joints.append(
-        _joint("platform_float", "floating", "base", "platform", (0, 0, HEIGHT))
+        _joint("platform_float", "floating", "world", "platform", (0, 0, HEIGHT))
     )
     body = "\n  ".join(links + joints)
     return f'<?xml version="1.0"?>\n<robot name="rss6">\n  {body}\n</robot>\n'

@@ -170,3 +170,26 @@ def test_the_simulation_driven_by_those_torques_follows_the_trajectory(rss):
     # Measured 2.6e-6 (yaw), 8e-7 (pitch), 5e-7 m (x).
     assert np.abs(poses - motion(t)[0]).max() < 1e-5
     assert run.closure_error.max() < 1e-8
+
+
+def test_crank_torques_against_mujoco(rss):
+    # MuJoCo's projected inverse dynamics of the model built from this
+    # mechanism (its floating platform a MuJoCo free joint). Measured 1.9e-9
+    # of the peak: MuJoCo gives the massless links inside the spheres 1e-9 kg.
+    from ski_pin.validation.mujoco import projected_inverse_dynamics
+    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
+
+    t = np.linspace(0.0, 1.0, 6)
+    ours = rss.inverse_dynamics(*motion(t))
+    theirs = projected_inverse_dynamics(
+        mujoco_model_from_mechanism(rss),
+        rss,
+        ours.state,
+        None,
+        joint_names=rss.joint_names,
+        actuated=rss.actuated_joints,
+        equalities=[c.name for c in rss.closures],
+        plate_site="",
+    )
+    peak = np.abs(ours.actuator_forces).max()
+    assert np.abs(theirs.actuator_forces - ours.actuator_forces).max() < 1e-7 * peak

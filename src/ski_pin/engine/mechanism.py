@@ -10,14 +10,10 @@ say); the engine never asks which machine it has.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-from typing import Any, Mapping, Sequence
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ski_pin.engine import assembly, driving, freedoms
+from ski_pin.engine import assembly, driving, freedoms, sources
 from ski_pin.engine import kinematics as kin
 from ski_pin.engine.compliance import compliant_inverse_dynamics, geometric_iteration
 from ski_pin.engine.dynamics import FULL, InverseDynamicsResult, Terms, inverse_dynamics
@@ -29,7 +25,6 @@ from ski_pin.engine.kinematics import (
     solve_state,
 )
 from ski_pin.engine.model import ChainModel
-from ski_pin.engine.robot_yaml import read_robot_yaml, rewrite_joints
 from ski_pin.engine.simulation import (
     ActuatorInput,
     SimulationResult,
@@ -43,9 +38,12 @@ from ski_pin.engine.trajectory import (
     Trajectory,
     end_effector_targets,
 )
-from ski_pin.exceptions import ClosureFileError, InputError
+from ski_pin.exceptions import InputError
 
 __all__ = ["Mechanism", "read_description", "read_sidecar"]
+
+read_description = sources.read_description
+read_sidecar = sources.read_sidecar
 
 
 class Mechanism(ChainModel):
@@ -57,51 +55,12 @@ class Mechanism(ChainModel):
     """
 
     # ------------------------------------------------------------ construction
-    @classmethod
-    def from_files(
-        cls,
-        urdf_path: str | Path,
-        sidecar_path: str | Path | None = None,
-        gravity: float = 9.81,
-    ) -> "Mechanism":
-        """Load a mechanism from a URDF and its ``.closures.json`` sidecar."""
-        urdf_path = Path(urdf_path)
-        if sidecar_path is None:
-            sidecar_path = urdf_path.with_suffix(".closures.json")
-        return cls(
-            urdf_path.read_text(),
-            read_sidecar(sidecar_path),
-            gravity,
-            source=str(urdf_path),
-        )
-
-    @classmethod
-    def from_urdf(
-        cls,
-        urdf: str | Path,
-        closures: str | Path | Mapping[str, Any],
-        actuated: Sequence[str] | None = None,
-        end_effector: str | None = None,
-        gravity: float = 9.81,
-    ) -> "Mechanism":
-        """Any closed-chain machine: a URDF tree plus a closure sidecar.
-
-        Parameters
-        ----------
-        urdf
-            URDF file or XML text.
-        closures
-            The sidecar (file or parsed mapping; format in ``docs/formats.md``),
-            or a ``robot.yaml`` of the example-parallel-robots convention.
-        actuated
-            Actuated joints, overriding the sidecar's.
-        end_effector
-            The frame whose pose is prescribed, overriding the sidecar's.
-        gravity
-            Along -z [m/s^2].
-        """
-        text, sidecar, source = read_description(urdf, closures, actuated, end_effector)
-        return cls(text, sidecar, gravity, source=source)
+    #: Load from a URDF and its ``.closures.json`` (:func:`sources.from_files`).
+    from_files = classmethod(sources.from_files)
+    #: Any closed chain: a URDF and a sidecar or robot.yaml (``sources.from_urdf``).
+    from_urdf = classmethod(sources.from_urdf)
+    #: A closed chain from MJCF (:func:`sources.from_mjcf`).
+    from_mjcf = classmethod(sources.from_mjcf)
 
     # ------------------------------------------------------------- assembly
     #: Close the loops with the actuators held (:func:`assembly.close_loops`).
@@ -407,57 +366,3 @@ def _check_split(
             "this mechanism's description declares none (see the sidecar's "
             "'members' in docs/formats.md)"
         )
-
-
-def read_description(
-    urdf: str | Path,
-    closures: str | Path | Mapping[str, Any],
-    actuated: Sequence[str] | None = None,
-    end_effector: str | None = None,
-) -> tuple[str, dict[str, Any], str]:
-    """URDF text, sidecar and source name of a description (see ``from_urdf``).
-
-    ``closures`` is a sidecar mapping, a ``.closures.json`` file, or a
-    ``robot.yaml`` of the example-parallel-robots convention
-    (:mod:`ski_pin.engine.robot_yaml`; its joint types rewrite the URDF). A
-    relative file name not found from the working directory is looked for
-    beside the URDF file.
-    """
-    text = str(urdf)
-    source = "<urdf text>"
-    if not text.lstrip().startswith("<"):
-        source = text
-        try:
-            text = Path(urdf).read_text()
-        except OSError as exc:
-            raise ClosureFileError(f"{urdf}: cannot be read: {exc}") from exc
-    if not isinstance(closures, Mapping):
-        path = Path(closures)
-        if not path.exists() and not path.is_absolute() and source != "<urdf text>":
-            beside = Path(source).parent / path
-            path = beside if beside.exists() else path
-        if path.suffix in (".yaml", ".yml"):
-            closures, changes = read_robot_yaml(path)
-            text = rewrite_joints(text, changes, str(path))
-        else:
-            closures = read_sidecar(path)
-    sidecar = dict(closures)  # type: ignore[arg-type]
-    if actuated is not None:
-        sidecar["actuated_joints"] = list(actuated)
-        sidecar["actuator_names"] = list(actuated)
-    if end_effector is not None:
-        sidecar["end_effector_frames"] = [end_effector]
-    return text, sidecar, source
-
-
-def read_sidecar(path: str | Path) -> dict[str, Any]:
-    """Parse a closure sidecar file; :class:`ClosureFileError` names the line."""
-    path = Path(path)
-    try:
-        return json.loads(path.read_text())
-    except OSError as exc:
-        raise ClosureFileError(f"{path}: cannot be read: {exc}") from exc
-    except json.JSONDecodeError as exc:
-        raise ClosureFileError(
-            f"{path}, line {exc.lineno}, column {exc.colno}: not JSON: {exc.msg}"
-        ) from exc

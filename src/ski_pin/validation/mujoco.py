@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from ski_pin.engine.trajectory import Load
@@ -388,15 +389,19 @@ def projected_inverse_dynamics(
     res = np.zeros(n)
     M = np.zeros((nv, nv))
     qfrc = np.zeros(nv)
+    free = _free_joints(model, mech, joint_names)
+    rows_of = np.unique(np.concatenate([jm.dof] + [d + np.arange(6) for *_, d in free]))
     for i in range(n):
         data.qpos[:] = 0.0
         data.qvel[:] = 0.0
+        qacc = np.zeros(nv)
         data.qpos[jm.qpos] = state.q[i, our_q]
         data.qvel[jm.dof] = state.v[i, our_v]
+        qacc[jm.dof] = state.a[i, our_v]
+        for iq, iv, qadr, dadr in free:
+            _set_free(data, qacc, state, i, iq, iv, qadr, dadr)
         mujoco.mj_forward(model, data)
         mujoco.mj_fullM(model, data, M)
-        qacc = np.zeros(nv)
-        qacc[jm.dof] = state.a[i, our_v]
         tau = M @ qacc + data.qfrc_bias
         if loaded:
             qfrc[:] = 0.0
@@ -411,11 +416,43 @@ def projected_inverse_dynamics(
             and data.efc_id[r] in eq_ids
         ]
         J = data.efc_J.reshape(data.nefc, nv)[rows]
-        A = np.hstack([S, J.T])[jm.dof]
-        x, *_ = np.linalg.lstsq(A, tau[jm.dof], rcond=None)
+        A = np.hstack([S, J.T])[rows_of]
+        x, *_ = np.linalg.lstsq(A, tau[rows_of], rcond=None)
         u[i] = x[:na]
-        res[i] = np.linalg.norm(A @ x - tau[jm.dof])
+        res[i] = np.linalg.norm(A @ x - tau[rows_of])
     return MujocoInverseDynamics(u, res)
+
+
+def _free_joints(model, mech, joint_names) -> list[tuple[int, int, int, int]]:
+    """(our q index, our v index, MuJoCo qpos and dof address) of free joints."""
+    mujoco = mujoco_module()
+    out = []
+    for ours, theirs in zip(mech.joint_names, joint_names):
+        joint = mech.model.joints[mech.joint_id(ours)]
+        if joint.nq == 7 and joint.nv == 6:
+            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, theirs)
+            out.append(
+                (joint.idx_q, joint.idx_v, model.jnt_qposadr[j], model.jnt_dofadr[j])
+            )
+    return out
+
+
+def _set_free(data, qacc, state, i, iq, iv, qadr, dadr) -> None:
+    """A free joint's state in MuJoCo's coordinates from Pinocchio's.
+
+    Pinocchio's free flyer: position, quaternion (x, y, z, w); velocity and
+    (spatial) acceleration in the body frame. MuJoCo's free joint: the
+    quaternion (w, x, y, z); the linear velocity and acceleration (classical)
+    of the body origin in the world, the angular ones in the body frame.
+    """
+    q, v, a = state.q[i, iq : iq + 7], state.v[i, iv : iv + 6], state.a[i, iv : iv + 6]
+    R = pin.Quaternion(q[6], q[3], q[4], q[5]).matrix()
+    data.qpos[qadr : qadr + 3] = q[:3]
+    data.qpos[qadr + 3 : qadr + 7] = [q[6], q[3], q[4], q[5]]
+    data.qvel[dadr : dadr + 3] = R @ v[:3]
+    data.qvel[dadr + 3 : dadr + 6] = v[3:]
+    qacc[dadr : dadr + 3] = R @ (a[:3] + np.cross(v[3:], v[:3]))
+    qacc[dadr + 3 : dadr + 6] = a[3:]
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,179 @@
+"""Closed chains written in MJCF: a four-bar and a Delta of our own.
+
+``Mechanism.from_mjcf`` reads through MuJoCo's compiler. The four-bar is
+checked against the same machine written in URDF (``test_fourbar``), the
+Delta against the hand count, Pinocchio's ``constraintDynamics`` and
+MuJoCo, driven by its platform's position (``task="xyz"``) and by its
+motors.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ski_pin import Mechanism
+from ski_pin.engine.backend import numpy_route
+from ski_pin.exceptions import ClosureFileError
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "mjcf"
+HOME = np.array([0.0, 0.0, -0.45])  # the Delta's platform at qpos0 [m]
+
+
+def constraint_forward(mech, q, v, u):
+    """Pinocchio's constraintDynamics with the actuator forces ``u``."""
+    model = mech.model
+    data = model.createData()
+    cms = pin.StdVec_RigidConstraintModel()
+    for cm in mech.constraint_models:
+        cms.append(cm)
+    cds = pin.StdVec_RigidConstraintData()
+    for cm in cms:
+        cds.append(cm.createData())
+    pin.initConstraintDynamics(model, data, cms, cds)
+    prox = pin.ProximalSettings(1e-14, 1e-10, 200)
+    return pin.constraintDynamics(model, data, q, v, mech.selection @ u, cms, cds, prox)
+
+
+def test_pinocchio_4_1_reads_only_the_first_tree_of_an_mjcf():
+    # The measurement behind reading MJCF through MuJoCo: Pinocchio's own
+    # reader keeps the crank's tree and drops the rocker (a second top-level
+    # body), then cannot build the connect that names it.
+    path = str(DATA / "fourbar.xml")
+    assert list(pin.buildModelFromMJCF(path).names) == [
+        "universe", "crank_joint", "coupler_joint"
+    ]  # fmt: skip
+    with pytest.raises(ValueError, match="no.*body named rocker"):
+        pin.buildModelAndConstraintsFromMJCF(path)
+
+
+def test_the_mjcf_four_bar_is_the_urdf_four_bar():
+    from test_fourbar import SIDECAR, URDF
+
+    mjcf = Mechanism.from_mjcf(DATA / "fourbar.xml")
+    assert mjcf.joint_names == ("crank_joint", "coupler_joint", "rocker_joint")
+    assert mjcf.actuator_names == ("crank_motor",)
+    assert mjcf.model.gravity.linear[2] == -9.81
+    q0 = mjcf.neutral()
+    assert np.max(np.abs(mjcf.closure_residual(q0))) < 1e-12  # closed at qpos0
+    assert mjcf.mobility(q0).dof == 1
+    # The same crank motion on both descriptions, the same assembly mode (the
+    # URDF chain started near the MJCF's pose): the same crank torque.
+    urdf = Mechanism.from_urdf(URDF, SIDECAR)
+    q_urdf = urdf.close_loops(np.array([0.0, -0.92, 2.37]), np.array([0.0]))
+    t = np.linspace(0.0, 1.0, 51)
+    w = 2 * np.pi
+    drive = (
+        (0.3 * np.sin(w * t))[:, None],
+        (0.3 * w * np.cos(w * t))[:, None],
+        (-0.3 * w * w * np.sin(w * t))[:, None],
+    )
+    ours = mjcf.inverse_dynamics(mjcf.state_from_actuators(*drive, q0, t))
+    ref = urdf.inverse_dynamics(urdf.state_from_actuators(*drive, q_urdf, t))
+    peak = np.abs(ref.actuator_forces).max()
+    assert np.abs(ours.actuator_forces - ref.actuator_forces).max() < 1e-9 * peak
+
+
+@pytest.fixture(scope="module")
+def delta():
+    with numpy_route():
+        return Mechanism.from_mjcf(DATA / "delta.xml", end_effector="platform")
+
+
+def platform_motion(t):
+    amp, w = np.array([0.05, -0.04, 0.03]), 2 * np.pi
+    s, c = np.sin(w * t)[:, None], np.cos(w * t)[:, None]
+    return HOME + amp * s, amp * w * c, -amp * w * w * s
+
+
+def test_the_delta_by_hand(delta):
+    q0 = delta.neutral()
+    assert np.max(np.abs(delta.closure_residual(q0))) < 1e-12
+    np.testing.assert_allclose(delta.end_effector_pose(q0)[:3], HOME, atol=1e-12)
+    r = delta.mobility(q0)
+    # nv = 3 arms + 6 balls x 3 + 6 (free platform) = 27; 6 connects, 18
+    # independent rows: dof 9. The motors fix the three translations (the
+    # parallelograms hold the orientation); each rod spins about its axis.
+    assert (delta.model.nv, r.closure_rows, r.rank) == (27, 18, 18)
+    assert (r.dof, r.redundant, r.actuated, r.idle, r.underactuated) == (9, 0, 3, 6, 0)
+
+
+def test_the_delta_driven_by_its_platform_position(delta):
+    t = np.linspace(0.0, 1.0, 21)
+    res = delta.inverse_dynamics(*platform_motion(t), task="xyz")
+    state = res.state
+    poses = np.array([delta.end_effector_pose(q) for q in state.q])
+    np.testing.assert_allclose(poses[:, :3], platform_motion(t)[0], atol=1e-10)
+    # The parallelograms keep the platform level: no task needed for it.
+    assert np.abs(poses[:, 3:]).max() < 1e-12
+    peak = np.abs(res.actuator_forces).max()
+    assert res.equation_residual.max() < 1e-10 * peak
+    # Pinocchio run forward with those torques gives the motion back.
+    platform = delta.v_index("platform_free") + np.arange(6)
+    act = delta.actuated_v
+    for i in range(0, len(t), 4):
+        a = constraint_forward(delta, state.q[i], state.v[i], res.actuator_forces[i])
+        for part in (platform, act):
+            scale = np.abs(state.a[:, part]).max()  # the motion's peak
+            assert np.abs(a[part] - state.a[i, part]).max() < 1e-8 * scale
+    # Driven by its motors along the same motion: the same torques.
+    back = delta.state_from_actuators(
+        state.actuators, state.actuator_velocities, state.actuator_accelerations,
+        state.q[0], t,
+    )  # fmt: skip
+    again = delta.inverse_dynamics(back)
+    assert np.abs(again.actuator_forces - res.actuator_forces).max() < 1e-8 * peak
+
+
+def test_the_delta_against_mujoco(delta):
+    from ski_pin.validation.mujoco import projected_inverse_dynamics
+    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
+
+    t = np.linspace(0.0, 1.0, 6)
+    ours = delta.inverse_dynamics(*platform_motion(t), task="xyz")
+    theirs = projected_inverse_dynamics(
+        mujoco_model_from_mechanism(delta),
+        delta,
+        ours.state,
+        None,
+        joint_names=delta.joint_names,
+        actuated=delta.actuated_joints,
+        equalities=[c.name for c in delta.closures],
+        plate_site="",
+    )
+    peak = np.abs(ours.actuator_forces).max()
+    # Measured 1.7e-8 of the peak (the ball joints' massless links get 1e-9
+    # kg in MuJoCo); the free platform maps to MuJoCo's free joint.
+    assert np.abs(theirs.actuator_forces - ours.actuator_forces).max() < 1e-7 * peak
+
+
+def test_a_task_names_components_and_checks_the_arrays(delta):
+    from ski_pin.engine.task import as_task
+    from ski_pin.exceptions import InputError
+
+    assert as_task("xyz+yaw").rows == (0, 1, 2, 5)
+    assert as_task("xz+pitch").names == ("x", "z", "pitch")
+    assert as_task(None).full
+    for bad, match in (("xq", "not a component"), ("xx", "twice"), ("", "string")):
+        with pytest.raises(InputError, match=match):
+            as_task(bad)
+    with pytest.raises(InputError, match=r"3 components.*\(N, 3\)"):
+        delta.kinematic_state(np.zeros((4, 6)), task="xyz")
+    with pytest.raises(InputError, match="sample 1, component 'y'"):
+        delta.kinematic_state([HOME, [0.0, np.nan, -0.45]], task="xyz")
+
+
+def test_mjcf_errors_name_the_file_and_what_is_wrong(tmp_path):
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><body></mujoco>")
+    with pytest.raises(ClosureFileError, match="MuJoCo cannot compile it"):
+        Mechanism.from_mjcf(bad)
+    tilted = tmp_path / "tilted.xml"
+    tilted.write_text(
+        (DATA / "fourbar.xml")
+        .read_text()
+        .replace('gravity="0 0 -9.81"', 'gravity="0 -9.81 0"')
+    )
+    with pytest.raises(ClosureFileError, match="not along -z"):
+        Mechanism.from_mjcf(tilted)

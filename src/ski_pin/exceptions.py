@@ -19,6 +19,7 @@ __all__ = [
     "SkiPinError",
     "StrokeLimitError",
     "TrajectoryFormatError",
+    "UnderactuatedError",
     "UnknownNameError",
     "UnreachablePoseError",
     "choices_hint",
@@ -134,6 +135,23 @@ class UnreachablePoseError(SkiPinError, ValueError):
 
 class SingularConfigurationError(SkiPinError, ValueError):
     """The mechanism is at (or too near) a singular configuration."""
+
+
+class UnderactuatedError(SkiPinError, ValueError):
+    """The motion asks for forces along freedoms no actuator drives.
+
+    Attributes
+    ----------
+    freedoms
+        The joints the unbalanced generalised force acts on, largest first.
+    residual
+        ``(N,)`` per-sample norm of the unbalanced force [N, N m].
+    """
+
+    def __init__(self, message: str, freedoms: tuple[str, ...], residual) -> None:
+        self.freedoms = freedoms
+        self.residual = residual
+        super().__init__(message)
 
 
 class ConvergenceError(SkiPinError, RuntimeError):

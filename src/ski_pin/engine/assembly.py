@@ -166,31 +166,47 @@ def solve_pose(
     target = None if partial else placement_from_pose(goal)
     q = chain.neutral() if q_guess is None else np.array(q_guess, dtype=float)
     fid = chain.frame_id(chain.end_effector_frame)
-    residual = np.inf
-    for _ in range(max_iter + 1):
-        _, rel = chain._closure_pass(q)
-        rows = [chain._residual(rel)]
-        blocks = [chain._residual_jacobian(rel)]
+
+    def pose_rows(q):
+        """The pose (or task) error rows and their Jacobian, after a closure pass."""
         ME = pin.updateFramePlacement(model, data, fid)
         if task is not None and partial:
-            rows.append(_task_error(task, ME, goal))
             J = pin.getFrameJacobian(model, data, fid, WORLD_ALIGNED)
-            blocks.append(J[list(task.rows)])
-        else:
-            err = target.actInv(ME)  # type: ignore[union-attr]
-            rows.append(pin.log6(err).vector)
-            J = pin.getFrameJacobian(model, data, fid, LOCAL)
-            blocks.append(pin.Jlog6(err) @ J)
-        r = np.concatenate(rows)
+            return _task_error(task, ME, goal), J[list(task.rows)]
+        err = target.actInv(ME)  # type: ignore[union-attr]
+        J = pin.getFrameJacobian(model, data, fid, LOCAL)
+        return pin.log6(err).vector, pin.Jlog6(err) @ J
+
+    residual = np.inf
+    start = q.copy()
+    for _ in range(max_iter + 1):
+        _, rel = chain._closure_pass(q)
+        r_pose, J_pose = pose_rows(q)
+        r = np.concatenate([chain._residual(rel), r_pose])
         residual = float(np.max(np.abs(r)))
         if residual <= tol:
             return q
-        dq, *_ = np.linalg.lstsq(np.vstack(blocks), -r, rcond=None)
+        A = np.vstack([chain._residual_jacobian(rel), J_pose])
+        dq, *_ = np.linalg.lstsq(A, -r, rcond=None)
         step = np.max(np.abs(dq))
         if step > 0.2:
             dq *= 0.2 / step
         q = pin.integrate(model, q, dq)
-    raise ConvergenceError("numeric inverse kinematics", max_iter, residual, tol)
+    # Newton did not converge: damped least squares with a line search from
+    # the same start, the neutral configuration and random ones.
+    starts = [("guess", start), ("neutral", chain.neutral())]
+    found, best = _globalised(
+        chain, starts, np.arange(model.nv), tol, 200, pose_rows, seeds=8
+    )
+    if found is not None:
+        return found.q
+    raise ConvergenceError(
+        f"{chain.source}: numeric inverse kinematics (Newton, then damped least "
+        "squares from 10 starts)",
+        max_iter,
+        min(best, residual),
+        tol,
+    )
 
 
 def _task_error(task: Task, M: pin.SE3, goal: NDArray[np.float64]):
@@ -243,7 +259,8 @@ def assemble(
     (every joint when ``actuators`` is ``None`` and no guess holds them),
     with a backtracking line search on the residual's norm, from
     ``q_guess``, then from the neutral configuration, then from ``seeds``
-    random configurations inside the joint limits (clipped to +-pi). A rank
+    random configurations inside the joint limits (clipped to +-pi; an empty
+    range, a URDF limit without bounds, counts as +-pi). A rank
     deficient Jacobian (an idle or a singular freedom) is damped, not
     refused. Raises :class:`ConvergenceError` naming the best residual when
     no start closes to ``tol``. ``held_joints`` names the joints
@@ -256,40 +273,71 @@ def assemble(
         raise InputError(
             f"actuators must have shape ({len(held_q)},), got {held.shape}"
         )
-    rng = np.random.default_rng(0) if rng is None else rng
-    lower = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
-    upper = np.clip(model.upperPositionLimit, -np.pi, np.pi)
     starts: list[tuple[str, NDArray[np.float64]]] = []
     if q_guess is not None:
         starts.append(("guess", np.array(q_guess, dtype=float)))
     starts.append(("neutral", chain.neutral()))
-    for k in range(seeds):
-        starts.append((f"random {k}", lower + (upper - lower) * rng.random(model.nq)))
-    free = passive_v if held is not None else np.arange(model.nv)
-    tried = []
-    for name, q0 in starts:
+    for _, q0 in starts:
         if q0.shape != (model.nq,) or not np.all(np.isfinite(q0)):
             raise InputError(f"q_guess must be finite, shape ({model.nq},)")
-        if held is not None:
-            q0[held_q] = held
-        q, r, it = _levenberg_marquardt(chain, q0, free, tol, max_iter)
-        tried.append((name, r))
-        if r <= tol:
-            return Assembly(q, r, it, name, tuple(tried))
-    best = min(r for _, r in tried)
+    free = passive_v if held is not None else np.arange(model.nv)
+    found, best = _globalised(
+        chain, starts, free, tol, max_iter, None, seeds, rng, held_q, held
+    )
+    if found is not None:
+        return found
     raise ConvergenceError(
-        f"{chain.source}: loop closure from {len(starts)} starts", max_iter, best, tol
+        f"{chain.source}: loop closure from {len(starts) + seeds} starts",
+        max_iter,
+        best,
+        tol,
     )
 
 
-def _levenberg_marquardt(chain, q, free, tol, max_iter):
+def _globalised(
+    chain, starts, free, tol, max_iter, extra, seeds, rng=None, held_q=None, held=None
+) -> tuple[Assembly | None, float]:
+    """Levenberg-Marquardt from each start, then ``seeds`` random ones.
+
+    Returns the first :class:`Assembly` that closes to ``tol`` (or ``None``)
+    and the best residual reached. ``extra(q)`` adds rows (a pose's error) to
+    the closure residual; ``held`` values are written at ``held_q`` of every
+    start.
+    """
+    model = chain.model
+    rng = np.random.default_rng(0) if rng is None else rng
+    lower = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
+    upper = np.clip(model.upperPositionLimit, -np.pi, np.pi)
+    unset = lower >= upper  # a URDF limit without lower/upper reads [0, 0]
+    lower[unset], upper[unset] = -np.pi, np.pi
+    starts = list(starts)
+    for k in range(seeds):
+        starts.append((f"random {k}", lower + (upper - lower) * rng.random(model.nq)))
+    tried = []
+    for name, q0 in starts:
+        q0 = np.array(q0, dtype=float)
+        if model.nq != model.nv:
+            q0 = pin.normalize(model, q0)  # random quaternions are not unit
+        if held is not None:
+            q0[held_q] = held
+        q, r, it = _levenberg_marquardt(chain, q0, free, tol, max_iter, extra)
+        tried.append((name, r))
+        if r <= tol:
+            return Assembly(q, r, it, name, tuple(tried)), r
+    return None, min(r for _, r in tried)
+
+
+def _levenberg_marquardt(chain, q, free, tol, max_iter, extra=None):
     """Damped least squares with a backtracking line search; (q, residual, its)."""
     model = chain.model
 
     def evaluate(q):
         _, rel = chain._closure_pass(q)
-        r = chain._residual(rel)
-        return r, chain._residual_jacobian(rel)
+        r, J = chain._residual(rel), chain._residual_jacobian(rel)
+        if extra is None:
+            return r, J
+        r_extra, J_extra = extra(q)
+        return np.concatenate([r, r_extra]), np.vstack([J, J_extra])
 
     r, J = evaluate(q)
     cost = float(r @ r)

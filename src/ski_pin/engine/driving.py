@@ -151,8 +151,8 @@ def state_from_joints(
 ) -> KinematicState:
     """Closed-loop q, v, a driven by the named joints' trajectories ``(N, n)``.
 
-    Any 1-DOF joints, actuated or not (a five-bar by its two elbow angles, a
-    leg by its knee). The state's ``actuators`` are still the actuated
+    Any 1-DOF joints, actuated or not (a planar linkage by its two elbow
+    angles, a limb by its knee). The state's ``actuators`` are still the actuated
     joints' coordinates, which the inverse dynamics needs.
     """
     names = [str(n) for n in names]

@@ -46,12 +46,14 @@ from ski_pin.engine.kinematics import KinematicState
 from ski_pin.engine.model import ChainModel
 from ski_pin.engine.reactions import JointReaction, reactions_from
 from ski_pin.engine.trajectory import Load
-from ski_pin.exceptions import UnknownNameError
+from ski_pin.exceptions import UnderactuatedError, UnknownNameError
 
 __all__ = [
+    "BALANCE_TOL",
     "FULL",
     "InverseDynamicsResult",
     "Terms",
+    "check_balance",
     "inverse_dynamics",
     "end_effector_load",
     "variant",
@@ -459,3 +461,60 @@ def _rigid_result(
         newton_euler_residual=rnea_check,
         actuator_units=mech.actuator_units,
     )
+
+
+#: An actuation equation balances when its residual is below this fraction
+#: of the forces in it (1 N or 1 N m added): consistent systems leave round-off,
+#: 1e-14 of the peak on the machines of the test suite.
+BALANCE_TOL = 1e-8
+
+
+def check_balance(mech, result: InverseDynamicsResult, terms: Terms) -> None:
+    """Raise :class:`UnderactuatedError` where the forces do not balance the motion.
+
+    The actuation equation ``[S, J^T] [u; lambda] = tau`` is solved in the
+    least-squares sense; where its residual exceeds :data:`BALANCE_TOL` of
+    the forces, the motion needs a generalised force that neither an actuator
+    nor a closure gives (a passive freedom asked to follow a motion it does
+    not follow by itself). The error names the joints that force acts on, from
+    RNEA at the worst sample.
+    """
+    res = np.asarray(result.equation_residual, dtype=float)
+    if res.size == 0:
+        return
+    scale = 1.0 + np.abs(result.actuator_forces).max(axis=1, initial=0.0)
+    scale += np.abs(result.multipliers).max(axis=1, initial=0.0)
+    bad = res > BALANCE_TOL * scale
+    if not np.any(bad):
+        return
+    i = int(np.argmax(np.where(bad, res / scale, 0.0)))
+    state = result.state
+    model, data = mech.model, mech.model.createData()
+    tau = pin.rnea(model, data, state.q[i], state.v[i], state.a[i])
+    J = state.closure_jacobians[i] if state.closure_jacobians is not None else None
+    given = mech.selection @ result.actuator_forces[i]
+    if J is not None and J.size:
+        given = given + J.T @ result.multipliers[i]
+    unbalanced = tau - given
+    names = []
+    for k in np.argsort(-np.abs(unbalanced))[:3]:
+        if abs(unbalanced[k]) > 0.1 * np.abs(unbalanced).max():
+            names.append(_joint_of_velocity(model, int(k)))
+    when = "" if result.time is None else f" (t = {float(result.time[i]):.6g} s)"
+    raise UnderactuatedError(
+        f"{mech.source}: the motion asks for {res[i]:.3g} N or N m at sample {i}"
+        f"{when} along freedoms no actuator drives ({', '.join(names)}): the "
+        "mechanism does not follow it by itself. Drive it by coordinates it "
+        "can follow (state_from_actuators), or pass least_squares=True for the "
+        "least-squares forces with equation_residual reported",
+        tuple(names),
+        res,
+    )
+
+
+def _joint_of_velocity(model: pin.Model, k: int) -> str:
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if joint.idx_v <= k < joint.idx_v + joint.nv:
+            return str(model.names[j])
+    return f"v[{k}]"

@@ -16,7 +16,13 @@ from numpy.typing import ArrayLike, NDArray
 from ski_pin.engine import assembly, driving, freedoms, sources
 from ski_pin.engine import kinematics as kin
 from ski_pin.engine.compliance import compliant_inverse_dynamics, geometric_iteration
-from ski_pin.engine.dynamics import FULL, InverseDynamicsResult, Terms, inverse_dynamics
+from ski_pin.engine.dynamics import (
+    FULL,
+    InverseDynamicsResult,
+    Terms,
+    check_balance,
+    inverse_dynamics,
+)
 from ski_pin.engine.idle import check_route
 from ski_pin.engine.kinematics import (
     BodyKinematics,
@@ -38,7 +44,7 @@ from ski_pin.engine.trajectory import (
     Trajectory,
     end_effector_targets,
 )
-from ski_pin.exceptions import InputError
+from ski_pin.exceptions import ConvergenceError, InputError, SingularConfigurationError
 
 __all__ = ["Mechanism", "read_description", "read_sidecar"]
 
@@ -100,11 +106,16 @@ class Mechanism(ChainModel):
         """End-effector pose for actuator coordinates, by Newton on the closures.
 
         Starts from ``q_guess`` (default :attr:`q_guess`, else neutral): the
-        assembly mode found is the one nearest the guess.
+        assembly mode found is the one nearest the guess. Where Newton fails
+        (an idle freedom, a far guess) :meth:`assemble` closes the loops.
         """
         guess = q_guess if q_guess is not None else self.q_guess
         q0 = self.neutral() if guess is None else np.asarray(guess, dtype=float)
-        q = self.close_loops(q0, np.asarray(actuators, dtype=float))
+        act = np.asarray(actuators, dtype=float)
+        try:
+            q = self.close_loops(q0, act)
+        except (SingularConfigurationError, ConvergenceError):
+            q = self.assemble(q0, act).q
         return self.end_effector_pose(q)
 
     #: Closed-loop state from actuator trajectories (``driving.state_from_actuators``).
@@ -116,7 +127,7 @@ class Mechanism(ChainModel):
         self, state: KinematicState, terms: Terms = FULL
     ) -> InverseDynamicsResult:
         """Inverse dynamics at a given kinematic state (no external load)."""
-        return _from_state(self, state, None, terms, False)
+        return self.inverse_dynamics(state, terms=terms)
 
     def joint_inverse_dynamics(
         self, q: ArrayLike, v: ArrayLike, a: ArrayLike, terms: Terms = FULL
@@ -186,6 +197,7 @@ class Mechanism(ChainModel):
         reaction_split: str = "min_norm",
         geometric_correction: bool = False,
         task: str | None = None,
+        least_squares: bool = False,
     ) -> InverseDynamicsResult:
         """Actuator forces and every joint's reaction wrench.
 
@@ -211,6 +223,11 @@ class Mechanism(ChainModel):
         task
             The prescribed components of the end effector's motion (``"xy"``,
             ``"xyz+yaw"``: :mod:`ski_pin.engine.task`), ``None`` for the pose.
+        least_squares
+            Return the least-squares forces (``equation_residual`` says how far
+            they are from balancing) where the motion asks for forces along
+            freedoms no actuator drives; by default that raises
+            :class:`~ski_pin.exceptions.UnderactuatedError` naming them.
 
         Returns an InverseDynamicsResult (forces [N, N m], reactions by name);
         its rigid part runs on the compiled kernel where available.
@@ -230,17 +247,21 @@ class Mechanism(ChainModel):
                 state = trajectory
             else:
                 state = self.kinematic_state(trajectory, twist, accel, task)
-            return _from_state(self, state, load, terms, compliant)
-        traj = driving.as_trajectory(trajectory, twist, accel)
-        times = traj.time if isinstance(trajectory, Trajectory) else None
-        _, rigid, comp = _solve(self, traj, times, load, terms, compliant)
-        if not compliant:
-            return rigid
-        if not geometric_correction:
-            return comp
-        return geometric_iteration(
-            lambda moved: _solve(self, moved, times, load, terms, True)[2], traj, comp
-        )
+            out = _from_state(self, state, load, terms, compliant)
+        else:
+            traj = driving.as_trajectory(trajectory, twist, accel)
+            times = traj.time if isinstance(trajectory, Trajectory) else None
+            _, rigid, comp = _solve(self, traj, times, load, terms, compliant)
+            out = comp if compliant else rigid
+            if geometric_correction:
+                out = geometric_iteration(
+                    lambda moved: _solve(self, moved, times, load, terms, True)[2],
+                    traj,
+                    comp,
+                )
+        if not least_squares:
+            check_balance(self, out, terms)
+        return out
 
     def realtime(self, terms: Terms = FULL):
         """Real-time inverse dynamics, ``rt.inverse_dynamics(pose, twist, accel)``."""

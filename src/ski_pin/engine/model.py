@@ -260,8 +260,13 @@ class ChainModel(ClosureEquations, metaclass=_BuiltOnce):
             for j in self.actuated_joints
         )
         #: Actuator bounds ``(n_act,)`` [m, rad]: the URDF limits of the joints.
-        self.actuator_lower = self.model.lowerPositionLimit[self.actuated_q].copy()
-        self.actuator_upper = self.model.upperPositionLimit[self.actuated_q].copy()
+        #: A URDF ``<limit>`` without ``lower``/``upper`` reads as [0, 0] (the
+        #: format's default); such an empty range counts as no bound.
+        lower = self.model.lowerPositionLimit[self.actuated_q].copy()
+        upper = self.model.upperPositionLimit[self.actuated_q].copy()
+        unset = lower >= upper
+        lower[unset], upper[unset] = -np.inf, np.inf
+        self.actuator_lower, self.actuator_upper = lower, upper
         self.joint_names: tuple[str, ...] = tuple(list(self.model.names)[1:])
         for array in (
             self.actuated_v, self.actuated_q, self.passive_v, self.passive_q,

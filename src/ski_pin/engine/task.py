@@ -1,9 +1,9 @@
 """End-effector tasks with a subset of the pose, for machines with fewer freedoms.
 
-A five-bar's end point moves in a plane (``task="xy"``), a Delta's platform
-translates (``"xyz"``), a Schoenflies robot adds a turn about the vertical
-(``"xyz+yaw"``). A task names the components of the end effector's motion
-that are prescribed; the mechanism decides the rest.
+A planar linkage's end point moves in a plane (``task="xy"``), a
+translational platform in space (``"xyz"``), a Schoenflies platform adds a
+turn about the vertical (``"xyz+yaw"``). A task names the components of the
+end effector's motion that are prescribed; the mechanism decides the rest.
 
 Components, as rows of the end effector's world twist ``[v; w]``:
 

@@ -32,3 +32,24 @@ def test_readme_python_example_runs_and_closes_the_loops():
     assert scope["res"].actuator_forces.shape == (len(scope["turn"]), 6)
     # The simulated legs keep their loops closed (Baumgarte-stabilised welds).
     assert scope["runs"]["left"].closure_error.max() < 1e-6
+
+
+def test_readme_own_machine_example_runs_as_written(tmp_path, monkeypatch):
+    """The README's "your own machine" block, from the repository root."""
+    import numpy as np
+
+    text = (ROOT / "README.md").read_text()
+    section = text.split("### Your own machine", 1)[1]
+    block = section.split("```python\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "tests").symlink_to(ROOT / "tests")
+    monkeypatch.chdir(tmp_path)  # its replay goes to out/ here, not the clone's
+    scope: dict = {}
+    exec(compile(block, "README.md", "exec"), scope)
+    five, q0, res = scope["five"], scope["q0"], scope["res"]
+    assert np.max(np.abs(five.closure_residual(q0))) < 1e-10
+    m = five.mobility(q0)
+    # What its comment says: dof 3, actuated 2, idle 1, underactuated 0.
+    assert (m.dof, m.actuated, m.idle, m.underactuated) == (3, 2, 1, 0)
+    assert res.actuator_forces.shape == (201, 2)
+    assert res.equation_residual.max() < 1e-9 * np.abs(res.actuator_forces).max()
+    assert (tmp_path / "out" / "five_bar.html").stat().st_size > 1_000_000

@@ -189,7 +189,7 @@ class Mechanism(ChainModel):
     # -------------------------------------------------------------- dynamics
     def inverse_dynamics(
         self,
-        trajectory: Trajectory | ArrayLike,
+        trajectory: Trajectory | KinematicState | ArrayLike,
         twist: ArrayLike | None = None,
         accel: ArrayLike | None = None,
         load: Load | None = None,

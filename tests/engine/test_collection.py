@@ -184,3 +184,17 @@ def test_a_replay_draws_a_collection_model_with_its_meshes(tmp_path):
     state = bare.state_from_actuators(*motor_motion(bare, q0, t), q0, t)
     html = record_html(bare, state, tmp_path / "delta.html").read_text()
     assert "meshes not found beside the URDF" in html
+
+
+def test_each_collection_model_replays(robot, tmp_path):
+    from ski_pin.viz.replay import record_html
+
+    name, mech, assembled = robot
+    t = np.linspace(0.0, 1.0, 6)
+    state = mech.state_from_actuators(
+        *motor_motion(mech, assembled.q, t), assembled.q, t
+    )
+    html = record_html(mech, state, tmp_path / f"{name}.html").read_text()
+    # Meshes are vendored for the five-bar only; the page says when not.
+    has_meshes = any((DATA / name).glob("*.stl"))
+    assert ("meshes not found beside the URDF" in html) != has_meshes

@@ -177,3 +177,52 @@ def test_mjcf_errors_name_the_file_and_what_is_wrong(tmp_path):
     )
     with pytest.raises(ClosureFileError, match="not along -z"):
         Mechanism.from_mjcf(tilted)
+
+
+def test_the_mjcf_four_bar_against_pinocchio_and_mujoco():
+    from ski_pin.validation.mujoco import projected_inverse_dynamics
+    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
+
+    mech = Mechanism.from_mjcf(DATA / "fourbar.xml")
+    t = np.linspace(0.0, 1.0, 11)
+    w = 2 * np.pi
+    state = mech.state_from_actuators(
+        (0.3 * np.sin(w * t))[:, None],
+        (0.3 * w * np.cos(w * t))[:, None],
+        (-0.3 * w * w * np.sin(w * t))[:, None],
+        mech.neutral(),
+        t,
+    )
+    res = mech.inverse_dynamics(state)
+    peak_a = np.abs(state.a[:, mech.actuated_v]).max()
+    for i in range(len(t)):
+        a = constraint_forward(mech, state.q[i], state.v[i], res.actuator_forces[i])
+        assert np.abs(a[mech.actuated_v] - state.a[i, mech.actuated_v]).max() < (
+            1e-8 * peak_a
+        )
+    theirs = projected_inverse_dynamics(
+        mujoco_model_from_mechanism(mech), mech, state, None,
+        joint_names=mech.joint_names, actuated=mech.actuated_joints,
+        equalities=[c.name for c in mech.closures], plate_site="",
+    )  # fmt: skip
+    peak = np.abs(res.actuator_forces).max()
+    # Measured 2.4e-9 of the peak: the closure frames' massless links get
+    # MuJoCo's 1e-9 kg bound, 1e-8 N m of weight at ~1 m.
+    assert np.abs(theirs.actuator_forces - res.actuator_forces).max() < 1e-8 * peak
+
+
+@pytest.mark.parametrize("name", ["fourbar", "delta"])
+def test_a_replay_draws_each_mjcf_machine(tmp_path, name):
+    from ski_pin.viz.replay import record_html
+
+    mech = Mechanism.from_mjcf(DATA / f"{name}.xml")
+    t = np.linspace(0.0, 1.0, 11)
+    na = len(mech.actuated_joints)
+    arg = 2 * np.pi * t[:, None] + np.arange(na)
+    state = mech.state_from_actuators(
+        0.1 * np.sin(arg), 0.2 * np.pi * np.cos(arg), -0.4 * np.pi**2 * np.sin(arg),
+        mech.neutral(), t,
+    )  # fmt: skip
+    html = record_html(mech, state, tmp_path / "r.html").read_text()
+    # Its geoms are drawn (cylinders from the capsules), nothing is missing.
+    assert "ski-pin-missing" not in html and "CylinderGeometry" in html

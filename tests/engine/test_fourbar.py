@@ -289,3 +289,25 @@ def test_an_idle_spin_is_resolved_by_the_minimum_norm_rule_and_changes_no_force(
     act = q_vert[leg.actuated_q][None]
     with pytest.raises(SingularConfigurationError, match="singular configuration"):
         leg.state_from_actuators(act, np.zeros((1, 6)), np.zeros((1, 6)), q_vert)
+
+
+def test_assembly_reports_the_two_modes_of_the_four_bar_and_not_the_spin():
+    from ski_pin.engine.assembly import joint_origins
+
+    # Crank held at -0.6 rad: the coupler-rocker hinge sits where the circle
+    # of radius B about the crank tip meets the circle of radius C about the
+    # ground pivot, at two points (elbow up, elbow down), by hand.
+    tip = A * np.array([np.cos(-0.6), 0.0, -np.sin(-0.6)])
+    pivot = np.array([D, 0.0, 0.0])
+    d = np.linalg.norm(pivot - tip)
+    along = (B**2 - C**2 + d**2) / (2 * d)
+    off = np.sqrt(B**2 - along**2)
+    e = (pivot - tip) / d
+    n = np.array([-e[2], 0.0, e[0]])  # in the x-z plane, normal to e
+    by_hand = sorted([tuple(tip + along * e + s * off * n) for s in (1, -1)])
+    for mech in (Mechanism.from_urdf(URDF, SIDECAR), _spin_fourbar(["crank_joint"])[0]):
+        a = mech.assemble(actuators=np.array([-0.6]), seeds=8, all_modes=True)
+        assert len(a.modes) == 2  # the spin's angle is no third mode
+        hinge = mech.joint_id("rocker_joint")
+        found = sorted(tuple(joint_origins(mech, q)[hinge - 1]) for q in a.modes)
+        np.testing.assert_allclose(found, by_hand, atol=1e-9)

@@ -26,7 +26,15 @@ from ski_pin.engine.model import (
 from ski_pin.engine.task import Task
 from ski_pin.exceptions import ConvergenceError, InputError, SingularConfigurationError
 
-__all__ = ["Assembly", "assemble", "close_loops", "held_coordinates", "solve_pose"]
+__all__ = [
+    "Assembly",
+    "assemble",
+    "close_loops",
+    "distinct_modes",
+    "held_coordinates",
+    "joint_origins",
+    "solve_pose",
+]
 
 
 def close_loops(
@@ -234,6 +242,11 @@ class Assembly:
         Which start closed: ``"guess"``, ``"neutral"`` or ``"random k"``.
     tried
         ``(start, final residual)`` of every start tried, in order.
+    modes
+        With ``all_modes``: the distinct assembly modes closed from the
+        starts, ``q`` first. Two closed configurations are one mode when
+        every joint's origin sits at the same place (to 1e-6 m), so a rod's
+        spin about its own axis is no new mode.
     """
 
     q: NDArray[np.float64]
@@ -241,6 +254,24 @@ class Assembly:
     iterations: int
     start: str
     tried: tuple[tuple[str, float], ...]
+    modes: tuple[NDArray[np.float64], ...] = ()
+
+
+def joint_origins(chain: ChainModel, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """World positions ``(njoints - 1, 3)`` of every joint's origin at ``q``."""
+    data = chain.model.createData()
+    pin.forwardKinematics(chain.model, data, q)
+    return np.array([data.oMi[j].translation for j in range(1, chain.model.njoints)])
+
+
+def distinct_modes(chain: ChainModel, configurations, tol: float = 1e-6) -> list:
+    """The configurations that differ in some joint origin by more than ``tol``."""
+    kept: list = []
+    for q in configurations:
+        here = joint_origins(chain, q)
+        if all(np.abs(here - joint_origins(chain, k)).max() > tol for k in kept):
+            kept.append(q)
+    return kept
 
 
 def assemble(
@@ -252,6 +283,7 @@ def assemble(
     max_iter: int = 200,
     rng: np.random.Generator | None = None,
     held_joints: Sequence[str] | None = None,
+    all_modes: bool = False,
 ) -> Assembly:
     """Close the loops from anywhere: damped least squares with a line search.
 
@@ -264,7 +296,9 @@ def assemble(
     deficient Jacobian (an idle or a singular freedom) is damped, not
     refused. Raises :class:`ConvergenceError` naming the best residual when
     no start closes to ``tol``. ``held_joints`` names the joints
-    ``actuators`` holds (default the actuated ones).
+    ``actuators`` holds (default the actuated ones). With ``all_modes`` every
+    start runs and :attr:`Assembly.modes` lists the distinct assembly modes
+    they closed to.
     """
     model = chain.model
     held_q, _, passive_v = held_coordinates(chain, held_joints)
@@ -282,7 +316,7 @@ def assemble(
             raise InputError(f"q_guess must be finite, shape ({model.nq},)")
     free = passive_v if held is not None else np.arange(model.nv)
     found, best = _globalised(
-        chain, starts, free, tol, max_iter, None, seeds, rng, held_q, held
+        chain, starts, free, tol, max_iter, None, seeds, rng, held_q, held, all_modes
     )
     if found is not None:
         return found
@@ -295,8 +329,9 @@ def assemble(
 
 
 def _globalised(
-    chain, starts, free, tol, max_iter, extra, seeds, rng=None, held_q=None, held=None
-) -> tuple[Assembly | None, float]:
+    chain, starts, free, tol, max_iter, extra, seeds, rng=None, held_q=None,
+    held=None, all_modes=False,
+) -> tuple[Assembly | None, float]:  # fmt: skip
     """Levenberg-Marquardt from each start, then ``seeds`` random ones.
 
     Returns the first :class:`Assembly` that closes to ``tol`` (or ``None``)
@@ -314,6 +349,8 @@ def _globalised(
     for k in range(seeds):
         starts.append((f"random {k}", lower + (upper - lower) * rng.random(model.nq)))
     tried = []
+    first: tuple | None = None
+    closed = []
     for name, q0 in starts:
         q0 = np.array(q0, dtype=float)
         if model.nq != model.nv:
@@ -323,8 +360,15 @@ def _globalised(
         q, r, it = _levenberg_marquardt(chain, q0, free, tol, max_iter, extra)
         tried.append((name, r))
         if r <= tol:
-            return Assembly(q, r, it, name, tuple(tried)), r
-    return None, min(r for _, r in tried)
+            first = first or (q, r, it, name)
+            closed.append(q)
+            if not all_modes:
+                break
+    if first is None:
+        return None, min(r for _, r in tried)
+    q, r, it, name = first
+    modes = tuple(distinct_modes(chain, closed)) if all_modes else ()
+    return Assembly(q, r, it, name, tuple(tried), modes), r
 
 
 def _levenberg_marquardt(chain, q, free, tol, max_iter, extra=None):

@@ -226,3 +226,62 @@ def test_a_replay_draws_each_mjcf_machine(tmp_path, name):
     html = record_html(mech, state, tmp_path / "r.html").read_text()
     # Its geoms are drawn (cylinders from the capsules), nothing is missing.
     assert "ski-pin-missing" not in html and "CylinderGeometry" in html
+
+
+def _fourbar_variant(tmp_path, name, old, new, extra=()):
+    text = (DATA / "fourbar.xml").read_text().replace(old, new)
+    for a, b in extra:
+        assert a in text
+        text = text.replace(a, b)
+    path = tmp_path / f"{name}.xml"
+    path.write_text(text)
+    return Mechanism.from_mjcf(path)
+
+
+CONNECT = (
+    '<connect name="coupler_rocker" body1="coupler" body2="rocker" anchor="1.0 0 0"/>'
+)
+COUPLER_GEOM = '<geom fromto="0 0 0 1.0 0 0"/>'
+ROCKER_GEOM = '<geom fromto="0 0 0 0.8 0 0"/>'
+
+
+def crank_torque(mech):
+    t = np.linspace(0.0, 1.0, 21)
+    w = 2 * np.pi
+    state = mech.state_from_actuators(
+        (0.3 * np.sin(w * t))[:, None],
+        (0.3 * w * np.cos(w * t))[:, None],
+        (-0.3 * w * w * np.sin(w * t))[:, None],
+        mech.neutral(),
+        t,
+    )
+    return mech.inverse_dynamics(state).actuator_forces
+
+
+def test_a_connect_between_sites_and_a_weld_read_as_the_same_machine(tmp_path):
+    ref = crank_torque(Mechanism.from_mjcf(DATA / "fourbar.xml"))
+    peak = np.abs(ref).max()
+    # The same closure given by two sites.
+    sites = _fourbar_variant(
+        tmp_path, "sites", CONNECT,
+        '<connect name="coupler_rocker" site1="coupler_tip" site2="rocker_tip"/>',
+        [(COUPLER_GEOM, COUPLER_GEOM + '<site name="coupler_tip" pos="1.0 0 0"/>'),
+         (ROCKER_GEOM, ROCKER_GEOM + '<site name="rocker_tip" pos="0.8 0 0"/>')],
+    )  # fmt: skip
+    assert sites.closures[0].rows == 3
+    assert np.abs(crank_torque(sites) - ref).max() < 1e-12 * peak
+    # A hinged pin at the rocker's tip welded to the coupler's tip: the
+    # hinge is the coupler-rocker joint (the pin weighs 1e-9 kg, MuJoCo's
+    # least). Planar weld: 6 rows, 3 redundant; dof 1.
+    weld = _fourbar_variant(
+        tmp_path, "weld", CONNECT,
+        '<weld name="coupler_rocker" body1="coupler" body2="pin"/>',
+        [(ROCKER_GEOM, ROCKER_GEOM + '<body name="pin" pos="0.8 0 0">'
+          '<joint name="pin_joint"/><inertial pos="0 0 0" mass="1e-9" '
+          'diaginertia="1e-12 1e-12 1e-12"/></body>')],
+    )  # fmt: skip
+    assert weld.closures[0].rows == 6
+    assert np.max(np.abs(weld.closure_residual(weld.neutral()))) < 1e-12
+    r = weld.mobility(weld.neutral())
+    assert (r.dof, r.redundant) == (1, 3)
+    assert np.abs(crank_torque(weld) - ref).max() < 1e-7 * peak

@@ -193,3 +193,25 @@ def test_crank_torques_against_mujoco(rss):
     )
     peak = np.abs(ours.actuator_forces).max()
     assert np.abs(theirs.actuator_forces - ours.actuator_forces).max() < 1e-7 * peak
+
+
+def test_the_real_time_object_and_the_simulation_take_the_reference_route():
+    # Made on compiled data, both see the idle spins before their first call
+    # and run on numpy: finite forces, equal to the dataclass API's.
+    from ski_pin.engine.trajectory import Trajectory
+
+    if not kernel_info()["route"] == "compiled":
+        pytest.skip("the compiled kernel is not built here")
+    chain = Mechanism.from_urdf(rss6.urdf(), rss6.sidecar())
+    chain = chain.replace(q_guess=chain.neutral())
+    rt = chain.realtime()
+    assert rt.route != "compiled" and kernel_info(chain)["route"] == "numpy"
+    pose, twist, accel = (x[0] for x in motion(np.array([0.1])))
+    u = rt.inverse_dynamics(pose, twist, accel)
+    ref = chain.inverse_dynamics(pose, twist, accel).actuator_forces[0]
+    np.testing.assert_allclose(u, ref, rtol=1e-12, atol=1e-12)
+    fresh = Mechanism.from_urdf(rss6.urdf(), rss6.sidecar())
+    t = np.arange(0.0, 0.02 + 1e-12, 2e-3)
+    run = fresh.simulate(Trajectory(t, *motion(t)))
+    assert kernel_info(fresh)["route"] == "numpy"
+    assert np.all(np.isfinite(run.q)) and run.closure_error.max() < 1e-8

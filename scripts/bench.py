@@ -36,6 +36,7 @@ import subprocess  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 import tracemalloc  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
@@ -268,6 +269,7 @@ def run(quick: bool, repeat: int, memory: bool) -> dict:
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     r["rigid_batch_bytes_per_sample"] = peak / n_batch
+    r.update(generic_rows(quick, repeat))
     r.update(study_rows(quick))
     r.update(controllability_rows(quick))
     r.update(identification_rows(quick))
@@ -377,6 +379,47 @@ def thread_rows(module, sim, traj, n: int, repeat: int) -> dict:
         "batch_two_calls_serial_s": one_after_other,
         "batch_two_calls_two_threads_s": at_once,
         "batch_two_threads_speedup": one_after_other / at_once,
+    }
+
+
+def generic_rows(quick: bool, repeat: int) -> dict:
+    """A machine from another description: the MJCF Delta, six idle rod spins.
+
+    Driven by its platform's position (``task="xyz"``) on the numpy
+    reference (open freedoms leave the kernel), per sample, against that
+    model's own floor (rnea, the joint Jacobians and the closure Jacobian).
+    """
+    from ski_pin import Mechanism
+
+    delta = Mechanism.from_mjcf(
+        Path(__file__).resolve().parents[1] / "tests" / "data" / "mjcf" / "delta.xml",
+        end_effector="platform",
+    )
+    n = 10 if quick else 200
+    t = np.linspace(0.0, 1.0, n)
+    amp, w = np.array([0.05, -0.04, 0.03]), 2 * np.pi
+    s, c = np.sin(w * t)[:, None], np.cos(w * t)[:, None]
+    motion = (np.array([0.0, 0.0, -0.45]) + amp * s, amp * w * c, -amp * w * w * s)
+    per_sample = (
+        median_time(
+            lambda: delta.inverse_dynamics(*motion, task="xyz"), max(1, repeat // 2)
+        )
+        / n
+    )
+    q = delta.neutral()
+    v = np.zeros(delta.model.nv)
+    data = delta.model.createData()
+
+    def floor():
+        pin.rnea(delta.model, data, q, v, v)
+        pin.computeJointJacobians(delta.model, data, q)
+        delta.closure_jacobian(q)
+
+    floor_s = median_time(lambda: [floor() for _ in range(100)], repeat) / 100
+    return {
+        "generic_delta_task_id_per_sample_s": per_sample,
+        "generic_delta_floor_per_sample_s": floor_s,
+        "generic_delta_over_its_floor": per_sample / floor_s,
     }
 
 

@@ -55,6 +55,8 @@ def test_benchmark_quick_mode_gives_positive_finite_figures(tmp_path):
         "rigid_batch_over_floor",
         "rigid_batch_over_mujoco",
         "rigid_batch_bytes_per_sample",
+        "generic_delta_task_id_per_sample_s",
+        "generic_delta_over_its_floor",
     ):
         assert math.isfinite(results[key]) and results[key] > 0, key
     # The accuracy figures are physics, not timings, so they are bounded.

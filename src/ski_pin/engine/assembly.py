@@ -219,8 +219,10 @@ def solve_pose(
 
 def _task_error(task: Task, M: pin.SE3, goal: NDArray[np.float64]):
     """The task's components of ``M`` less their targets (angles wrapped)."""
-    here = pose_from_placement(M)
-    err = here[list(task.rows)] - goal
+    rows = list(task.rows)
+    # The Euler angles (scipy) only where the task has an angle.
+    here = pose_from_placement(M) if max(rows) >= 3 else M.translation
+    err = here[rows] - goal
     ang = np.array(task.rows) >= 3
     err[ang] = (err[ang] + np.pi) % (2 * np.pi) - np.pi
     return err

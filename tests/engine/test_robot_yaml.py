@@ -5,7 +5,7 @@ import pytest
 from test_fourbar import SIDECAR, URDF
 
 from ski_pin import Mechanism
-from ski_pin.exceptions import ClosureFileError
+from ski_pin.exceptions import ClosureFileError, UnknownNameError
 
 # The four-bar of test_fourbar: its tip meets the ground pivot at a point.
 YAML = """closed_loop: [['ground_pivot', 'rocker_tip']]
@@ -103,3 +103,13 @@ def test_yaml_errors_name_the_file_and_the_key(tmp_path, text, match):
     with pytest.raises(ClosureFileError, match=match) as err:
         Mechanism.from_urdf(write(tmp_path, text), "robot.yaml")
     assert "robot.yaml" in str(err.value)
+
+
+def test_a_missing_yaml_names_both_places_looked_at(tmp_path):
+    urdf = write(tmp_path, YAML)
+    with pytest.raises(ClosureFileError, match="nor beside the URDF"):
+        Mechanism.from_urdf(urdf, "other.yaml")
+    with pytest.raises(UnknownNameError, match="no frame 'nowhere'"):
+        Mechanism.from_urdf(
+            write(tmp_path, YAML.replace("rocker_tip", "nowhere")), "robot.yaml"
+        )

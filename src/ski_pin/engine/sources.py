@@ -108,7 +108,12 @@ def read_description(
         path = Path(closures)
         if not path.exists() and not path.is_absolute() and source != "<urdf text>":
             beside = Path(source).parent / path
-            path = beside if beside.exists() else path
+            if not beside.exists():
+                raise ClosureFileError(
+                    f"{path}: no such file, neither from the working directory "
+                    f"nor beside the URDF ({beside})"
+                )
+            path = beside
         if path.suffix in (".yaml", ".yml"):
             closures, changes = read_robot_yaml(path)
             text = rewrite_joints(text, changes, str(path))

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -262,3 +263,59 @@ def test_readme_says_what_ik_takes_and_where_the_formats_are():
     ik_line = next(ln for ln in text.splitlines() if "leg.inverse_kinematics(" in ln)
     assert "pose x, y, z [m], alpha, beta, gamma [rad]" in ik_line
     assert "docs/formats.md" in text and "--params" in text and "--force" in text
+
+
+def test_check_any_description_prints_what_the_objects_give(tmp_path, capsys):
+    """``ski-pin check`` on the collection's Cassie-like leg: every printed
+    figure recomputed from the mechanism, its outputs and the physics."""
+    import json
+
+    from ski_pin import Mechanism
+    from ski_pin.cli import main
+
+    root = Path(__file__).resolve().parents[1]
+    urdf = root / "tests/data/example_parallel_robots/cassie_like/robot.urdf"
+    out = tmp_path / "check"
+    assert main(["check", str(urdf), "--out", str(out), "--duration", "0.5"]) == 0
+    text = capsys.readouterr().out
+    doc = json.loads((out / "summary.json").read_text())
+    mech = Mechanism.from_urdf(str(urdf), "robot.yaml")
+    a = mech.assemble()
+    m = mech.mobility(a.q)
+    assert (doc["dof"], doc["redundant"], doc["actuated"], doc["idle"]) == (
+        m.dof, m.redundant, m.actuated, m.idle,
+    )  # fmt: skip
+    assert f"dof {m.dof}, redundant closure rows {m.redundant}" in text
+    assert doc["assembly_residual"] == a.residual and doc["assembly_start"] == "neutral"
+    forces = np.loadtxt(out / "forces.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(doc["peak_forces"], np.abs(forces[:, 1:]).max(axis=0))
+    for name, peak in zip(doc["actuators"], doc["peak_forces"]):
+        assert f"{name} {peak:.4g} N·m" in text
+    assert f"Pinocchio forward dynamics {doc['forward_error']:.2e}" in text
+    assert doc["forward_error"] < 1e-8 and doc["mujoco_error"] < 1e-6
+    assert doc["equation_residual"] < 1e-9 * max(doc["peak_forces"])
+    assert (out / "replay.html").stat().st_size > 800_000
+    # A second run into the same folder is refused, not overwritten.
+    assert main(["check", str(urdf), "--out", str(out)]) == 2
+    assert "exists" in capsys.readouterr().err
+
+
+def test_check_refuses_what_it_cannot_read(tmp_path, capsys):
+    from ski_pin.cli import main
+
+    root = Path(__file__).resolve().parents[1]
+    lone = tmp_path / "lone.urdf"
+    lone.write_text(
+        (
+            root / "tests/data/example_parallel_robots/5bar_linkage/robot.urdf"
+        ).read_text()
+    )
+    delta = root / "tests/data/mjcf/delta.xml"
+    for argv, match in (
+        ([str(lone)], "neither lone.closures.json nor robot.yaml beside it"),
+        ([str(delta), "--closures", "x.json"], "an MJCF holds its closures"),
+        ([str(delta), "--amplitude", "20"], "degrees for radians"),
+    ):
+        assert main(["check", *argv, "--out", str(tmp_path / "o")]) == 2
+        assert match in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

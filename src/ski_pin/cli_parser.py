@@ -341,6 +341,27 @@ def build_parser() -> argparse.ArgumentParser:
         "--leg", choices=("left", "right", "both"), default="both", help="which leg"
     )
 
+    s = sub.add_parser(
+        "check",
+        help="check any closed-chain description (URDF + sidecar or robot.yaml, "
+        "or MJCF): assembly, freedoms, a motor sweep against Pinocchio and MuJoCo",
+    )
+    s.add_argument("description", help="FILE.urdf or FILE.xml (MJCF)")
+    s.add_argument(
+        "--closures",
+        metavar="FILE",
+        help="the URDF's sidecar (.closures.json) or robot.yaml (default: the "
+        "one beside it)",
+    )
+    s.add_argument("--end-effector", metavar="FRAME", help="end-effector frame")
+    s.add_argument(
+        "--amplitude", type=float, default=0.1,
+        help="each motor's swing about the assembled configuration [rad or m]",
+    )  # fmt: skip
+    s.add_argument("--duration", type=float, default=1.0, help="of the sweep [s]")
+    s.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo check")
+    s.add_argument("--out", default=None, help="output folder (default out/check/NAME)")
+
     from ski_pin.cli_study import add_parsers
 
     add_parsers(sub)

@@ -9,7 +9,7 @@ import numpy as np
 
 from ski_pin.exceptions import InputError
 
-__all__ = ["ANGLES", "cmd_replay", "cmd_workspace"]
+__all__ = ["ANGLES", "cmd_check", "cmd_replay", "cmd_workspace"]
 
 
 def cmd_replay(args: argparse.Namespace, params, trajectory) -> int:
@@ -158,3 +158,34 @@ def cmd_workspace(args: argparse.Namespace, params, quantity) -> int:
 
 
 ANGLES = ("alpha", "beta", "gamma")
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    """``ski-pin check``: any description, assembled, classified and swung."""
+    import json
+
+    from ski_pin.validation.description_check import (
+        check_description,
+        load_description,
+        name_of,
+    )
+    from ski_pin.viz.replay import record_html
+
+    mech = load_description(args.description, args.closures, args.end_effector)
+    check, state, res = check_description(
+        mech, args.amplitude, args.duration, mujoco=not args.no_mujoco
+    )
+    out = Path(args.out or Path("out") / "check" / name_of(args.description))
+    summary = args.outputs.file(out / "summary.json")
+    summary.write_text(json.dumps(check.to_json(), indent=2) + "\n")
+    names = [f"{n}[{u}]" for n, u in zip(check.actuators, check.units)]
+    np.savetxt(
+        args.outputs.file(out / "forces.csv"),
+        np.column_stack([state.time, res.actuator_forces]),
+        delimiter=",", header=",".join(["t[s]", *names]), comments="",
+    )  # fmt: skip
+    record_html(mech, state, args.outputs.file(out / "replay.html"), overwrite=True)
+    for line in check.lines():
+        print(line)
+    print(f"wrote {out}/summary.json, forces.csv and replay.html")
+    return 0

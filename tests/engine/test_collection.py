@@ -17,6 +17,7 @@ import pytest
 
 from ski_pin import Mechanism
 from ski_pin.engine.backend import numpy_route
+from ski_pin.engine.simulation import ConstraintForward
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "example_parallel_robots"
 
@@ -103,30 +104,17 @@ def test_motor_driven_dynamics_against_pinocchio_forward_dynamics(robot):
     res = mech.inverse_dynamics(state)
     peak = np.abs(res.actuator_forces).max()
     assert res.equation_residual.max() < 1e-9 * peak
-    model = mech.model
-    data = model.createData()
-    cms = pin.StdVec_RigidConstraintModel()
-    for cm in mech.constraint_models:
-        cms.append(cm)
-    cds = pin.StdVec_RigidConstraintData()
-    for cm in cms:
-        cds.append(cm.createData())
-    pin.initConstraintDynamics(model, data, cms, cds)
     # Redundant welds (the planar ones) need the proximal iterations.
-    prox = pin.ProximalSettings(1e-14, 1e-10, 200)
+    forward = ConstraintForward(mech, mu=1e-10, iterations=200)
     act = mech.actuated_v
     for i in range(len(t)):
-        tau = mech.selection @ res.actuator_forces[i]
-        a = pin.constraintDynamics(
-            model, data, state.q[i], state.v[i], tau, cms, cds, prox
-        )
+        a = forward(state.q[i], state.v[i], res.actuator_forces[i])
         scale = np.abs(state.a[i, act]).max()
         assert np.abs(a[act] - state.a[i, act]).max() < 1e-8 * scale
 
 
 def test_motor_driven_dynamics_against_mujoco(robot):
-    from ski_pin.validation.mujoco import projected_inverse_dynamics
-    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
+    from ski_pin.validation.mujoco_generic import projected_actuator_forces
 
     name, mech, assembled = robot
     t = np.linspace(0.0, 1.0, 6)
@@ -134,20 +122,11 @@ def test_motor_driven_dynamics_against_mujoco(robot):
         *motor_motion(mech, assembled.q, t), assembled.q, t
     )
     ours = mech.inverse_dynamics(state)
-    theirs = projected_inverse_dynamics(
-        mujoco_model_from_mechanism(mech),
-        mech,
-        state,
-        None,
-        joint_names=mech.joint_names,
-        actuated=mech.actuated_joints,
-        equalities=[c.name for c in mech.closures],
-        plate_site="",
-    )
+    theirs = projected_actuator_forces(mech, state)
     peak = np.abs(ours.actuator_forces).max()
     # Measured 1e-11 (five-bar) to 9e-9 (Digit-like): MuJoCo gives the
     # massless links between the revolutes of a spherical joint 1e-9 kg.
-    assert np.abs(theirs.actuator_forces - ours.actuator_forces).max() < 1e-7 * peak
+    assert np.abs(theirs - ours.actuator_forces).max() < 1e-7 * peak
 
 
 def test_the_five_bar_weighs_what_its_file_says():

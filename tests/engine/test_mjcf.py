@@ -15,25 +15,21 @@ import pytest
 
 from ski_pin import Mechanism
 from ski_pin.engine.backend import numpy_route
+from ski_pin.engine.simulation import ConstraintForward
 from ski_pin.exceptions import ClosureFileError
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "mjcf"
 HOME = np.array([0.0, 0.0, -0.45])  # the Delta's platform at qpos0 [m]
 
 
-def constraint_forward(mech, q, v, u):
-    """Pinocchio's constraintDynamics with the actuator forces ``u``."""
-    model = mech.model
-    data = model.createData()
-    cms = pin.StdVec_RigidConstraintModel()
-    for cm in mech.constraint_models:
-        cms.append(cm)
-    cds = pin.StdVec_RigidConstraintData()
-    for cm in cms:
-        cds.append(cm.createData())
-    pin.initConstraintDynamics(model, data, cms, cds)
-    prox = pin.ProximalSettings(1e-14, 1e-10, 200)
-    return pin.constraintDynamics(model, data, q, v, mech.selection @ u, cms, cds, prox)
+def crank_drive(t):
+    """The four-bar's crank swinging 0.3 rad at 1 Hz about qpos0."""
+    w = 2 * np.pi
+    return (
+        (0.3 * np.sin(w * t))[:, None],
+        (0.3 * w * np.cos(w * t))[:, None],
+        (-0.3 * w * w * np.sin(w * t))[:, None],
+    )
 
 
 def test_pinocchio_4_1_reads_only_the_first_tree_of_an_mjcf():
@@ -63,12 +59,7 @@ def test_the_mjcf_four_bar_is_the_urdf_four_bar():
     urdf = Mechanism.from_urdf(URDF, SIDECAR)
     q_urdf = urdf.close_loops(np.array([0.0, -0.92, 2.37]), np.array([0.0]))
     t = np.linspace(0.0, 1.0, 51)
-    w = 2 * np.pi
-    drive = (
-        (0.3 * np.sin(w * t))[:, None],
-        (0.3 * w * np.cos(w * t))[:, None],
-        (-0.3 * w * w * np.sin(w * t))[:, None],
-    )
+    drive = crank_drive(t)
     ours = mjcf.inverse_dynamics(mjcf.state_from_actuators(*drive, q0, t))
     ref = urdf.inverse_dynamics(urdf.state_from_actuators(*drive, q_urdf, t))
     peak = np.abs(ref.actuator_forces).max()
@@ -112,8 +103,9 @@ def test_the_delta_driven_by_its_platform_position(delta):
     # Pinocchio run forward with those torques gives the motion back.
     platform = delta.v_index("platform_free") + np.arange(6)
     act = delta.actuated_v
+    forward = ConstraintForward(delta)
     for i in range(0, len(t), 4):
-        a = constraint_forward(delta, state.q[i], state.v[i], res.actuator_forces[i])
+        a = forward(state.q[i], state.v[i], res.actuator_forces[i])
         for part in (platform, act):
             scale = np.abs(state.a[:, part]).max()  # the motion's peak
             assert np.abs(a[part] - state.a[i, part]).max() < 1e-8 * scale
@@ -127,25 +119,15 @@ def test_the_delta_driven_by_its_platform_position(delta):
 
 
 def test_the_delta_against_mujoco(delta):
-    from ski_pin.validation.mujoco import projected_inverse_dynamics
-    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
+    from ski_pin.validation.mujoco_generic import projected_actuator_forces
 
     t = np.linspace(0.0, 1.0, 6)
     ours = delta.inverse_dynamics(*platform_motion(t), task="xyz")
-    theirs = projected_inverse_dynamics(
-        mujoco_model_from_mechanism(delta),
-        delta,
-        ours.state,
-        None,
-        joint_names=delta.joint_names,
-        actuated=delta.actuated_joints,
-        equalities=[c.name for c in delta.closures],
-        plate_site="",
-    )
+    theirs = projected_actuator_forces(delta, ours.state)
     peak = np.abs(ours.actuator_forces).max()
     # Measured 1.7e-8 of the peak (the ball joints' massless links get 1e-9
     # kg in MuJoCo); the free platform maps to MuJoCo's free joint.
-    assert np.abs(theirs.actuator_forces - ours.actuator_forces).max() < 1e-7 * peak
+    assert np.abs(theirs - ours.actuator_forces).max() < 1e-7 * peak
 
 
 def test_a_task_names_components_and_checks_the_arrays(delta):
@@ -180,35 +162,24 @@ def test_mjcf_errors_name_the_file_and_what_is_wrong(tmp_path):
 
 
 def test_the_mjcf_four_bar_against_pinocchio_and_mujoco():
-    from ski_pin.validation.mujoco import projected_inverse_dynamics
-    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
+    from ski_pin.validation.mujoco_generic import projected_actuator_forces
 
     mech = Mechanism.from_mjcf(DATA / "fourbar.xml")
     t = np.linspace(0.0, 1.0, 11)
-    w = 2 * np.pi
-    state = mech.state_from_actuators(
-        (0.3 * np.sin(w * t))[:, None],
-        (0.3 * w * np.cos(w * t))[:, None],
-        (-0.3 * w * w * np.sin(w * t))[:, None],
-        mech.neutral(),
-        t,
-    )
+    state = mech.state_from_actuators(*crank_drive(t), mech.neutral(), t)
     res = mech.inverse_dynamics(state)
     peak_a = np.abs(state.a[:, mech.actuated_v]).max()
+    forward = ConstraintForward(mech)
     for i in range(len(t)):
-        a = constraint_forward(mech, state.q[i], state.v[i], res.actuator_forces[i])
+        a = forward(state.q[i], state.v[i], res.actuator_forces[i])
         assert np.abs(a[mech.actuated_v] - state.a[i, mech.actuated_v]).max() < (
             1e-8 * peak_a
         )
-    theirs = projected_inverse_dynamics(
-        mujoco_model_from_mechanism(mech), mech, state, None,
-        joint_names=mech.joint_names, actuated=mech.actuated_joints,
-        equalities=[c.name for c in mech.closures], plate_site="",
-    )  # fmt: skip
+    theirs = projected_actuator_forces(mech, state)
     peak = np.abs(res.actuator_forces).max()
     # Measured 2.4e-9 of the peak: the closure frames' massless links get
     # MuJoCo's 1e-9 kg bound, 1e-8 N m of weight at ~1 m.
-    assert np.abs(theirs.actuator_forces - res.actuator_forces).max() < 1e-8 * peak
+    assert np.abs(theirs - res.actuator_forces).max() < 1e-8 * peak
 
 
 @pytest.mark.parametrize("name", ["fourbar", "delta"])
@@ -247,14 +218,7 @@ ROCKER_GEOM = '<geom fromto="0 0 0 0.8 0 0"/>'
 
 def crank_torque(mech):
     t = np.linspace(0.0, 1.0, 21)
-    w = 2 * np.pi
-    state = mech.state_from_actuators(
-        (0.3 * np.sin(w * t))[:, None],
-        (0.3 * w * np.cos(w * t))[:, None],
-        (-0.3 * w * w * np.sin(w * t))[:, None],
-        mech.neutral(),
-        t,
-    )
+    state = mech.state_from_actuators(*crank_drive(t), mech.neutral(), t)
     return mech.inverse_dynamics(state).actuator_forces
 
 

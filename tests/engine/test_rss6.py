@@ -14,6 +14,7 @@ import pytest
 import rss6
 from ski_pin import Mechanism
 from ski_pin.engine.backend import kernel_info, numpy_route
+from ski_pin.engine.simulation import ConstraintForward
 
 AMPLITUDE = np.array([0.03, -0.02, 0.025, 0.06, -0.05, 0.07])  # m, rad
 NEUTRAL = np.array([0.0, 0.0, rss6.HEIGHT, 0.0, 0.0, 0.0])
@@ -100,22 +101,10 @@ def test_pinocchio_forward_dynamics_with_those_torques_gives_the_motion_back(rss
     t = np.linspace(0.05, 0.95, 7)
     res = rss.inverse_dynamics(*motion(t))
     state = res.state
-    model = rss.model
-    data = model.createData()
-    cms = pin.StdVec_RigidConstraintModel()
-    for cm in rss.constraint_models:
-        cms.append(cm)
-    cds = pin.StdVec_RigidConstraintData()
-    for cm in cms:
-        cds.append(cm.createData())
-    pin.initConstraintDynamics(model, data, cms, cds)
-    prox = pin.ProximalSettings(1e-14, 1e-12, 50)
+    forward = ConstraintForward(rss, mu=1e-12, iterations=50)
     platform = slice(rss.v_index("platform_float"), rss.v_index("platform_float") + 6)
     for i in range(len(t)):
-        tau = rss.selection @ res.actuator_forces[i]
-        a = pin.constraintDynamics(
-            model, data, state.q[i], state.v[i], tau, cms, cds, prox
-        )
+        a = forward(state.q[i], state.v[i], res.actuator_forces[i])
         scale = np.abs(state.a[i]).max()
         # The driven coordinates (the platform's) and the actuators' ...
         for part in (platform, rss.actuated_v):
@@ -176,23 +165,13 @@ def test_crank_torques_against_mujoco(rss):
     # MuJoCo's projected inverse dynamics of the model built from this
     # mechanism (its floating platform a MuJoCo free joint). Measured 1.9e-9
     # of the peak: MuJoCo gives the massless links inside the spheres 1e-9 kg.
-    from ski_pin.validation.mujoco import projected_inverse_dynamics
-    from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
+    from ski_pin.validation.mujoco_generic import projected_actuator_forces
 
     t = np.linspace(0.0, 1.0, 6)
     ours = rss.inverse_dynamics(*motion(t))
-    theirs = projected_inverse_dynamics(
-        mujoco_model_from_mechanism(rss),
-        rss,
-        ours.state,
-        None,
-        joint_names=rss.joint_names,
-        actuated=rss.actuated_joints,
-        equalities=[c.name for c in rss.closures],
-        plate_site="",
-    )
+    theirs = projected_actuator_forces(rss, ours.state)
     peak = np.abs(ours.actuator_forces).max()
-    assert np.abs(theirs.actuator_forces - ours.actuator_forces).max() < 1e-7 * peak
+    assert np.abs(theirs - ours.actuator_forces).max() < 1e-7 * peak
 
 
 def test_the_real_time_object_and_the_simulation_take_the_reference_route():

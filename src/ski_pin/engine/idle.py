@@ -33,7 +33,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ski_pin.engine.freedoms import RANK_TOL
+from ski_pin.engine.freedoms import RANK_TOL, numerical_rank
 from ski_pin.engine.model import WORLD_ALIGNED, ChainModel
 from ski_pin.exceptions import SingularConfigurationError
 
@@ -41,7 +41,7 @@ __all__ = [
     "OpenFreedoms",
     "check_route",
     "check_route_anywhere",
-    "has_open_freedoms",
+    "open_freedoms",
 ]
 
 
@@ -64,10 +64,8 @@ def check_route(chain: ChainModel, q: NDArray[np.float64]) -> None:
         drive = pin.getFrameJacobian(chain.model, data.pin, fid, WORLD_ALIGNED)
     else:
         drive = chain.selection.T
-    A0 = np.vstack([Jc, drive])
-    if has_open_freedoms(A0):
-        s = np.linalg.svd(A0, compute_uv=False)
-        k = A0.shape[1] - int(np.sum(s > RANK_TOL * s[0]))
+    k = open_freedoms(np.vstack([Jc, drive]))
+    if k:
         data.fall_back(
             f"{chain.source}: the prescribed motion leaves {k} freedoms open "
             "(idle ones, such as a rod's spin); the compiled kernel solves "
@@ -95,11 +93,9 @@ def check_route_anywhere(chain: ChainModel) -> None:
     check_route(chain, q)
 
 
-def has_open_freedoms(A0: NDArray[np.float64], rank_tol: float = RANK_TOL) -> bool:
-    """Whether the stacked rows ``A0 (m, nv)`` of one sample leave a null space."""
-    s = np.linalg.svd(A0, compute_uv=False)
-    rank = int(np.sum(s > rank_tol * s[0])) if s.size and s[0] > 0 else 0
-    return rank < A0.shape[1]
+def open_freedoms(A0: NDArray[np.float64], rank_tol: float = RANK_TOL) -> int:
+    """How many freedoms the stacked rows ``A0 (m, nv)`` of one sample leave open."""
+    return A0.shape[1] - numerical_rank(A0, rank_tol)[0]
 
 
 @dataclass(frozen=True)
@@ -108,18 +104,25 @@ class OpenFreedoms:
 
     Attributes
     ----------
-    pinv
-        ``(N, nv, m)`` minimum-norm pseudo-inverse of ``A``.
-    basis
-        ``(N, nv, k)`` orthonormal basis of the null space (the open freedoms).
     q
         ``(N, nq)`` the configurations.
+    pinv
+        ``(N, nv, m)`` minimum-norm pseudo-inverse of ``A``.
+    mass
+        ``(N, nv, nv)`` the mass matrices at ``q``, or ``None`` where no
+        freedom is open (the pseudo-inverse solution stands as it is).
+    projector
+        ``(N, nv, nv)`` ``N (N^T M N)^+ N^T`` with ``N`` the orthonormal null
+        space of ``A`` (the open freedoms): it maps a generalised force to
+        the step along the freedoms that zeroes their part of it (least
+        squares where they carry no inertia).
     """
 
     mech: ChainModel
     q: NDArray[np.float64]
     pinv: NDArray[np.float64]
-    basis: NDArray[np.float64]
+    mass: NDArray[np.float64] | None
+    projector: NDArray[np.float64] | None
 
     @classmethod
     def of(
@@ -158,44 +161,36 @@ class OpenFreedoms:
                     f"{basis.shape[2]} motions open and they move the actuators "
                     "(the pose does not determine them)"
                 )
-        return cls(mech, q, pinv, basis)
+        if not basis.shape[2]:
+            return cls(mech, q, pinv, None, None)
+        model, data = mech.model, mech.chain_data.pin
+        mass = np.array([_mass(model, data, qi) for qi in q])
+        gram = np.einsum("nvk,nvw,nwl->nkl", basis, mass, basis)
+        inv = np.linalg.pinv(gram, rcond=1e-12)
+        return cls(mech, q, pinv, mass, basis @ inv @ basis.transpose(0, 2, 1))
 
     def rates(self, rhs: NDArray[np.float64]) -> NDArray[np.float64]:
         """``v`` with ``A v = rhs`` and the least kinetic energy."""
-        v0 = np.einsum("nvm,nm->nv", self.pinv, rhs)
-        model, data = self.mech.model, self.mech.chain_data.pin
-        out = np.empty_like(v0)
-        for i, (q, v) in enumerate(zip(self.q, v0)):
-            M = _mass(model, data, q)
-            out[i] = v - self._along(i, M, M @ v)
-        return out
+        v = np.einsum("nvm,nm->nv", self.pinv, rhs)
+        if self.mass is None or self.projector is None:
+            return v
+        return v - np.einsum(
+            "nvw,nw->nv", self.projector, np.einsum("nvw,nw->nv", self.mass, v)
+        )
 
     def accelerations(
         self, rhs: NDArray[np.float64], v: NDArray[np.float64]
     ) -> NDArray[np.float64]:
         """``a`` with ``A a = rhs`` and no generalised force along the freedoms."""
-        a0 = np.einsum("nvm,nm->nv", self.pinv, rhs)
+        a = np.einsum("nvm,nm->nv", self.pinv, rhs)
+        if self.mass is None or self.projector is None:
+            return a
         model, data = self.mech.model, self.mech.chain_data.pin
-        out = np.empty_like(a0)
-        for i, (q, vi, a) in enumerate(zip(self.q, v, a0)):
-            M = _mass(model, data, q)
-            h = pin.nonLinearEffects(model, data, q, vi)
-            out[i] = a - self._along(i, M, M @ a + h)
-        return out
-
-    def _along(
-        self, i: int, M: NDArray[np.float64], force: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """The step ``N (N^T M N)^+ N^T force`` that zeroes the freedoms' force.
-
-        Least squares where they carry no inertia.
-        """
-        N = self.basis[i]
-        if N.shape[1] == 0:
-            return np.zeros(M.shape[0])
-        G = N.T @ M @ N
-        beta = np.linalg.lstsq(G, N.T @ force, rcond=1e-12)[0]
-        return N @ beta
+        h = np.array(
+            [pin.nonLinearEffects(model, data, q, vi) for q, vi in zip(self.q, v)]
+        )
+        force = np.einsum("nvw,nw->nv", self.mass, a) + h
+        return a - np.einsum("nvw,nw->nv", self.projector, force)
 
 
 def _mass(model: pin.Model, data: pin.Data, q: NDArray[np.float64]):

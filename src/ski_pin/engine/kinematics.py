@@ -32,7 +32,7 @@ from ski_pin.engine.batch import (
     use_batch,
 )
 from ski_pin.engine.freedoms import classify, numerical_rank
-from ski_pin.engine.idle import OpenFreedoms, has_open_freedoms
+from ski_pin.engine.idle import OpenFreedoms, open_freedoms
 from ski_pin.engine.model import ChainModel
 from ski_pin.engine.state_solve import PassiveSplit, independent_rows, solve_rows
 from ski_pin.exceptions import SingularConfigurationError
@@ -226,20 +226,28 @@ def _solve_state(
     closure_rows = rows[: len(rows) - k]
     rhs = np.zeros((n, nc + k))
     rhs[:, nc:] = frame_velocity
-    if has_open_freedoms(A[0]):  # idle freedoms: the rule of ski_pin.engine.idle
+    # Idle freedoms follow the rule of ski_pin.engine.idle; else the passive
+    # split where the actuators fix the passive joints, else least squares.
+    free = split = None
+    if open_freedoms(A[0]):
         free = OpenFreedoms.of(mech, q, A, pose_driven=True, time=time)
         v = free.rates(rhs)
-        drift, bias = tree.rates(v)
-        rhs[:, :nc] = -drift
-        rhs[:, nc:] = frame_acceleration - bias[:, task]
-        a = free.accelerations(rhs, v)
-        return _state(mech, q, v, a, pos_err, Jc, drift, closure_rows, time, tree.tree)
-    split = PassiveSplit.of(mech, Jc, JE, closure_rows) if nc else None
-    v = solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, None)
+    else:
+        split = PassiveSplit.of(mech, Jc, JE, closure_rows) if nc else None
+        v = (
+            solve_rows(A, rhs, rows)
+            if split is None
+            else split.solve(A, rhs, rows, None)
+        )
     drift, bias = tree.rates(v)
     rhs[:, :nc] = -drift
     rhs[:, nc:] = frame_acceleration - bias[:, task]
-    a = solve_rows(A, rhs, rows) if split is None else split.solve(A, rhs, rows, drift)
+    if free is not None:
+        a = free.accelerations(rhs, v)
+    elif split is not None:
+        a = split.solve(A, rhs, rows, drift)
+    else:
+        a = solve_rows(A, rhs, rows)
     P = None if split is None else split.passive_inverse
     return _state(mech, q, v, a, pos_err, Jc, drift, closure_rows, time, tree.tree, P)
 

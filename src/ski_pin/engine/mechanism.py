@@ -330,17 +330,23 @@ class Mechanism(ChainModel):
 def _from_state(
     mech: Mechanism, state: KinematicState, load, terms, compliant: bool
 ) -> InverseDynamicsResult:
-    """Inverse dynamics at a state (numpy route), rigid or compliant split."""
+    """Inverse dynamics at a state (numpy route), rigid or compliant split.
+
+    The end effector's poses are computed only where they are used: to turn
+    a load, and by the compliant split.
+    """
+    poses = np.zeros((state.q.shape[0], 6))
     if mech.end_effector_frames:
         frame = mech.end_effector_frame
-        poses = np.array([mech.end_effector_pose(q) for q in state.q])
+        if load is not None or compliant:
+            poses = np.array([mech.end_effector_pose(q) for q in state.q])
     elif load is not None:
         raise InputError(
             f"{mech.source}: a load needs an end-effector frame, and the "
             "description names none"
         )
     else:
-        frame, poses = "universe", np.zeros((state.q.shape[0], 6))
+        frame = "universe"
     rigid = inverse_dynamics(mech, state, frame, poses, load, terms)
     if not compliant:
         return rigid

@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ski_pin.engine.description import SIDECAR_FORMAT
 from ski_pin.exceptions import ClosureFileError
 
 __all__ = ["mjcf_description"]
@@ -83,7 +84,7 @@ def mjcf_description(path: str | Path) -> tuple[str, dict[str, Any], float]:
         actuated.append(_name(m, "joint", j))
         actuator_names.append(_name(m, "actuator", k) or actuated[-1])
     sidecar = {
-        "format": "ski_pin-closures/1",
+        "format": SIDECAR_FORMAT,
         "closures": [writer.equality(k) for k in range(m.neq)],
         "actuated_joints": actuated,
         "actuator_names": actuator_names,
@@ -126,9 +127,6 @@ class _UrdfWriter:
         #: Each body's link frame in its body frame (a joint's anchor).
         self.link_in_body: dict[int, pin.SE3] = {0: pin.SE3.Identity()}
         self.names: dict[int, str] = {0: "world"}
-
-    def link_name(self, b: int) -> str:
-        return self.names[b]
 
     def body(self, b: int) -> None:
         m = self.m

@@ -32,6 +32,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any, Mapping
 
+from ski_pin.engine.description import SIDECAR_FORMAT
 from ski_pin.exceptions import ClosureFileError
 
 __all__ = ["JOINT_TYPES", "read_robot_yaml", "rewrite_joints"]
@@ -118,7 +119,7 @@ def _sidecar(path: Path, c: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str
                 f"of {list(JOINT_TYPES)}"
             )
     sidecar = {
-        "format": "ski_pin-closures/1",
+        "format": SIDECAR_FORMAT,
         "closures": closures,
         "actuated_joints": _names(path, c, "name_mot"),
     }

@@ -16,10 +16,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from ski_pin.engine.mechanism import Mechanism
+from ski_pin.engine.simulation import ConstraintForward
 from ski_pin.exceptions import InputError
+from ski_pin.validation.mujoco_generic import projected_actuator_forces
 
 __all__ = [
     "DescriptionCheck",
@@ -175,37 +176,18 @@ def check_description(
     positions, rates, accels = drive
     state = mech.state_from_actuators(positions, rates, accels, q0, t)
     res = mech.inverse_dynamics(state)
-    model = mech.model
-    data = model.createData()
-    cms = pin.StdVec_RigidConstraintModel()
-    for cm in mech.constraint_models:
-        cms.append(cm)
-    cds = pin.StdVec_RigidConstraintData()
-    for cm in cms:
-        cds.append(cm.createData())
-    pin.initConstraintDynamics(model, data, cms, cds)
-    prox = pin.ProximalSettings(1e-14, 1e-10, 200)
+    forward = ConstraintForward(mech)
     act = mech.actuated_v
     peak_a = max(float(np.abs(state.a[:, act]).max()), 1e-300)
-    worst = 0.0
-    for i in range(len(t)):
-        tau = mech.selection @ res.actuator_forces[i]
-        a = pin.constraintDynamics(
-            model, data, state.q[i], state.v[i], tau, cms, cds, prox
-        )
-        worst = max(worst, float(np.abs(a[act] - state.a[i, act]).max()) / peak_a)
+    worst = max(
+        float(np.abs(forward(q, v, u)[act] - a[act]).max()) / peak_a
+        for q, v, a, u in zip(state.q, state.v, state.a, res.actuator_forces)
+    )
     mj = None
     if mujoco:
-        from ski_pin.validation.mujoco import projected_inverse_dynamics
-        from ski_pin.validation.mujoco_generic import mujoco_model_from_mechanism
-
-        theirs = projected_inverse_dynamics(
-            mujoco_model_from_mechanism(mech), mech, state, None,
-            joint_names=mech.joint_names, actuated=mech.actuated_joints,
-            equalities=[c.name for c in mech.closures], plate_site="",
-        )  # fmt: skip
+        theirs = projected_actuator_forces(mech, state)
         peak = max(float(np.abs(res.actuator_forces).max()), 1e-300)
-        mj = float(np.abs(theirs.actuator_forces - res.actuator_forces).max()) / peak
+        mj = float(np.abs(theirs - res.actuator_forces).max()) / peak
     check = DescriptionCheck(
         mech.source, assembled.start, float(assembled.residual),
         int(assembled.iterations), r.dof, r.redundant, r.actuated, r.idle,

@@ -16,9 +16,15 @@ from ski_pin.validation.mujoco import (
     TIGHT_SOLREF,
     configured,
     mujoco_module,
+    projected_inverse_dynamics,
 )
 
-__all__ = ["BOUND_INERTIA", "BOUND_MASS", "mujoco_model_from_mechanism"]
+__all__ = [
+    "BOUND_INERTIA",
+    "BOUND_MASS",
+    "mujoco_model_from_mechanism",
+    "projected_actuator_forces",
+]
 
 #: MuJoCo refuses moving bodies without mass (the links between the three
 #: revolutes of a spherical joint written in URDF): it gets at least this
@@ -102,3 +108,23 @@ def mujoco_model_from_mechanism(
     for frame in mech.end_effector_frames:
         add_site(frame)
     return configured(spec.compile(), mech.model.gravity.linear, timestep)
+
+
+def projected_actuator_forces(mech, state):
+    """MuJoCo's actuator forces ``(N, n_act)`` for a state of ``mech``.
+
+    :func:`ski_pin.validation.mujoco.projected_inverse_dynamics` on the model
+    :func:`mujoco_model_from_mechanism` builds, every closure an equality and
+    no load: MuJoCo's mass matrix, bias forces and constraint Jacobians at
+    the state's q, v, a.
+    """
+    return projected_inverse_dynamics(
+        mujoco_model_from_mechanism(mech),
+        mech,
+        state,
+        None,
+        joint_names=mech.joint_names,
+        actuated=mech.actuated_joints,
+        equalities=[c.name for c in mech.closures],
+        plate_site="",
+    ).actuator_forces

@@ -291,7 +291,35 @@ def test_check_any_description_prints_what_the_objects_give(tmp_path, capsys):
     np.testing.assert_allclose(doc["peak_forces"], np.abs(forces[:, 1:]).max(axis=0))
     for name, peak in zip(doc["actuators"], doc["peak_forces"]):
         assert f"{name} {peak:.4g} N·m" in text
+    # The sweep's figures again, from the CSV's forces and its own motion: the
+    # forward check, MuJoCo's forces and the actuation residual.
+    from ski_pin.engine.simulation import ConstraintForward
+    from ski_pin.validation.description_check import motor_sweep
+    from ski_pin.validation.mujoco_generic import projected_actuator_forces
+
+    t, drive = motor_sweep(mech, a.q, 0.1, 0.5, 100.0)
+    np.testing.assert_allclose(forces[:, 0], t, atol=1e-12)
+    state = mech.state_from_actuators(*drive, a.q, t)
+    u = forces[:, 1:]
+    act = mech.actuated_v
+    forward = ConstraintForward(mech)
+    err = (
+        max(
+            np.abs(forward(q, v, ui)[act] - acc[act]).max()
+            for q, v, acc, ui in zip(state.q, state.v, state.a, u)
+        )
+        / np.abs(state.a[:, act]).max()
+    )
+    assert err == pytest.approx(doc["forward_error"], rel=1e-3, abs=1e-15)
+    mj = np.abs(projected_actuator_forces(mech, state) - u).max() / np.abs(u).max()
+    assert mj == pytest.approx(doc["mujoco_error"], rel=1e-3, abs=1e-15)
+    residual = mech.inverse_dynamics(state).equation_residual.max()
+    assert residual == pytest.approx(doc["equation_residual"], rel=1e-6, abs=1e-13)
     assert f"Pinocchio forward dynamics {doc['forward_error']:.2e}" in text
+    assert f"MuJoCo {doc['mujoco_error']:.2e} of the peak force" in text
+    assert f"actuation equation residual {doc['equation_residual']:.2e}" in text
+    assert f"in {a.iterations} iterations" in text
+    # And the physics: both checks agree, the equation balances.
     assert doc["forward_error"] < 1e-8 and doc["mujoco_error"] < 1e-6
     assert doc["equation_residual"] < 1e-9 * max(doc["peak_forces"])
     assert (out / "replay.html").stat().st_size > 800_000
